@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.16)
+project(virhc LANGUAGES C CXX)
+
+# One build for the host (POSIX) and, with cmake/arm-none-eabi.cmake, the board.
+set(VIRHC_MODELS crane pendcart)
+option(VIRHC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Host and board must not differ by FMA contraction (see shared/board.md).
+add_compile_options(-ffp-contract=off)
+if(VIRHC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# --- generated C: the model's VI, never edited by hand ------------------------
+set(VIRHC_GENERATED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/generated_c)
+set(generated_sources "")
+foreach(model ${VIRHC_MODELS})
+  list(APPEND generated_sources ${VIRHC_GENERATED_DIR}/${model}_vi.c)
+endforeach()
+add_library(virhc_generated STATIC ${generated_sources})
+target_include_directories(virhc_generated PUBLIC ${VIRHC_GENERATED_DIR})
+set_target_properties(virhc_generated PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+# CasADi's calling convention passes work pointers the SX code never uses.
+target_compile_options(virhc_generated PRIVATE -Wall -Wextra -Wno-unused-parameter -pedantic -Werror)
+if(NOT CMAKE_CROSSCOMPILING)
+  target_link_libraries(virhc_generated PUBLIC m)
+endif()
+
+# --- C test driver for the generated code (one per model) ---------------------
+if(NOT CMAKE_CROSSCOMPILING)
+  foreach(model ${VIRHC_MODELS})
+    string(TOUPPER ${model} model_upper)
+    add_executable(vi_driver_${model} tests/c/vi_driver.c)
+    target_link_libraries(vi_driver_${model} PRIVATE virhc_generated)
+    target_compile_definitions(vi_driver_${model} PRIVATE
+      VI_MODEL=${model} VI_UP=${model_upper}
+      VI_HEADER_H="${model}_vi.h" VI_DIMS_H="${model}_dims.h")
+    set_target_properties(vi_driver_${model} PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF
+      RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+    target_compile_options(vi_driver_${model} PRIVATE -Wall -Wextra -Werror)
+  endforeach()
+endif()

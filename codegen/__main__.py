@@ -1,0 +1,87 @@
+"""``python -m codegen``: regenerate or check ``generated_c/``; ``bench`` times the C."""
+from __future__ import annotations
+
+import argparse
+import difflib
+import sys
+from pathlib import Path
+
+DEFAULT_OUT = Path(__file__).resolve().parent.parent / "generated_c"
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="python -m codegen",
+        description=(
+            "Build every shipped model's midpoint variational integrator and its exact first "
+            "and second derivatives in CasADi, and write them as malloc-free C99 into "
+            "generated_c/. Output is byte-identical on every run (CasADi is pinned)."),
+        epilog=(
+            "examples:\n"
+            "  python -m codegen            regenerate generated_c/\n"
+            "  python -m codegen --check    exit 1 and name stale files if generated_c/ is out of date\n"
+            "  python -m codegen bench      microseconds per call of the compiled C functions"),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("command", nargs="?", choices=["generate", "bench"], default="generate",
+                    help="generate (default) or bench")
+    ap.add_argument("--check", action="store_true",
+                    help="write nothing; exit 1 listing files that differ from what would be written")
+    ap.add_argument("--diff", action="store_true", help="with --check, also print a unified diff")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
+    ap.add_argument("--model", action="append", help="only this model (repeatable); default: all")
+    ap.add_argument("--calls", type=int, default=20000, help="bench: calls per function (default 20000)")
+    return ap
+
+
+def _stale(out: Path, files: dict[str, str], full_set: bool) -> list[str]:
+    stale = [n for n, text in files.items()
+             if not (out / n).is_file() or (out / n).read_text() != text]
+    if full_set and out.is_dir():
+        # Anything else with a generated name is left over from a removed model.
+        stale += sorted(p.name for p in out.iterdir()
+                        if p.suffix in (".c", ".h") and p.name not in files)
+    return stale
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    from .emit import emit_all
+    from .models import MODELS, get_model
+
+    try:
+        models = [get_model(n) for n in args.model] if args.model else list(MODELS.values())
+    except KeyError as err:
+        print(f"error: {err.args[0]}", file=sys.stderr)
+        return 2
+    if args.command == "bench":
+        from .bench import run_bench
+        return run_bench(models, args.calls)
+
+    files = emit_all(models)
+    out: Path = args.out
+    if args.check:
+        stale = _stale(out, files, full_set=not args.model)
+        if not stale:
+            print(f"generated code in {out} is up to date ({len(files)} files)")
+            return 0
+        print(f"stale generated code in {out}: run `python -m codegen` to regenerate", file=sys.stderr)
+        for name in stale:
+            print(f"  {name}", file=sys.stderr)
+            if args.diff and name in files:
+                old = (out / name).read_text().splitlines(True) if (out / name).is_file() else []
+                sys.stderr.writelines(difflib.unified_diff(old, files[name].splitlines(True),
+                                                           f"{out / name}", "(generator)"))
+        return 1
+    out.mkdir(parents=True, exist_ok=True)
+    changed = 0
+    for name, text in files.items():
+        path = out / name
+        if not path.is_file() or path.read_text() != text:
+            path.write_text(text)
+            changed += 1
+    print(f"wrote {len(files)} files to {out} ({changed} changed)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

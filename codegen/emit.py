@@ -1,0 +1,123 @@
+"""Emit a model's VI as malloc-free C99 into ``generated_c/``.
+
+For model ``<name>`` three files are written:
+
+* ``<name>_vi.c`` / ``<name>_vi.h``: CasADi-generated SX code of the functions in
+  :class:`codegen.vi.VIFunctions.emitted` (dense outputs, no work arrays, only
+  ``<math.h>``, every external symbol prefixed ``<name>_vi_``);
+* ``<name>_dims.h``: sizes, state / input / parameter indices, default
+  parameters, Newton settings, the model hash and the generator version.
+
+Output is a pure function of the model and the pinned CasADi version: no
+timestamps, no paths, so regenerating is byte-identical.
+"""
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+from .api import NEWTON_MAX_ITER, NEWTON_TOL
+from .model import MechanicalModel
+from .version import GENERATOR_VERSION
+from .vi import VIFunctions, build_vi
+
+CASADI_VERSION = "3.8.2"
+
+_CODEGEN_OPTIONS = {
+    "with_header": True,
+    "casadi_real": "double",
+    "casadi_int": "int",
+    "with_mem": False,
+    "with_export": False,
+    "verbose": False,
+}
+
+
+def banner(model: MechanicalModel) -> str:
+    return (
+        f"/* GENERATED FILE - DO NOT EDIT.\n"
+        f" * Written by virhc codegen (generator version {GENERATOR_VERSION}, CasADi {ca.__version__})\n"
+        f" * from model \"{model.name}\" (hash {model.fingerprint()}).\n"
+        f" * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.\n"
+        f" */\n"
+    )
+
+
+def _macro(name: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in name).upper()
+
+
+def _c_double(value: float) -> str:
+    text = repr(float(value))
+    return text if any(c in text for c in ".en") else text + ".0"
+
+
+def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
+    """The ``<name>_dims.h`` text: everything the runtime sizes itself from."""
+    d = fn.dims
+    up = model.name.upper()
+    guard = f"{up}_DIMS_H"
+    lines = [banner(model), f"#ifndef {guard}", f"#define {guard}", ""]
+
+    def define(name: str, value, comment: str = "") -> None:
+        tail = f"  /* {comment} */" if comment else ""
+        lines.append(f"#define {up}_{name} {value}{tail}")
+
+    define("GENERATOR_VERSION", GENERATOR_VERSION, "emitted interface version")
+    define("MODEL_NAME", f'"{model.name}"')
+    define("MODEL_HASH", f'"{model.fingerprint()}"', "hash of the symbolic model")
+    define("MODEL_HASH_U64", f"0x{model.fingerprint()}ULL")
+    lines.append("")
+    define("NQ", d.nq, "configurations, dynamic first")
+    define("ND", d.nd, "dynamic configurations")
+    define("NK", d.nk, "kinematic configurations")
+    define("NC", d.nc, "holonomic constraints")
+    define("NX", d.nx, "state [q, p, v]")
+    define("NU", d.nu, "input u_k = rho_{k+1}")
+    define("NW", d.nw, "step unknowns [q2_dyn, lambda]")
+    define("NPRM", d.nprm, "run-time parameters, dt first")
+    lines.append("")
+    state = (model.configs + [f"p_{n}" for n in model.dynamic] + [f"v_{n}" for n in model.kinematic])
+    for i, n in enumerate(state):
+        define(f"IX_{_macro(n)}", i)
+    for i, n in enumerate(model.kinematic):
+        define(f"IU_{_macro(n)}", i)
+    for i, n in enumerate(model.param_names):
+        define(f"PRM_{_macro(n)}", i)
+    lines.append("")
+    defaults = ["0.1"] + [_c_double(v) for v in model.params.values()]
+    define("DEFAULT_PRM", "{" + ", ".join(defaults) + "}", ", ".join(model.param_names))
+    define("NEWTON_TOL", _c_double(NEWTON_TOL), "2-norm of the step residual")
+    define("NEWTON_MAX_ITER", NEWTON_MAX_ITER)
+    lines += ["", f"#endif /* {guard} */", ""]
+    return "\n".join(lines)
+
+
+def _casadi_sources(model: MechanicalModel, fn: VIFunctions) -> dict[str, str]:
+    stem = f"{model.name}_vi"
+    cg = ca.CodeGenerator(stem, _CODEGEN_OPTIONS)
+    for f in fn.emitted():
+        cg.add(f)
+    with tempfile.TemporaryDirectory() as tmp:
+        cg.generate(tmp + "/")
+        return {p.name: p.read_text() for p in sorted(Path(tmp).iterdir())}
+
+
+def emit_model(model: MechanicalModel) -> dict[str, str]:
+    """File name -> content for one model."""
+    if ca.__version__ != CASADI_VERSION:
+        raise RuntimeError(f"codegen is pinned to CasADi {CASADI_VERSION} (found {ca.__version__}); "
+                           f"install the pinned version: pip install casadi=={CASADI_VERSION}")
+    fn = build_vi(model)
+    files = {name: banner(model) + text for name, text in _casadi_sources(model, fn).items()}
+    files[f"{model.name}_dims.h"] = dims_header(model, fn)
+    return files
+
+
+def emit_all(models) -> dict[str, str]:
+    files: dict[str, str] = {}
+    for model in models:
+        files.update(emit_model(model))
+    return dict(sorted(files.items()))

@@ -1,0 +1,171 @@
+"""trep's midpoint variational integrator, its exact derivatives, as CasADi functions.
+
+Discrete state ``x = [q (nq), p (nd dynamic momenta), v (nk kinematic velocities)]``,
+input ``u = rho_{k+1}`` (the kinematic configurations at the next step), parameter
+vector ``prm = [dt, model parameters...]``. One step solves for
+``w = (q2_dyn, lambda)``:
+
+    p1 + D1 Ld(q1, q2) + f^-(q1, q2) - Dh(q1)^T lambda = 0   (dynamic rows)
+    h(q2) = 0
+
+with ``Ld(q1, q2) = dt L((q1+q2)/2, (q2-q1)/dt)``, ``f^- = dt f``, ``f^+ = 0`` and
+``q2 = [q2_dyn, u]``; then ``p2 = D2 Ld(q1, q2)`` (dynamic rows) and
+``v2 = (u - rho1) / dt``.
+
+The step is implicit, so no rootfinder is generated: the emitted functions take
+the converged ``w`` as an input and the runtime runs the Newton loop itself
+(CasADi's code-generatable rootfinder reports success when it did not converge).
+Derivatives follow from the implicit function theorem at that ``w``:
+``dw/dy = -R_w^{-1} R_y`` with ``y = (x, u)``; the second derivatives of
+``z^T f(x, u)`` use the adjoint ``mu`` solving ``S_w^T z + R_w^T mu = 0`` and
+``d2/dy2 = T^T Hess_{(y,w)}(z^T S + mu^T R) T`` with ``T = [I; dw/dy]``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .model import MechanicalModel
+
+
+@dataclass(frozen=True)
+class Dims:
+    """Sizes of one model's discrete system."""
+
+    nd: int  # dynamic configurations
+    nk: int  # kinematic configurations = inputs
+    nc: int  # holonomic constraints
+    nprm: int  # run-time parameters, dt first
+
+    @property
+    def nq(self) -> int:
+        return self.nd + self.nk
+
+    @property
+    def nx(self) -> int:
+        return self.nq + self.nd + self.nk
+
+    @property
+    def nu(self) -> int:
+        return self.nk
+
+    @property
+    def nw(self) -> int:
+        return self.nd + self.nc
+
+
+@dataclass(frozen=True)
+class VIFunctions:
+    """The CasADi functions that are emitted to C and evaluated from Python."""
+
+    dims: Dims
+    guess: ca.Function  # (x, u, prm) -> w0
+    newton: ca.Function  # (x, u, w, prm) -> (w_next, res): one correction, 2-norm residual at w
+    state: ca.Function  # (x, u, w, prm) -> x_next
+    linearize: ca.Function  # (x, u, w, prm) -> (A, B)
+    hessian_z: ca.Function  # (x, u, w, z, prm) -> (Hxx, Hxu, Huu)
+    energy: ca.Function  # (q, qdot, prm) -> E  (Python-side checks only)
+    constraint: ca.Function  # (q, prm) -> h    (Python-side checks only)
+    momentum: ca.Function  # (q, qdot, prm) -> dL/dqdot_dyn (continuous momentum, Python side)
+
+    def emitted(self) -> list[ca.Function]:
+        """The functions that go into generated C, in file order."""
+        return [self.guess, self.newton, self.state, self.linearize, self.hessian_z]
+
+
+def _sym(name: str, n: int) -> ca.SX:
+    return ca.SX.sym(name, n)
+
+
+def build_vi(model: MechanicalModel) -> VIFunctions:
+    """Build the midpoint VI of ``model`` and its derivatives (see module docstring)."""
+    nd, nk, nq = model.nd, model.nk, model.nq
+    prm, p = model.symbolic_params()
+    dt = p["dt"]
+
+    q1 = _sym("q1", nq)
+    p1 = _sym("p1", nd)
+    v1 = _sym("v1", nk)
+    x = ca.vertcat(q1, p1, v1)
+    u = _sym("u", nk)
+
+    def constraints(q):
+        return ca.vec(model.constraints(q, p))
+
+    nc = int(constraints(q1).numel())
+    dims = Dims(nd=nd, nk=nk, nc=nc, nprm=prm.numel())
+    w = _sym("w", dims.nw)
+    q2 = ca.vertcat(w[:nd], u)
+    lam = w[nd:] if nc else ca.SX(0, 1)
+
+    # The discrete Lagrangian needs q1 and q2 as independent symbols to differentiate.
+    qa, qb = _sym("qa", nq), _sym("qb", nq)
+    qmid, qvel = (qa + qb) / 2, (qb - qa) / dt
+    ld = dt * model.lagrangian(qmid, qvel, p)
+    fminus = dt * ca.vec(model.forces(qmid, qvel, p))
+    d1ld = ca.Function("d1ld", [qa, qb, prm], [ca.gradient(ld, qa)[:nd] + fminus])
+    d2ld = ca.Function("d2ld", [qa, qb, prm], [ca.gradient(ld, qb)[:nd]])
+
+    dyn_rows = p1 + d1ld(q1, q2, prm)
+    if nc:
+        dyn_rows -= ca.jacobian(constraints(q1), q1)[:, :nd].T @ lam
+    residual = ca.vertcat(dyn_rows, constraints(q2))
+    r_w = ca.jacobian(residual, w)
+
+    # Initial guess: invert the Legendre transform at q1 for the dynamic velocity,
+    # exact for kinetic energies quadratic in the velocity.
+    qd_dyn = _sym("qd_dyn", nd)
+    v_next = (u - q1[nd:]) / dt
+    mom = ca.gradient(model.lagrangian(q1, ca.vertcat(qd_dyn, v_next), p), qd_dyn)
+    qd0 = ca.solve(ca.jacobian(mom, qd_dyn), -ca.substitute(mom, qd_dyn, ca.DM.zeros(nd)) + p1)
+    qd0 = ca.substitute(qd0, qd_dyn, ca.DM.zeros(nd))
+    w0 = ca.vertcat(q1[:nd] + dt * qd0, ca.DM.zeros(nc))
+
+    x_next = ca.vertcat(w[:nd], u, d2ld(q1, q2, prm), v_next)
+
+    y = ca.vertcat(x, u)
+    w_y = -ca.solve(r_w, ca.jacobian(residual, y))
+    s_y = ca.jacobian(x_next, y) + ca.jacobian(x_next, w) @ w_y
+    nx = dims.nx
+    a_mat, b_mat = s_y[:, :nx], s_y[:, nx:]
+
+    z = _sym("z", nx)
+    mu = _sym("mu", dims.nw)
+    phi = ca.dot(z, x_next) + ca.dot(mu, residual)
+    mu_value = -ca.solve(r_w.T, ca.jacobian(x_next, w).T @ z)
+    yw = ca.vertcat(y, w)
+    t_mat = ca.vertcat(ca.SX.eye(y.numel()), w_y)
+    hess = t_mat.T @ ca.hessian(phi, yw)[0] @ t_mat
+    hess = ca.substitute(hess, mu, mu_value)
+
+    name = model.name
+    dense = ca.densify
+    in_xu = [x, u]
+    guess = ca.Function(f"{name}_vi_guess", [x, u, prm], [dense(w0)],
+                        ["x", "u", "prm"], ["w0"])
+    newton = ca.Function(
+        f"{name}_vi_newton", [x, u, w, prm],
+        # The 2-norm (not fmax) so that a NaN residual can never look converged.
+        [dense(w - ca.solve(r_w, residual)), ca.norm_2(residual)],
+        ["x", "u", "w", "prm"], ["w_next", "res"])
+    state = ca.Function(f"{name}_vi_state", in_xu + [w, prm], [dense(x_next)],
+                        ["x", "u", "w", "prm"], ["x_next"])
+    linearize = ca.Function(f"{name}_vi_linearize", in_xu + [w, prm],
+                            [dense(a_mat), dense(b_mat)],
+                            ["x", "u", "w", "prm"], ["A", "B"])
+    hessian_z = ca.Function(
+        f"{name}_vi_hessian_z", in_xu + [w, z, prm],
+        [dense(hess[:nx, :nx]), dense(hess[:nx, nx:]), dense(hess[nx:, nx:])],
+        ["x", "u", "w", "z", "prm"], ["Hxx", "Hxu", "Huu"])
+
+    qs, qds = _sym("q", nq), _sym("qdot", nq)
+    lag = model.lagrangian(qs, qds, p)
+    energy = ca.Function(f"{name}_energy", [qs, qds, prm],
+                         [ca.dot(qds, ca.gradient(lag, qds)) - lag], ["q", "qdot", "prm"], ["E"])
+    constraint = ca.Function(f"{name}_constraint", [qs, prm], [dense(constraints(qs))],
+                             ["q", "prm"], ["h"])
+    momentum = ca.Function(f"{name}_momentum", [qs, qds, prm], [ca.gradient(lag, qds)[:nd]],
+                           ["q", "qdot", "prm"], ["p"])
+    return VIFunctions(dims, guess, newton, state, linearize, hessian_z, energy, constraint,
+                       momentum)

@@ -1,0 +1,1 @@
+"""virhc host tools (filled in by the host issue)."""

@@ -1,0 +1,34 @@
+"""The paper's reference: a superellipse traced by the payload, kinematics by IK.
+
+Mirrors the firmware's built-in reference (runtime/reference.*) so host-side
+metrics and plots use exactly what the controller tracked.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Superellipse:
+    rx: float = 0.5  # half-width [m]
+    ry: float = 0.125  # half-height [m]
+    n: float = 2.5  # power
+    tper: float = 10.0  # period [s]
+    r0: float = 1.0  # initial string length [m]
+    h0: float = 1.0  # height of the robot's rail [m]
+
+    def payload(self, t) -> np.ndarray:
+        """Payload reference (xm, ym) at time(s) t; shape (..., 2)."""
+        t = np.asarray(t, dtype=float)
+        th = 2 * np.pi * np.minimum(t, self.tper) / self.tper + np.pi / 2
+        c, s = np.cos(th), np.sin(th)
+        xm = np.abs(c) ** (2 / self.n) * self.rx * np.sign(c)
+        ym = np.abs(s) ** (2 / self.n) * self.ry * np.sign(s) + (self.h0 - self.r0) - self.ry
+        return np.stack([xm, ym], axis=-1)
+
+    def configs(self, t) -> np.ndarray:
+        """Reference configurations [xm, ym, xr, r] by inverse kinematics."""
+        pm = self.payload(t)
+        return np.concatenate([pm, pm[..., :1], self.h0 - pm[..., 1:2]], axis=-1)

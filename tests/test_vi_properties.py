@@ -1,0 +1,114 @@
+"""Structure the midpoint VI must preserve, on every shipped model.
+
+Long runs go through the compiled generated C (the code the runtime uses);
+the order check uses the Python API and an independent continuous reference.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import codegen
+from model_cases import CASES
+from vi_driver import VIDriver
+
+MODELS = ["crane", "pendcart"]
+STEPS = 10_000
+
+
+def _initial_state(mdl, case, th0=0.4, om0=0.0, t0=0.0):
+    prm = mdl.params
+    return mdl.state_from_continuous(case.angle_to_q(t0, th0, prm), case.angle_to_qdot(t0, th0, om0, prm))
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_holonomic_constraint_holds_to_1e_12_over_1e4_steps(built, model):
+    case = CASES[model]
+    mdl = codegen.load_model(model, dt=0.1)
+    us = np.array([case.rho((k + 1) * mdl.dt) for k in range(STEPS)])
+    drv = VIDriver(built, model)
+    try:
+        xs = drv.rollout(_initial_state(mdl, case), mdl.prm, us, mdl.nx)
+    finally:
+        drv.close()
+    assert xs.shape == (STEPS, mdl.nx) and np.all(np.isfinite(xs))
+    h = np.array([mdl.constraint(x[:mdl.nq]) for x in xs[:: max(1, STEPS // 2000)]])
+    assert h.shape[1] == mdl.fn.dims.nc
+    worst = float(np.abs(h).max()) if h.size else 0.0
+    assert worst <= 1e-12, f"max |h| = {worst:.3g}"
+
+
+def _midpoint_energy(mdl, xs):
+    q = xs[:, :mdl.nq]
+    qm, qd = (q[1:] + q[:-1]) / 2, (q[1:] - q[:-1]) / mdl.dt
+    return np.array([mdl.energy(a, b) for a, b in zip(qm, qd)])
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_energy_is_bounded_without_drift_when_undamped(built, model):
+    case = CASES[model]
+    mdl = codegen.load_model(model, dt=0.1, c=0.0)
+    x0 = _initial_state(mdl, case, th0=0.8)
+    x0[mdl.nq + mdl.model.nd:] = 0.0  # kinematic configs at rest: energy is conserved
+    us = np.tile(x0[mdl.model.nd:mdl.nq], (STEPS, 1))
+    drv = VIDriver(built, model)
+    try:
+        xs = drv.rollout(x0, mdl.prm, us, mdl.nx)
+    finally:
+        drv.close()
+    q = np.vstack([x0, xs])[:, :mdl.nq]
+    energy = _midpoint_energy(mdl, np.vstack([x0, xs]))
+    # Scale: the kinetic energy swapped with potential energy over a swing (the
+    # potential's zero is arbitrary, so |E| itself is no scale).
+    qd = (q[1:] - q[:-1]) / mdl.dt
+    kinetic = np.array([mdl.energy(a, b) - mdl.energy(a, 0 * b) for a, b in zip(q[1:], qd)])
+    scale = kinetic.max()
+    swing = np.abs(energy - energy[0]).max() / scale
+    tenth = len(energy) // 10
+    drift = abs(energy[-tenth:].mean() - energy[:tenth].mean()) / scale
+    print(f"{model}: energy oscillation {swing:.3g}, drift {drift:.3g} of the kinetic scale")
+    # A symplectic method's energy error oscillates with an O(dt^2) amplitude and
+    # does not drift; a non-symplectic one of this order drifts by O(1) here.
+    assert swing < 0.1, f"energy error {swing:.3g}"
+    assert drift < 1e-3, f"energy drift {drift:.3g} (oscillation {swing:.3g})"
+
+
+DTS = [0.1, 0.05, 0.025, 0.0125, 0.00625, 0.003]
+
+
+def _order(model: str, damping_scale: float) -> tuple[float, list[float]]:
+    case = CASES[model]
+    base = codegen.load_model(model)
+    c = base.params["c"] * damping_scale
+    horizon = 3.0
+    th0 = 0.4
+    prm = {**base.params, "c": c}
+    ref = solve_ivp(lambda t, s: case.angle_ode(t, s, prm), (0, horizon), [th0, 0.0],
+                    method="DOP853", rtol=1e-13, atol=1e-13, dense_output=True)
+    nd = base.model.nd
+    errors = []
+    for dt in DTS:
+        mdl = codegen.load_model(model, dt=dt, c=c)
+        x = _initial_state(mdl, case, th0=th0)
+        err = 0.0
+        for k in range(round(horizon / dt)):
+            t = (k + 1) * dt
+            x = mdl.step(x, case.rho(t))
+            err = max(err, np.linalg.norm(x[:nd] - case.angle_to_q(t, ref.sol(t)[0], prm)[:nd]))
+        errors.append(err)
+    slope = float(np.polyfit(np.log(DTS), np.log(errors), 1)[0])
+    return slope, errors
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_observed_order_is_two_against_continuous_reference(model):
+    slope, errors = _order(model, damping_scale=0.0)
+    assert abs(slope - 2.0) <= 0.1, f"observed order {slope:.3f}, errors {errors}"
+
+
+def test_trep_forcing_makes_the_damped_crane_first_order():
+    # trep puts the whole force impulse on the left (f^- = dt f, f^+ = 0): with
+    # damping the global error is O(dt). This documents that choice.
+    slope, errors = _order("crane", damping_scale=1.0)
+    assert 0.8 <= slope <= 1.2, f"observed order {slope:.3f}, errors {errors}"
