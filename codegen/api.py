@@ -114,6 +114,10 @@ class DiscreteModel:
         out = self.fn.hessian_z(x, u, self._w(x, u, w), z, self.prm)
         return tuple(np.asarray(h) for h in out)
 
+    def rest_state(self, q) -> np.ndarray:
+        """The discrete state at configuration ``q`` after a step of standing still."""
+        return np.asarray(self.fn.rest_state(_vec(q, self.nq, "q"), self.prm)).reshape(-1)
+
     # -- helpers for checks and plants -------------------------------------------
     def energy(self, q, qdot) -> float:
         """Total energy ``qdot . dL/dqdot - L`` of the continuous system."""

@@ -65,13 +65,15 @@ class VIFunctions:
     state: ca.Function  # (x, u, w, prm) -> x_next
     linearize: ca.Function  # (x, u, w, prm) -> (A, B)
     hessian_z: ca.Function  # (x, u, w, z, prm) -> (Hxx, Hxu, Huu)
+    rest_state: ca.Function  # (q, prm) -> x: at configuration q after a step of standing still
     energy: ca.Function  # (q, qdot, prm) -> E  (Python-side checks only)
     constraint: ca.Function  # (q, prm) -> h    (Python-side checks only)
     momentum: ca.Function  # (q, qdot, prm) -> dL/dqdot_dyn (continuous momentum, Python side)
 
     def emitted(self) -> list[ca.Function]:
         """The functions that go into generated C, in file order."""
-        return [self.guess, self.newton, self.state, self.linearize, self.hessian_z]
+        return [self.guess, self.newton, self.state, self.linearize, self.hessian_z,
+                self.rest_state]
 
 
 def _sym(name: str, n: int) -> ca.SX:
@@ -159,7 +161,14 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
         [dense(hess[:nx, :nx]), dense(hess[:nx, nx:]), dense(hess[nx:, nx:])],
         ["x", "u", "w", "z", "prm"], ["Hxx", "Hxu", "Huu"])
 
-    qs, qds = _sym("q", nq), _sym("qdot", nq)
+    # p = D2 Ld(q, q) is the momentum of a system that stood still for a step; it is
+    # not zero under gravity because p excludes the constraint impulse at the node.
+    qs = _sym("q", nq)
+    rest_state = ca.Function(f"{name}_vi_rest_state", [qs, prm],
+                             [dense(ca.vertcat(qs, d2ld(qs, qs, prm), ca.DM.zeros(nk)))],
+                             ["q", "prm"], ["x"])
+
+    qds = _sym("qdot", nq)
     lag = model.lagrangian(qs, qds, p)
     energy = ca.Function(f"{name}_energy", [qs, qds, prm],
                          [ca.dot(qds, ca.gradient(lag, qds)) - lag], ["q", "qdot", "prm"], ["E"])
@@ -167,5 +176,5 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
                              ["q", "prm"], ["h"])
     momentum = ca.Function(f"{name}_momentum", [qs, qds, prm], [ca.gradient(lag, qds)[:nd]],
                            ["q", "qdot", "prm"], ["p"])
-    return VIFunctions(dims, guess, newton, state, linearize, hessian_z, energy, constraint,
-                       momentum)
+    return VIFunctions(dims, guess, newton, state, linearize, hessian_z, rest_state, energy,
+                       constraint, momentum)

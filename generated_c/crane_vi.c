@@ -39,6 +39,7 @@ extern "C" {
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -47,6 +48,7 @@ extern "C" {
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_s7 CASADI_PREFIX(s7)
+#define casadi_s8 CASADI_PREFIX(s8)
 #define casadi_sq CASADI_PREFIX(sq)
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
@@ -68,6 +70,7 @@ static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {8, 8, 1};
 static const casadi_int casadi_s6[3] = {8, 2, 1};
 static const casadi_int casadi_s7[3] = {2, 2, 1};
+static const casadi_int casadi_s8[3] = {4, 1, 1};
 
 /* crane_vi_guess:(x[8],u[2],prm[5])->(w0[3]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1574,6 +1577,106 @@ int crane_vi_hessian_z_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 int crane_vi_hessian_z_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* crane_vi_rest_state:(q[4],prm[5])->(x[8]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  a0=arg[0]? arg[0][0] : 0;
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[0]? arg[0][1] : 0;
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  if (res[0]!=0) res[0][2]=a0;
+  a0=arg[0]? arg[0][3] : 0;
+  if (res[0]!=0) res[0][3]=a0;
+  a0=0.;
+  if (res[0]!=0) res[0][4]=a0;
+  a1=5.0000000000000000e-01;
+  a2=arg[1]? arg[1][1] : 0;
+  a3=arg[1]? arg[1][2] : 0;
+  a2=(a2*a3);
+  a3=arg[1]? arg[1][0] : 0;
+  a2=(a2*a3);
+  a1=(a1*a2);
+  a1=(-a1);
+  if (res[0]!=0) res[0][5]=a1;
+  if (res[0]!=0) res[0][6]=a0;
+  if (res[0]!=0) res[0][7]=a0;
+  return 0;
+}
+
+int crane_vi_rest_state(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+int crane_vi_rest_state_checkout(void) {
+  return 0;
+}
+
+void crane_vi_rest_state_release(int mem) {
+}
+
+void crane_vi_rest_state_incref(void) {
+}
+
+void crane_vi_rest_state_decref(void) {
+}
+
+casadi_int crane_vi_rest_state_n_in(void) { return 2;}
+
+casadi_int crane_vi_rest_state_n_out(void) { return 1;}
+
+casadi_real crane_vi_rest_state_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* crane_vi_rest_state_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "prm";
+    default: return 0;
+  }
+}
+
+const char* crane_vi_rest_state_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    default: return 0;
+  }
+}
+
+const casadi_int* crane_vi_rest_state_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s8;
+    case 1: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* crane_vi_rest_state_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+int crane_vi_rest_state_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int crane_vi_rest_state_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -112,6 +112,24 @@ int crane_vi_hessian_z_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define crane_vi_hessian_z_SZ_RES 3
 #define crane_vi_hessian_z_SZ_IW 0
 #define crane_vi_hessian_z_SZ_W 0
+int crane_vi_rest_state(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int crane_vi_rest_state_checkout(void);
+void crane_vi_rest_state_release(int mem);
+void crane_vi_rest_state_incref(void);
+void crane_vi_rest_state_decref(void);
+casadi_int crane_vi_rest_state_n_in(void);
+casadi_int crane_vi_rest_state_n_out(void);
+casadi_real crane_vi_rest_state_default_in(casadi_int i);
+const char* crane_vi_rest_state_name_in(casadi_int i);
+const char* crane_vi_rest_state_name_out(casadi_int i);
+const casadi_int* crane_vi_rest_state_sparsity_in(casadi_int i);
+const casadi_int* crane_vi_rest_state_sparsity_out(casadi_int i);
+int crane_vi_rest_state_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int crane_vi_rest_state_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define crane_vi_rest_state_SZ_ARG 2
+#define crane_vi_rest_state_SZ_RES 1
+#define crane_vi_rest_state_SZ_IW 0
+#define crane_vi_rest_state_SZ_W 0
 void crane_vi_casadi_version(int* major, int* minor, int* patch);
 int crane_vi_casadi_int_size(void);
 int crane_vi_casadi_real_size(void);

@@ -39,11 +39,13 @@ extern "C" {
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
+#define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
+#define casadi_s4 CASADI_PREFIX(s4)
 
 casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
@@ -67,6 +69,7 @@ static const casadi_int casadi_s0[3] = {4, 1, 1};
 static const casadi_int casadi_s1[3] = {1, 1, 1};
 static const casadi_int casadi_s2[3] = {5, 1, 1};
 static const casadi_int casadi_s3[3] = {4, 4, 1};
+static const casadi_int casadi_s4[3] = {2, 1, 1};
 
 /* pendcart_vi_guess:(x[4],u,prm[5])->(w0) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1794,6 +1797,104 @@ int pendcart_vi_hessian_z_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 int pendcart_vi_hessian_z_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* pendcart_vi_rest_state:(q[2],prm[5])->(x[4]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  a0=arg[0]? arg[0][0] : 0;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=arg[0]? arg[0][1] : 0;
+  if (res[0]!=0) res[0][1]=a1;
+  a1=5.0000000000000000e-01;
+  a0=sin(a0);
+  a2=arg[1]? arg[1][1] : 0;
+  a3=arg[1]? arg[1][3] : 0;
+  a2=(a2*a3);
+  a3=arg[1]? arg[1][2] : 0;
+  a2=(a2*a3);
+  a3=arg[1]? arg[1][0] : 0;
+  a2=(a2*a3);
+  a0=(a0*a2);
+  a1=(a1*a0);
+  a1=(-a1);
+  if (res[0]!=0) res[0][2]=a1;
+  a1=0.;
+  if (res[0]!=0) res[0][3]=a1;
+  return 0;
+}
+
+int pendcart_vi_rest_state(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+int pendcart_vi_rest_state_checkout(void) {
+  return 0;
+}
+
+void pendcart_vi_rest_state_release(int mem) {
+}
+
+void pendcart_vi_rest_state_incref(void) {
+}
+
+void pendcart_vi_rest_state_decref(void) {
+}
+
+casadi_int pendcart_vi_rest_state_n_in(void) { return 2;}
+
+casadi_int pendcart_vi_rest_state_n_out(void) { return 1;}
+
+casadi_real pendcart_vi_rest_state_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* pendcart_vi_rest_state_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "prm";
+    default: return 0;
+  }
+}
+
+const char* pendcart_vi_rest_state_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    default: return 0;
+  }
+}
+
+const casadi_int* pendcart_vi_rest_state_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s4;
+    case 1: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* pendcart_vi_rest_state_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+int pendcart_vi_rest_state_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int pendcart_vi_rest_state_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -112,6 +112,24 @@ int pendcart_vi_hessian_z_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
 #define pendcart_vi_hessian_z_SZ_RES 3
 #define pendcart_vi_hessian_z_SZ_IW 0
 #define pendcart_vi_hessian_z_SZ_W 0
+int pendcart_vi_rest_state(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pendcart_vi_rest_state_checkout(void);
+void pendcart_vi_rest_state_release(int mem);
+void pendcart_vi_rest_state_incref(void);
+void pendcart_vi_rest_state_decref(void);
+casadi_int pendcart_vi_rest_state_n_in(void);
+casadi_int pendcart_vi_rest_state_n_out(void);
+casadi_real pendcart_vi_rest_state_default_in(casadi_int i);
+const char* pendcart_vi_rest_state_name_in(casadi_int i);
+const char* pendcart_vi_rest_state_name_out(casadi_int i);
+const casadi_int* pendcart_vi_rest_state_sparsity_in(casadi_int i);
+const casadi_int* pendcart_vi_rest_state_sparsity_out(casadi_int i);
+int pendcart_vi_rest_state_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pendcart_vi_rest_state_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pendcart_vi_rest_state_SZ_ARG 2
+#define pendcart_vi_rest_state_SZ_RES 1
+#define pendcart_vi_rest_state_SZ_IW 0
+#define pendcart_vi_rest_state_SZ_W 0
 void pendcart_vi_casadi_version(int* major, int* minor, int* patch);
 int pendcart_vi_casadi_int_size(void);
 int pendcart_vi_casadi_real_size(void);

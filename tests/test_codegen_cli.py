@@ -76,6 +76,7 @@ def test_python_api_shapes_names_and_errors():
     # -dt m g / 2 (p = D2 Ld excludes the string's impulse at the node).
     x = np.array([0.0, 0.0, 0.0, 1.0, 0, -0.1 * 0.1244 * 9.81 / 2, 0, 0])
     assert np.allclose(crane.step(x, [0.0, 1.0]), x, atol=1e-14)
+    assert np.allclose(crane.rest_state([0.0, 0.0, 0.0, 1.0]), x, atol=1e-15)
     with pytest.raises(ValueError, match="x must have 8 entries"):
         crane.step(x[:3], [0.0, 1.0])
     with pytest.raises(ValueError, match="dt must be a positive"):

@@ -47,12 +47,13 @@ def test_compiled_c_matches_casadi_on_200_points(built, model):
                 "hessian_z": (drv.numbers("hessian", x, u, w, z, prm),
                               np.concatenate([np.ravel(np.asarray(m), order="F") for m in fn.hessian_z(x, u, w, z, prm)])),
                 "step": (drv.step(x, u, prm), mdl.step(x, u)),
+                "rest_state": (drv.numbers("rest", x[:mdl.nq], prm), fn.rest_state(x[:mdl.nq], prm)),
             }
             for name, (c_val, py_val) in checks.items():
                 worst[name] = max(worst.get(name, 0.0), _rel(c_val, np.asarray(py_val, dtype=float)))
     finally:
         drv.close()
-    assert set(worst) == {"guess", "newton", "state", "linearize", "hessian_z", "step"}
+    assert set(worst) == {"guess", "newton", "state", "linearize", "hessian_z", "step", "rest_state"}
     for name, err in worst.items():
         assert err <= 1e-12, f"{model} {name}: relative difference {err:.3g}"
 

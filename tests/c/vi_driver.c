@@ -8,6 +8,7 @@
  *   state     x u w prm        -> x_next
  *   linearize x u w prm        -> A (column-major) B (column-major)
  *   hessian   x u w z prm      -> Hxx Hxu Huu (column-major)
+ *   rest      q prm            -> x at rest at q
  *   step      x u prm          -> "ok <iterations> x_next" or "error <reason> <iterations> <res>"
  *   rollout   n x prm u_1..u_n -> x_1..x_n, or "error <reason> <step>" at the first failed step
  *   bench     calls x u prm    -> microseconds per call of step, linearize, hessian_z
@@ -177,6 +178,17 @@ int main(void) {
       } else {
         printf("error %s %d %.17g", status == 1 ? "non-finite" : "not-converged", iterations, res);
       }
+      printf("\n");
+      fflush(stdout);
+      continue;
+    }
+    if (strcmp(cmd, "rest") == 0) {
+      double q[DIM(NQ)];
+      if (!read_vec(q, DIM(NQ)) || !read_vec(prm, NPRM)) break;
+      arg[0] = q; arg[1] = prm;
+      out[0] = o0;
+      FN(rest_state)(arg, out, 0, 0, 0);
+      print_vec(o0, NX);
       printf("\n");
       fflush(stdout);
       continue;
