@@ -31,6 +31,17 @@ if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(virhc_generated PUBLIC m)
 endif()
 
+# --- hand-written runtime (C++17, Eigen) ---------------------------------------
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(VIRHC_CXX_WARNINGS -Wall -Wextra -Werror)
+enable_testing()
+add_subdirectory(runtime)
+if(NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(tests/cpp)
+endif()
+
 # --- C test driver for the generated code (one per model) ---------------------
 if(NOT CMAKE_CROSSCOMPILING)
   foreach(model ${VIRHC_MODELS})

@@ -1,0 +1,34 @@
+/**
+ * @file hal.hpp
+ * @brief The only interface between the portable control core and a target.
+ *
+ * The core never touches ttys, sockets, UART registers or clocks: each target
+ * (runtime/hal/posix, runtime/hal/board) implements these functions once.
+ * All functions are called from the single firmware loop; none may allocate.
+ */
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace virhc::hal {
+
+/** @brief Monotonic time in microseconds since an arbitrary origin (wraps after ~584k years). */
+std::uint64_t now_us();
+
+/** @brief Copy up to @p max received bytes into @p buf without blocking; returns the count. */
+std::size_t read(std::uint8_t* buf, std::size_t max);
+
+/** @brief Send @p n bytes; blocks until they are handed to the link. */
+void write(const std::uint8_t* buf, std::size_t n);
+
+/** @brief Sleep until input may be available or @p timeout_us has passed (may return early). */
+void wait_for_input(std::uint32_t timeout_us);
+
+/** @brief Deepest stack use seen so far in bytes (stack painting), or 0 where unknown. */
+std::uint32_t stack_high_water_bytes();
+
+/** @brief Size of the stack region in bytes, or 0 where unknown. */
+std::uint32_t stack_size_bytes();
+
+}  // namespace virhc::hal
