@@ -7,3 +7,12 @@ function(virhc_cpp_test name)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endfunction()
+
+# Tools the Python tests drive (parity with the Python reference, Riccati vs SciPy).
+add_executable(optimizer_driver optimizer_driver.cpp)
+target_link_libraries(optimizer_driver PRIVATE virhc_core)
+target_compile_options(optimizer_driver PRIVATE ${VIRHC_CXX_WARNINGS})
+set_target_properties(optimizer_driver PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+virhc_cpp_test(test_control_core virhc_core)
+virhc_cpp_test(test_no_heap virhc_core)

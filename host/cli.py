@@ -1,0 +1,159 @@
+"""``python -m host`` (console script ``virhc``): closed-loop runs and the paper's experiments."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .settings import CONTROLLERS
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
+    return v
+
+
+def _probability(text: str) -> float:
+    v = float(text)
+    if not 0 <= v < 1:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1), got {text}")
+    return v
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--controller", choices=list(CONTROLLERS), default="rhc",
+                   help="ik: open-loop inverse kinematics; lqr: LQR about the hanging equilibrium; rhc: "
+                        "receding horizon; full-ff / full-fb: full-horizon plan without / with feedback "
+                        "(default rhc)")
+    p.add_argument("--rate", type=_positive_float, default=10.0, metavar="HZ", help="control rate (default 10)")
+    p.add_argument("--horizon", type=_positive_int, default=15, metavar="N", help="RHC window in steps (default 15)")
+    p.add_argument("--duration", type=_positive_float, default=10.0, metavar="S", help="run length (default 10 s)")
+    p.add_argument("--scenario", choices=["nominal", "realistic", "servo", "sensing", "mismatch"], default="nominal",
+                   help="plant: nominal (ideal, exact) or realistic (camera noise, servo lag, mismatch)")
+    p.add_argument("--target", default="host",
+                   help="host (the firmware on a pty), qemu (the emulated board), or a pyserial URL / device path")
+    p.add_argument("--seed", type=int, default=0, help="plant noise seed (default 0)")
+    p.add_argument("--realtime", action="store_true",
+                   help="pace ticks by the wall clock; late commands are deadline misses (default: lockstep)")
+    p.add_argument("--reference", metavar="FILE.csv|mouse",
+                   help="stream timestamped payload points (t, xm, ym) from a CSV file, or drag them with the mouse")
+    p.add_argument("--cold-start", action="store_true", help="RHC: roll out the reference inputs each tick (the paper)")
+    p.add_argument("--max-iterations", type=int, default=0, help="RHC iteration cap per tick (0 = none)")
+    p.add_argument("--budget-us", type=int, default=0, help="optimizer budget per tick (0 = 80%% of the period)")
+    p.add_argument("--tolerance", type=_positive_float, default=1e-6, help="RHC |dcost| tolerance (default 1e-6)")
+    p.add_argument("--corrupt-prob", type=_probability, default=0.0, help="inject: flip a bit of this share of sent bytes")
+    p.add_argument("--drop-prob", type=_probability, default=0.0, help="inject: drop this share of sent bytes")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _settings(args):
+    from .settings import RunSettings
+
+    return RunSettings(controller=args.controller, rate_hz=args.rate, horizon=args.horizon, duration_s=args.duration,
+                       scenario=args.scenario, seed=args.seed, cold_start=args.cold_start,
+                       max_iterations=args.max_iterations, budget_us=args.budget_us, tolerance=args.tolerance,
+                       realtime=args.realtime or args.reference == "mouse", reference=args.reference)
+
+
+def cmd_run(args) -> int:
+    from .experiment import run_one
+
+    settings = _settings(args)
+    settings.validate()
+    res, paths = run_one(settings, args.target, Path(args.out), progress=not args.no_progress,
+                         corrupt_prob=args.corrupt_prob, drop_prob=args.drop_prob)
+    from .report import format_summary
+
+    print(format_summary(res["summary"], paths))
+    return 0
+
+
+def cmd_table1(args) -> int:
+    from .experiment import table1
+
+    table1(Path(args.out), args.target, args.scenario, rates=args.rates, seed=args.seed, progress=not args.no_progress)
+    return 0
+
+
+def cmd_fig1(args) -> int:
+    from .experiment import fig1
+
+    fig1(Path(args.out), args.target, args.scenario, rates=args.rates, horizons=args.horizons, jobs=args.jobs,
+         progress=not args.no_progress)
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import run_bench
+
+    return run_bench(Path(args.out), quick=args.quick, board=not args.no_board, progress=not args.no_progress)
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="python -m host",
+        description="Drive the virhc crane firmware (host build, emulated board, or a real board) against a "
+                    "simulated plant through the serial protocol, and reproduce the paper's experiments.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n"
+               "  python -m host run --controller rhc --rate 10 --horizon 15 --out out/rhc10\n"
+               "  python -m host run --target qemu --rate 30 --out out/board30\n"
+               "  python -m host table1 --out out/table1\n"
+               "  python -m host fig1 --out out/fig1")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("run", help="one closed-loop run: summary.json, trace.csv, tracking.png")
+    _add_run_options(p)
+    p.add_argument("--out", default="out/run", metavar="DIR", help="output directory (default out/run)")
+    p.set_defaults(func=cmd_run)
+    for name, func, help_ in (("table1", cmd_table1, "the paper's Table 1 and Fig. 2: 5 controllers x 3 rates"),
+                              ("fig1", cmd_fig1, "the paper's Fig. 1: cost and compute time against the horizon")):
+        q = sub.add_parser(name, help=help_)
+        q.add_argument("--out", default=f"out/{name}", metavar="DIR")
+        q.add_argument("--target", default="host", help="host, qemu, or a pyserial URL")
+        q.add_argument("--scenario", default="nominal", choices=["nominal", "realistic", "servo", "sensing", "mismatch"])
+        q.add_argument("--rates", type=_positive_float, nargs="+", default=[6.0, 10.0, 30.0] if name == "table1" else [10.0, 30.0])
+        q.add_argument("--seed", type=int, default=0)
+        q.add_argument("--no-progress", action="store_true")
+        if name == "fig1":
+            q.add_argument("--horizons", type=float, nargs="+", metavar="SECONDS",
+                           default=[0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.5, 3.0],
+                           help="horizon lengths in seconds (default 0.2 .. 3.0)")
+            q.add_argument("--jobs", type=int, default=2, help="parallel runs (default 2, the cores here)")
+        q.set_defaults(func=func)
+    b = sub.add_parser("bench", help="benchmark: C++ solver, board, Python reference, CasADi/IPOPT")
+    b.add_argument("--out", default="out/bench", metavar="DIR")
+    b.add_argument("--quick", action="store_true", help="a smoke run: small N, few steps")
+    b.add_argument("--no-board", action="store_true", help="skip the emulated board")
+    b.add_argument("--no-progress", action="store_true")
+    b.set_defaults(func=cmd_bench)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except (RuntimeError, OSError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,126 @@
+"""What a closed-loop run is configured with, and its CONFIGURE message.
+
+The cost weights are the ones every experiment here uses (the paper used one
+Q, R, P for all its runs but does not print them): payload position weighs
+most, the robot and string follow it, momenta and velocities (whose reference,
+zero, is not feasible) weigh little.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import protocol as proto
+
+CONTROLLERS = {"ik": 0, "lqr": 1, "rhc": 2, "full-ff": 3, "full-fb": 4}
+CONTROLLER_LABELS = {"ik": "Inverse Kinematics", "lqr": "LQR", "rhc": "RHC", "full-ff": "Full Horizon no Feedback",
+                     "full-fb": "Full Horizon w/ Feedback"}
+
+Q_DIAG = (100.0, 100.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1)
+R_DIAG = (0.1, 0.1)
+LIMITS = (-1.0, 1.0, 0.3, 1.5, 3.0, 2.0)  # xr_min, xr_max, r_min, r_max, v_xr_max, v_r_max
+SUPERELLIPSE = (0.5, 0.125, 2.5, 10.0, 1.0)  # rx, ry, n, tper, r0
+MEAS_STD = (3e-3, 3e-3, 1e-3, 1e-3)  # a camera tracker (what the EKF assumes)
+PROC_STD = (1e-3, 1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 1e-2, 1e-2)
+
+
+@dataclass
+class RunSettings:
+    controller: str = "rhc"
+    rate_hz: float = 10.0
+    horizon: int = 15
+    duration_s: float = 10.0
+    scenario: str = "nominal"
+    seed: int = 0
+    cold_start: bool = False
+    max_iterations: int = 0
+    budget_us: int = 0
+    tolerance: float = 1e-6
+    realtime: bool = False
+    reference: str | None = None  # None (superellipse), a CSV path, or "mouse"
+    q_diag: tuple = Q_DIAG
+    r_diag: tuple = R_DIAG
+    p_diag: tuple = Q_DIAG
+    limits: tuple = LIMITS
+    superellipse: tuple = SUPERELLIPSE
+    meas_std: tuple = MEAS_STD
+    proc_std: tuple = PROC_STD
+    watchdog_s: float = 1.0
+    extra: dict = field(default_factory=dict)
+
+    def validate(self, horizon_capacity: int | None = None) -> None:
+        """Raise ValueError naming the bad value (before anything is started)."""
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"unknown controller {self.controller!r}; choose one of {', '.join(CONTROLLERS)}")
+        if not (math.isfinite(self.rate_hz) and 1.0 <= self.rate_hz <= 200.0):
+            raise ValueError(f"rate must be in [1, 200] Hz, got {self.rate_hz!r}")
+        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
+            raise ValueError(f"duration must be > 0 s, got {self.duration_s!r}")
+        if self.horizon < 1:
+            raise ValueError(f"horizon must be >= 1 step, got {self.horizon}")
+        if horizon_capacity is not None:
+            if self.controller == "rhc" and self.horizon > horizon_capacity:
+                raise ValueError(f"horizon {self.horizon} is over the target's capacity of {horizon_capacity} steps")
+            if self.controller.startswith("full") and self.steps > horizon_capacity:
+                raise ValueError(f"a full-horizon plan of {self.steps} steps ({self.duration_s:g} s at "
+                                 f"{self.rate_hz:g} Hz) is over the target's capacity of {horizon_capacity}")
+        if self.budget_us < 0 or self.budget_us > 1e6 / self.rate_hz:
+            raise ValueError(f"budget must be in [0, {1e6 / self.rate_hz:.0f}] us at {self.rate_hz:g} Hz, "
+                             f"got {self.budget_us}")
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.rate_hz
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration_s * self.rate_hz))
+
+    @property
+    def streamed(self) -> bool:
+        return self.reference is not None
+
+    def configure_message(self) -> proto.Configure:
+        flags = (proto.CFG_COLD_START if self.cold_start else 0) | (
+            proto.CFG_STREAMED_REFERENCE if self.streamed else 0)
+        return proto.Configure(
+            controller=CONTROLLERS[self.controller], flags=flags, horizon=self.horizon,
+            max_iterations=self.max_iterations, rate_hz=self.rate_hz, budget_us=self.budget_us,
+            tolerance=self.tolerance, duration_s=self.duration_s, q_diag=self.q_diag, r_diag=self.r_diag,
+            p_diag=self.p_diag, limits=self.limits, reference=self.superellipse, meas_std=self.meas_std,
+            proc_std=self.proc_std, watchdog_s=self.watchdog_s)
+
+    def weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return np.diag(self.q_diag), np.diag(self.r_diag), np.diag(self.p_diag)
+
+
+def load_reference_csv(path: str | Path) -> np.ndarray:
+    """Timestamped payload points ``t, xm, ym`` (header optional); times must increase."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"reference file {path} does not exist")
+    rows = []
+    with path.open() as fh:
+        for n, line in enumerate(fh, 1):
+            text = line.split("#")[0].strip()
+            if not text:
+                continue
+            parts = [p.strip() for p in text.replace(";", ",").split(",")]
+            try:
+                rows.append([float(p) for p in parts[:3]])
+            except ValueError:
+                if n == 1:
+                    continue  # a header line
+                raise ValueError(f"{path}:{n}: expected 't, xm, ym' numbers, got {line.strip()!r}") from None
+            if len(parts) < 3 or not all(math.isfinite(v) for v in rows[-1]):
+                raise ValueError(f"{path}:{n}: expected three finite numbers t, xm, ym, got {line.strip()!r}")
+    pts = np.array(rows, dtype=float).reshape(-1, 3)
+    if len(pts) < 2:
+        raise ValueError(f"{path}: needs at least two points")
+    if np.any(np.diff(pts[:, 0]) <= 0):
+        k = int(np.argmax(np.diff(pts[:, 0]) <= 0)) + 1
+        raise ValueError(f"{path}: times must increase (point {k + 1} at t={pts[k, 0]:g})")
+    return pts

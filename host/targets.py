@@ -1,0 +1,133 @@
+"""Start a target and open its link: the host firmware on a pty, the emulated board
+through QEMU's TCP socket, or any pyserial URL / device path (a real board).
+
+Every process started here is ended by its own PID in :meth:`Target.close`.
+"""
+from __future__ import annotations
+
+import os
+import select
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import protocol as proto
+from .link import FaultInjection, Link, LinkError, open_port
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def firmware_path() -> Path:
+    """The host firmware binary (``make build`` prints it); VIRHC_FIRMWARE overrides."""
+    env = os.environ.get("VIRHC_FIRMWARE")
+    if env:
+        return Path(env)
+    build = Path(os.environ.get("VIRHC_BUILD_DIR", ROOT / "build"))
+    return build / "bin" / "crane_fw"
+
+
+def board_elf_path() -> Path:
+    """The board firmware ELF (``make board``); VIRHC_BOARD_ELF overrides."""
+    env = os.environ.get("VIRHC_BOARD_ELF")
+    if env:
+        return Path(env)
+    build = Path(os.environ.get("VIRHC_BOARD_BUILD_DIR", ROOT / "build-board"))
+    return build / "runtime" / "hal" / "board" / "crane_fw.elf"
+
+
+def _stop_process(proc: subprocess.Popen, timeout: float = 3.0) -> None:
+    if proc.poll() is not None:
+        return
+    os.kill(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=timeout)
+
+
+@dataclass
+class Target:
+    """An open link to a running target, and whatever process backs it."""
+
+    name: str
+    link: Link
+    info: proto.Info
+    process: subprocess.Popen | None = None
+    board: object | None = None  # host.qemu.QemuBoard
+
+    def close(self) -> None:
+        try:
+            self.link.close()
+        finally:
+            if self.process is not None:
+                _stop_process(self.process)
+            if self.board is not None:
+                self.board.stop()
+
+    def __enter__(self) -> "Target":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _hello(link: Link, timeout: float) -> proto.Info:
+    import codegen
+
+    info = link.request(proto.Hello(), [proto.Info], timeout=timeout)
+    expected = int(codegen.get_model("crane").fingerprint(), 16)
+    if info.model_hash != expected:
+        raise LinkError(f"target runs model {info.model_name!r} hash {info.model_hash:016x}, but this host "
+                        f"was generated from hash {expected:016x}: rebuild the firmware (make build)")
+    return info
+
+
+def start_host_firmware(faults: FaultInjection | None = None, timeout: float = 10.0) -> Target:
+    exe = firmware_path()
+    if not exe.is_file():
+        raise FileNotFoundError(f"host firmware {exe} not found: build it with `make build`")
+    proc = subprocess.Popen([str(exe), "--pty"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        ready, _, _ = select.select([proc.stdout], [], [], timeout)
+        line = proc.stdout.readline() if ready else ""
+        if not line.startswith("PTY "):
+            raise LinkError(f"{exe} did not announce its pty (got {line!r}, stderr {proc.stderr.read() if proc.poll() is not None else ''!r})")
+        link = Link(open_port(line.split()[1]), faults)
+        return Target("host", link, _hello(link, timeout), process=proc)
+    except BaseException:
+        _stop_process(proc)
+        raise
+
+
+def start_qemu_board(faults: FaultInjection | None = None, timeout: float = 30.0) -> Target:
+    from .qemu import QemuBoard
+
+    board = QemuBoard(board_elf_path())
+    try:
+        board.start()
+        link = Link(board.open_serial(timeout=0.05), faults)
+        return Target("qemu", link, _hello(link, timeout), board=board)
+    except BaseException:
+        board.stop()
+        raise
+
+
+def connect(url: str, faults: FaultInjection | None = None, timeout: float = 5.0) -> Target:
+    link = Link(open_port(url), faults)
+    try:
+        return Target(url, link, _hello(link, timeout))
+    except BaseException:
+        link.close()
+        raise
+
+
+def open_target(spec: str, faults: FaultInjection | None = None) -> Target:
+    """``host``, ``qemu``, or a pyserial URL / device path."""
+    if spec == "host":
+        return start_host_firmware(faults)
+    if spec == "qemu":
+        return start_qemu_board(faults)
+    return connect(spec, faults)

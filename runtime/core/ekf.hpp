@@ -1,0 +1,57 @@
+/**
+ * @file ekf.hpp
+ * @brief Extended Kalman filter with the VI as process model and its A as Jacobian.
+ *
+ * Measurement z = q (all four configurations, camera-tracked): H = [I 0].
+ * The predict step is the same VI step the controller uses to look one tick
+ * ahead, so the caller passes its result in instead of solving it twice.
+ * Measurements that are not finite, outside the plausible workspace or too far
+ * from the prediction are rejected (and counted by the caller), never fused.
+ */
+#pragma once
+
+#include "crane_model.hpp"
+
+namespace virhc {
+
+/** @brief Noise standard deviations. */
+struct EkfNoise {
+  Config meas_std = Config::Constant(2e-3);
+  State proc_std = State::Constant(1e-3);
+};
+
+/** @brief Plausibility gates for measurements. */
+struct EkfGates {
+  double workspace = 5.0;   ///< |xm|, |ym|, |xr|, r must be below this [m]
+  double innovation = 0.25; ///< largest accepted |z - H x_pred| component [m]
+};
+
+enum class MeasurementResult : unsigned char { Fused = 0, Missing = 1, Rejected = 2 };
+
+class Ekf {
+ public:
+  void set_noise(const EkfNoise& n) { noise_ = n; }
+  void set_gates(const EkfGates& g) { gates_ = g; }
+
+  /** @brief Start at @p x0 with covariance diag(meas_std^2) on q and proc_std^2 on the rest. */
+  void reset(const State& x0);
+
+  /** @brief Predict with a VI step already solved: x = f(x, u), P = A P A' + Qproc. */
+  void predict(const State& x_pred, const MatA& a);
+
+  /** @brief Fuse a measurement of q if valid and plausible; else keep the prediction. */
+  MeasurementResult update(const Config& z, bool valid);
+
+  const State& x() const { return x_; }
+  const MatA& covariance() const { return p_; }
+
+ private:
+  bool plausible(const Config& z) const;
+
+  EkfNoise noise_;
+  EkfGates gates_;
+  State x_ = State::Zero();
+  MatA p_ = MatA::Identity();
+};
+
+}  // namespace virhc

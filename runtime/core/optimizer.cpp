@@ -1,0 +1,232 @@
+#include "optimizer.hpp"
+
+#include <cmath>
+#include <utility>
+
+#include "riccati.hpp"
+
+namespace virhc {
+
+Status Optimizer::set_horizon(int n) {
+  if (n < 1 || n > kMaxHorizon) return Status::BadArgument;
+  if (n != n_) have_gains_ = false;
+  n_ = n;
+  feasible_ = false;
+  return Status::Ok;
+}
+
+double Optimizer::total_cost() const {
+  double j = 0.0;
+  for (int k = 0; k < n_; ++k) j += running_cost(weights_, x_[k] - xref_[k], u_[k] - uref_[k]);
+  return j + terminal_cost(weights_, x_[n_] - xref_[n_]);
+}
+
+Status Optimizer::start_rollout(const State& x0, const Input* inputs) {
+  feasible_ = false;
+  x_[0] = x0;
+  for (int k = 0; k < n_; ++k) {
+    u_[k] = inputs[k];
+    const Status st = vi_->step(x_[k], u_[k], &x_[k + 1], &w_[k]);
+    if (st != Status::Ok) return st;
+  }
+  feasible_ = true;
+  cost_ = total_cost();
+  return Status::Ok;
+}
+
+Status Optimizer::start_cold(const State& x0) { return start_rollout(x0, uref_.data()); }
+
+Status Optimizer::start_shifted(const State& x0) {
+  if (!feasible_ || !have_gains_ || n_ < 2) return start_cold(x0);
+  // Shift into the trial buffers as the target (bX, bU) and gains, then project.
+  for (int k = 0; k + 1 < n_; ++k) {
+    xt_[k] = x_[k + 1];
+    ut_[k] = u_[k + 1];
+    kp_[k] = kp_[k + 1];
+  }
+  xt_[n_ - 1] = x_[n_];
+  ut_[n_ - 1] = u_[n_ - 1];
+  kp_[n_ - 1] = kp_[n_ - 2];
+  feasible_ = false;
+  x_[0] = x0;
+  for (int k = 0; k < n_; ++k) {
+    u_[k] = ut_[k] - kp_[k] * (x_[k] - xt_[k]);
+    const Status st = vi_->step(x_[k], u_[k], &x_[k + 1], &w_[k]);
+    if (st != Status::Ok) return start_cold(x0);
+  }
+  feasible_ = true;
+  cost_ = total_cost();
+  return Status::Ok;
+}
+
+Status Optimizer::linearize_all() {
+  for (int k = 0; k < n_; ++k) {
+    const Status st = vi_->linearize(x_[k], u_[k], w_[k], &a_[k], &b_[k]);
+    if (st != Status::Ok) return st;
+  }
+  return Status::Ok;
+}
+
+void Optimizer::projection_gains() {
+  MatA p = MatA::Identity();
+  const MatA q = MatA::Identity();
+  const MatUU r = MatUU::Identity();
+  for (int k = n_ - 1; k >= 0; --k) {
+    // R = I keeps G = I + B'PB positive definite: this step cannot fail.
+    lqr_step(a_[k], b_[k], q, r, &p, &kp_[k]);
+  }
+  have_gains_ = true;
+}
+
+void Optimizer::cost_gradients() {
+  for (int k = 0; k < n_; ++k) {
+    q_[k] = weights_.q.cwiseProduct(x_[k] - xref_[k]);
+    r_[k] = weights_.r.cwiseProduct(u_[k] - uref_[k]);
+  }
+  q_[n_] = weights_.p.cwiseProduct(x_[n_] - xref_[n_]);
+}
+
+void Optimizer::adjoint() {
+  z_[n_] = q_[n_];
+  for (int k = n_ - 1; k >= 0; --k) {
+    const MatA closed = a_[k] - b_[k] * kp_[k];
+    z_[k] = q_[k] - kp_[k].transpose() * r_[k] + closed.transpose() * z_[k + 1];
+  }
+}
+
+Status Optimizer::descent(Method m) {
+  MatA p;
+  if (m == Method::Steepest) {
+    p.setIdentity();
+  } else {
+    p = weights_.p.asDiagonal();
+  }
+  State bvec = q_[n_];
+  MatA qq;
+  MatB s;
+  MatUU rr;
+  for (int k = n_ - 1; k >= 0; --k) {
+    switch (m) {
+      case Method::Steepest:
+        qq.setIdentity();
+        s.setZero();
+        rr.setIdentity();
+        break;
+      case Method::Quasi:
+        qq = weights_.q.asDiagonal();
+        s.setZero();
+        rr = weights_.r.asDiagonal();
+        break;
+      case Method::Newton: {
+        // The VI's curvature contracted with the adjoint of the projected cost.
+        const Status st = vi_->hessian_z(x_[k], u_[k], w_[k], z_[k + 1], &qq, &s, &rr);
+        if (st != Status::Ok) return st;
+        qq.diagonal() += weights_.q;
+        rr.diagonal() += weights_.r;
+        break;
+      }
+    }
+    const Status st = lq_step(a_[k], b_[k], q_[k], r_[k], qq, s, rr, &p, &bvec, &k_[k], &c_[k]);
+    if (st != Status::Ok) return st;
+  }
+  return Status::Ok;
+}
+
+double Optimizer::simulate_direction() {
+  dx_[0].setZero();
+  double dcost = 0.0;
+  for (int k = 0; k < n_; ++k) {
+    du_[k] = -k_[k] * dx_[k] - c_[k];
+    dx_[k + 1] = a_[k] * dx_[k] + b_[k] * du_[k];
+    dcost += q_[k].dot(dx_[k]) + r_[k].dot(du_[k]);
+  }
+  return dcost + q_[n_].dot(dx_[n_]);
+}
+
+Status Optimizer::project_trial(double lam, double* cost) {
+  xt_[0] = x_[0];
+  double j = 0.0;
+  for (int k = 0; k < n_; ++k) {
+    const State bx = x_[k] + lam * dx_[k];
+    const Input bu = u_[k] + lam * du_[k];
+    ut_[k] = bu - kp_[k] * (xt_[k] - bx);
+    const Status st = vi_->step(xt_[k], ut_[k], &xt_[k + 1], &wt_[k]);
+    if (st != Status::Ok) return st;
+    j += running_cost(weights_, xt_[k] - xref_[k], ut_[k] - uref_[k]);
+  }
+  *cost = j + terminal_cost(weights_, xt_[n_] - xref_[n_]);
+  return Status::Ok;
+}
+
+IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t deadline_us) {
+  IterationReport rep;
+  rep.cost = cost_;
+  if (!feasible_) {
+    rep.status = Status::BadArgument;
+    return rep;
+  }
+  rep.status = linearize_all();
+  if (rep.status != Status::Ok) return rep;
+  projection_gains();
+  cost_gradients();
+  if (method == Method::Newton) adjoint();
+
+  // Newton -> quasi -> steepest while the model has no minimizer or is not a descent.
+  double dcost = 0.0;
+  for (int m = static_cast<int>(method); m >= 0; --m) {
+    rep.method = static_cast<Method>(m);
+    const Status st = descent(rep.method);
+    if (st == Status::ViNonFinite || st == Status::GeneratedCallFailed) {
+      rep.status = st;
+      return rep;
+    }
+    if (st != Status::Ok) continue;
+    dcost = simulate_direction();
+    if (dcost <= 0.0 || rep.method == Method::Steepest) break;
+  }
+  dcost_ = dcost;
+  rep.dcost = dcost;
+  if (std::fabs(dcost) < tolerance_) {
+    rep.converged = true;
+    return rep;
+  }
+
+  double lam = 1.0;
+  for (int trial = 0; trial < armijo_.max_trials; ++trial, lam *= armijo_.beta) {
+    if (clock && deadline_us && clock() > deadline_us) {
+      rep.status = Status::BudgetExhausted;
+      return rep;
+    }
+    rep.trials = trial + 1;
+    double j = 0.0;
+    if (project_trial(lam, &j) != Status::Ok) continue;  // no VI solution: a failed trial
+    if (j < cost_ + armijo_.alpha * lam * dcost) {
+      std::swap(x_, xt_);
+      std::swap(u_, ut_);
+      std::swap(w_, wt_);
+      cost_ = j;
+      rep.cost = j;
+      return rep;
+    }
+  }
+  rep.status = Status::LineSearchFailed;
+  return rep;
+}
+
+Status Optimizer::tracking_gains(Gain* out) const {
+  if (!feasible_) return Status::BadArgument;
+  MatA p = weights_.p.asDiagonal();
+  const MatA q = weights_.q.asDiagonal();
+  const MatUU r = weights_.r.asDiagonal();
+  for (int k = n_ - 1; k >= 0; --k) {
+    MatA a;
+    MatB b;
+    const Status lin = vi_->linearize(x_[k], u_[k], w_[k], &a, &b);
+    if (lin != Status::Ok) return lin;
+    const Status st = lqr_step(a, b, q, r, &p, &out[k]);
+    if (st != Status::Ok) return st;
+  }
+  return Status::Ok;
+}
+
+}  // namespace virhc

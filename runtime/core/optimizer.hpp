@@ -1,0 +1,145 @@
+/**
+ * @file optimizer.hpp
+ * @brief trep's discrete projection-based trajectory optimizer on fixed-size storage.
+ *
+ * One iteration from a feasible (X, U): linearize along it (reusing the step
+ * solutions W that produced it), projection gains by time-varying LQR
+ * (Qproj = I, Rproj = I), a descent direction from a time-varying LQ with the
+ * steepest / quasi-Newton / Newton model (falling back Newton -> quasi ->
+ * steepest while dcost > 0 or the LQ is not strictly convex), then an Armijo
+ * search over projected trials. Every accepted iterate is a rollout of the VI,
+ * so stopping after any iteration leaves valid controls. The Python twin is
+ * host/reference_optimizer.py; tests hold the two to 1e-8.
+ */
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "cost.hpp"
+#include "crane_model.hpp"
+
+#ifndef VIRHC_MAX_HORIZON
+#define VIRHC_MAX_HORIZON 320
+#endif
+
+namespace virhc {
+
+/** @brief Compile-time horizon capacity (steps). */
+constexpr int kMaxHorizon = VIRHC_MAX_HORIZON;
+
+/** @brief The quadratic model of a descent direction. */
+enum class Method : std::uint8_t { Steepest = 0, Quasi = 1, Newton = 2 };
+
+/** @brief Armijo settings (trep's defaults). */
+struct ArmijoSettings {
+  double beta = 0.7;
+  double alpha = 1e-5;
+  int max_trials = 30;
+};
+
+/** @brief What one iteration did. */
+struct IterationReport {
+  Status status = Status::Ok;  ///< Ok, LineSearchFailed, BudgetExhausted, or a VI failure while linearizing
+  Method method = Method::Steepest;  ///< the model finally used
+  bool converged = false;            ///< |dcost| < tolerance: no step taken
+  int trials = 0;                    ///< Armijo trials evaluated
+  double cost = 0.0;                 ///< cost after the iteration
+  double dcost = 0.0;                ///< directional derivative of the direction found
+};
+
+/** @brief A clock for deadlines inside an iteration: microseconds, monotonic. */
+using ClockFn = std::uint64_t (*)();
+
+class Optimizer {
+ public:
+  explicit Optimizer(const CraneVi* vi) : vi_(vi) {}
+
+  /** @brief Horizon N <= kMaxHorizon; resets the iterate. */
+  Status set_horizon(int n);
+  int horizon() const { return n_; }
+
+  void set_weights(const CostWeights& w) { weights_ = w; }
+  const CostWeights& weights() const { return weights_; }
+  void set_tolerance(double tol) { tolerance_ = tol; }
+  void set_armijo(const ArmijoSettings& a) { armijo_ = a; }
+
+  /** @brief Reference states x_ref(0..N) and inputs u_ref(0..N-1), written in place by the caller. */
+  State& xref(int k) { return xref_[k]; }
+  Input& uref(int k) { return uref_[k]; }
+
+  /** @brief Start from a rollout of the given inputs (one per stage) from @p x0. */
+  Status start_rollout(const State& x0, const Input* inputs);
+
+  /** @brief Start from a rollout of the reference inputs (the paper's cold start). */
+  Status start_cold(const State& x0);
+
+  /**
+   * @brief Warm start: shift the current solution one step and project it from @p x0.
+   *
+   * The last stage repeats the final input and gain; needs a previous solution of the
+   * same horizon (else falls back to start_cold).
+   */
+  Status start_shifted(const State& x0);
+
+  /** @brief One iteration with model @p method; @p deadline_us (0 = none) bounds the line search. */
+  IterationReport iterate(Method method, ClockFn clock = nullptr, std::uint64_t deadline_us = 0);
+
+  bool feasible() const { return feasible_; }
+  double cost() const { return cost_; }
+  double last_dcost() const { return dcost_; }
+  const State& x(int k) const { return x_[k]; }
+  const Input& u(int k) const { return u_[k]; }
+  /** @brief Projection gain of the last linearization (TV-LQR with identity weights). */
+  const Gain& projection_gain(int k) const { return kp_[k]; }
+
+  /** @brief TV-LQR gains along the current iterate with the cost weights (full-horizon feedback). */
+  Status tracking_gains(Gain* out) const;
+
+  /** @brief Total cost of the current trajectory (recomputed). */
+  double total_cost() const;
+
+ private:
+  Status linearize_all();
+  void projection_gains();
+  void cost_gradients();
+  Status descent(Method m);
+  double simulate_direction();
+  void adjoint();
+  Status project_trial(double lam, double* cost);
+
+  const CraneVi* vi_;
+  int n_ = 0;
+  CostWeights weights_;
+  double tolerance_ = 1e-6;
+  ArmijoSettings armijo_;
+  bool feasible_ = false;
+  bool have_gains_ = false;
+  double cost_ = 0.0;
+  double dcost_ = 0.0;
+
+  // Current iterate and the step solutions that produced it.
+  std::array<State, kMaxHorizon + 1> x_{};
+  std::array<Input, kMaxHorizon> u_{};
+  std::array<StepSolution, kMaxHorizon> w_{};
+  // Line-search trial (swapped in when accepted).
+  std::array<State, kMaxHorizon + 1> xt_{};
+  std::array<Input, kMaxHorizon> ut_{};
+  std::array<StepSolution, kMaxHorizon> wt_{};
+  // Reference.
+  std::array<State, kMaxHorizon + 1> xref_{};
+  std::array<Input, kMaxHorizon> uref_{};
+  // Linearization, projection and direction.
+  std::array<MatA, kMaxHorizon> a_{};
+  std::array<MatB, kMaxHorizon> b_{};
+  std::array<Gain, kMaxHorizon> kp_{};
+  std::array<Gain, kMaxHorizon> k_{};
+  std::array<Input, kMaxHorizon> c_{};
+  std::array<State, kMaxHorizon + 1> q_{};  // l_x, and m_x at N
+  std::array<Input, kMaxHorizon> r_{};      // l_u
+  std::array<State, kMaxHorizon + 1> z_{};  // adjoint (Newton)
+  std::array<State, kMaxHorizon + 1> dx_{};
+  std::array<Input, kMaxHorizon> du_{};
+};
+
+}  // namespace virhc

@@ -1,0 +1,65 @@
+#include "rhc.hpp"
+
+namespace virhc {
+
+Status RecedingHorizon::configure(const RhcSettings& s, const CostWeights& w, double dt) {
+  const Status st = opt_->set_horizon(s.horizon);
+  if (st != Status::Ok) return st;
+  settings_ = s;
+  dt_ = dt;
+  opt_->set_weights(w);
+  opt_->set_tolerance(s.tolerance);
+  have_solution_ = false;
+  predictor_.reset(s.budget_us / 3.0);  // the paper's start: a third of the period
+  return Status::Ok;
+}
+
+void RecedingHorizon::fill_reference(double t_start) {
+  const int n = settings_.horizon;
+  for (int i = 0; i <= n; ++i) {
+    const double t = t_start + i * dt_;
+    opt_->xref(i) = ref_->state(t);
+    if (i < n) opt_->uref(i) = ref_->input(t, dt_);
+  }
+}
+
+SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn clock, std::uint64_t start_us) {
+  SolveReport rep;
+  fill_reference(t_start);
+  const Status started =
+      (have_solution_ && !settings_.cold_start) ? opt_->start_shifted(x_start) : opt_->start_cold(x_start);
+  if (started != Status::Ok) {
+    have_solution_ = false;
+    rep.status = SolveStatus::Failed;
+    rep.compute_us = static_cast<std::uint32_t>(clock() - start_us);
+    return rep;
+  }
+  have_solution_ = true;
+  rep.cost = opt_->cost();
+  const std::uint64_t deadline = start_us + settings_.budget_us;
+  rep.status = SolveStatus::Budget;
+  for (;;) {
+    if (settings_.max_iterations > 0 && rep.iterations >= settings_.max_iterations) break;
+    const std::uint64_t t0 = clock();
+    if (static_cast<double>(t0 - start_us) + predictor_.predict() > settings_.budget_us) break;
+    const Method m = rep.iterations == 0 ? settings_.first_method : settings_.method;
+    const IterationReport it = opt_->iterate(m, clock, deadline);
+    predictor_.push(static_cast<double>(clock() - t0));
+    ++rep.iterations;
+    rep.cost = opt_->cost();
+    rep.dcost = it.dcost;
+    if (it.converged) {
+      rep.status = SolveStatus::Converged;
+      break;
+    }
+    if (it.status == Status::BudgetExhausted) break;
+    if (it.status != Status::Ok) {  // no progress possible: keep the feasible iterate
+      rep.status = SolveStatus::Fallback;
+      break;
+    }
+  }
+  rep.compute_us = static_cast<std::uint32_t>(clock() - start_us);
+  return rep;
+}
+
+}  // namespace virhc

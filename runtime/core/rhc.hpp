@@ -1,0 +1,90 @@
+/**
+ * @file rhc.hpp
+ * @brief Receding horizon control with a hard time budget.
+ *
+ * Each tick optimizes the window starting one step ahead of real time (the
+ * caller passes the predicted state), warm started by shifting the previous
+ * solution (or cold, from a rollout of the reference inputs as in the paper).
+ * Before every iteration a predictor of its duration (weighted average of the
+ * last three, weights 2, 4, 10 as in the paper's code) decides whether it
+ * still fits; the deadline is also checked between line-search trials. Any
+ * iterate is a feasible rollout, so whatever is there at the deadline is valid.
+ */
+#pragma once
+
+#include <cstdint>
+
+#include "optimizer.hpp"
+#include "reference.hpp"
+
+namespace virhc {
+
+/** @brief How one receding-horizon solve ended (telemetry's solver_status). */
+enum class SolveStatus : std::uint8_t { None = 0, Converged = 1, Budget = 2, Fallback = 3, Failed = 4 };
+
+struct RhcSettings {
+  int horizon = 15;
+  double tolerance = 1e-6;     ///< converged when |dcost| < tolerance
+  int max_iterations = 0;      ///< 0 = no cap
+  std::uint32_t budget_us = 0; ///< time allowed for one solve
+  bool cold_start = false;
+  Method first_method = Method::Steepest;  ///< the paper: one steepest iteration,
+  Method method = Method::Newton;          ///< then Newton
+};
+
+struct SolveReport {
+  SolveStatus status = SolveStatus::None;
+  int iterations = 0;
+  double cost = 0.0;
+  double dcost = 0.0;
+  std::uint32_t compute_us = 0;
+};
+
+/** @brief Weighted average of the last three iteration times (newest weighs most). */
+class IterationTimePredictor {
+ public:
+  void reset(double initial_us) {
+    for (double& s : samples_) s = initial_us;
+  }
+  void push(double us) {
+    samples_[0] = samples_[1];
+    samples_[1] = samples_[2];
+    samples_[2] = us;
+  }
+  double predict() const { return (2.0 * samples_[0] + 4.0 * samples_[1] + 10.0 * samples_[2]) / 16.0; }
+
+ private:
+  double samples_[3] = {0.0, 0.0, 0.0};
+};
+
+class RecedingHorizon {
+ public:
+  RecedingHorizon(Optimizer* opt, const Reference* ref) : opt_(opt), ref_(ref) {}
+
+  /** @brief Apply settings; forgets the previous solution. */
+  Status configure(const RhcSettings& s, const CostWeights& w, double dt);
+
+  /** @brief Forget the previous solution (next solve starts cold). */
+  void reset() { have_solution_ = false; }
+
+  /**
+   * @brief Optimize the window that starts at time @p t_start from @p x_start.
+   * @param start_us the HAL time the budget is counted from.
+   */
+  SolveReport solve(const State& x_start, double t_start, ClockFn clock, std::uint64_t start_us);
+
+  /** @brief First input of the last solution (valid unless the last status was Failed). */
+  const Input& first_input() const { return opt_->u(0); }
+
+ private:
+  void fill_reference(double t_start);
+
+  Optimizer* opt_;
+  const Reference* ref_;
+  RhcSettings settings_;
+  double dt_ = 0.1;
+  bool have_solution_ = false;
+  IterationTimePredictor predictor_;
+};
+
+}  // namespace virhc

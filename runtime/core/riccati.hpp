@@ -1,0 +1,39 @@
+/**
+ * @file riccati.hpp
+ * @brief Backward Riccati steps shared by the projection, the descent direction and the LQR.
+ *
+ * Solves with the 2x2 stage Hessian go column by column: a matrix right-hand side
+ * makes Eigen link a (dead) heap fallback on the board (shared/board.md).
+ */
+#pragma once
+
+#include <Eigen/Cholesky>
+
+#include "crane_model.hpp"
+
+namespace virhc {
+
+/**
+ * @brief One step of the LQR recursion: K = (R + B'PB)^-1 B'PA, P <- Q + A'P(A - BK).
+ * @param[in,out] p the cost-to-go matrix, from stage k+1 to stage k.
+ */
+Status lqr_step(const MatA& a, const MatB& b, const MatA& q, const MatUU& r, MatA* p, Gain* k);
+
+/**
+ * @brief One step of the LQ recursion with linear terms; du = -K dx - C.
+ *
+ * Stage cost q.dx + r.du + 1/2 dx'Q dx + dx'S du + 1/2 du'R du. Fails with
+ * NotPositiveDefinite when G = R + B'PB is not positive definite (no minimizer).
+ * @param[in,out] p, bvec the quadratic and linear cost-to-go, stage k+1 to k.
+ */
+Status lq_step(const MatA& a, const MatB& b, const State& qlin, const Input& rlin, const MatA& qq, const MatB& s,
+               const MatUU& rr, MatA* p, State* bvec, Gain* k, Input* c);
+
+/**
+ * @brief Infinite-horizon discrete LQR gain by iterating lqr_step to a fixed point.
+ * @param max_iterations cap; NotConverged if the relative change of P stays above @p tol.
+ */
+Status dare_gain(const MatA& a, const MatB& b, const MatA& q, const MatUU& r, Gain* k, MatA* p,
+                 int max_iterations = 20000, double tol = 1e-12);
+
+}  // namespace virhc

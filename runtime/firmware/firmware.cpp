@@ -1,0 +1,264 @@
+#include "firmware.hpp"
+
+#include <cstring>
+
+#include "configure_message.hpp"
+#include "control_core.hpp"
+#include "hal/hal.hpp"
+#include "messages.hpp"
+
+namespace virhc::firmware {
+
+namespace {
+
+using proto::ErrorCode;
+using proto::MsgType;
+
+std::uint64_t hal_clock() { return hal::now_us(); }
+
+// The core holds the optimizer's fixed-size arrays (a few hundred kB): static storage.
+ControlCore g_core(&hal_clock);
+proto::FrameDecoder g_decoder;
+Target g_target = Target::Host;
+
+struct LinkFaults {
+  std::uint32_t version_errors = 0, unknown_type = 0, bad_length = 0, bad_value = 0, bad_mode = 0;
+  std::uint32_t deadline_misses = 0;
+} g_faults;
+
+template <class T>
+void send(const T& msg, std::uint8_t seq) {
+  static std::uint8_t frame[proto::kMaxFrame];
+  const std::size_t n = proto::encode_message(msg, seq, frame, sizeof frame);
+  if (n) hal::write(frame, n);
+}
+
+void send_error(const proto::Packet& p, ErrorCode code, std::uint8_t field, const char* text) {
+  send(proto::make_error(p.type, p.seq, code, field, text), p.seq);
+}
+
+void send_ack(const proto::Packet& p) { send(proto::Ack{p.type, p.seq}, p.seq); }
+
+proto::Command to_message(const CommandOut& c) {
+  proto::Command m{};
+  m.tick = c.tick;
+  m.mode = static_cast<std::uint8_t>(c.mode);
+  m.flags = c.flags;
+  for (int i = 0; i < kNu; ++i) {
+    m.velocity[i] = c.velocity[i];
+    m.target[i] = c.target[i];
+  }
+  return m;
+}
+
+proto::Faults faults() {
+  const proto::LinkCounters& l = g_decoder.counters();
+  const CoreCounters& c = g_core.counters();
+  proto::Faults f{};
+  f.frames_ok = l.frames_ok;
+  f.cobs_errors = l.cobs_errors;
+  f.crc_errors = l.crc_errors;
+  f.short_frames = l.short_frames;
+  f.oversize_frames = l.oversize_frames;
+  f.version_errors = g_faults.version_errors;
+  f.unknown_type = g_faults.unknown_type;
+  f.bad_length = g_faults.bad_length;
+  f.bad_value = g_faults.bad_value;
+  f.bad_mode = g_faults.bad_mode;
+  f.rejected_measurements = c.rejected_measurements;
+  f.missing_measurements = c.missing_measurements;
+  f.watchdog_trips = c.watchdog_trips;
+  f.vi_failures = c.vi_failures;
+  f.solver_failures = c.solver_failures;
+  f.deadline_misses = g_faults.deadline_misses;
+  f.reference_overflow = c.reference_overflow;
+  f.stack_high_water_bytes = hal::stack_high_water_bytes();
+  f.stack_size_bytes = hal::stack_size_bytes();
+  return f;
+}
+
+bool refuse_mode(const proto::Packet& p, const char* text) {
+  ++g_faults.bad_mode;
+  send_error(p, ErrorCode::BadMode, proto::kNoField, text);
+  return true;
+}
+
+void on_configure(const proto::Packet& p, const proto::Configure& m) {
+  if (g_core.mode() == Mode::Run || g_core.mode() == Mode::Estop) {
+    refuse_mode(p, "CONFIGURE not allowed in RUN or ESTOP");
+    return;
+  }
+  if (m.flags & ~(proto::kCfgColdStart | proto::kCfgStreamedReference)) {
+    ++g_faults.bad_value;
+    send_error(p, ErrorCode::BadValue, static_cast<std::uint8_t>(proto::ConfigureField::Flags),
+               "reserved flag bits set");
+    return;
+  }
+  ConfigError err;
+  if (!g_core.configure(from_message(m), &err)) {
+    ++g_faults.bad_value;
+    send_error(p, err.over_capacity ? ErrorCode::OverCapacity : ErrorCode::BadValue, err.field, err.message);
+    return;
+  }
+  send_ack(p);
+}
+
+void on_start(const proto::Packet& p) {
+  const Mode mode = g_core.mode();
+  if (mode == Mode::Run || mode == Mode::Estop) {
+    refuse_mode(p, "START not allowed in RUN or ESTOP");
+    return;
+  }
+  if (!g_core.configured()) {
+    send_error(p, ErrorCode::NotConfigured, proto::kNoField, "START before CONFIGURE");
+    return;
+  }
+  const StartReport r = g_core.start();
+  if (!r.ok) {
+    send_error(p, ErrorCode::SolverFailed, proto::kNoField, "controller preparation failed");
+    return;
+  }
+  proto::Started s{};
+  s.controller = static_cast<std::uint8_t>(g_core.config().controller);
+  const bool plan = r.status != SolveStatus::None;
+  s.status = plan && r.status != SolveStatus::Converged ? static_cast<std::uint8_t>(r.status) : 0;
+  s.iterations = static_cast<std::uint16_t>(r.iterations);
+  s.cost = r.cost;
+  s.dcost = r.dcost;
+  s.compute_us = r.compute_us;
+  send(s, p.seq);
+}
+
+void on_measurement(const proto::Packet& p, const proto::Measurement& m, std::uint64_t received_us) {
+  const bool valid = (m.flags & proto::kMeasValid) != 0;
+  const CommandOut cmd = g_core.on_measurement(m.tick, m.time, valid, Config(m.q), received_us);
+  send(to_message(cmd), p.seq);
+  if (g_core.mode() != Mode::Run) return;
+  const TelemetryOut t = g_core.finish_tick();
+  proto::Telemetry tel{};
+  tel.tick = t.tick;
+  for (int i = 0; i < kNx; ++i) tel.estimate[i] = t.estimate[i];
+  tel.iterations = static_cast<std::uint16_t>(t.solve.iterations);
+  tel.cost = t.solve.cost;
+  tel.dcost = t.solve.dcost;
+  tel.solver_status = static_cast<std::uint8_t>(t.solve.status);
+  tel.measurement_status = static_cast<std::uint8_t>(t.measurement);
+  tel.compute_us = t.solve.compute_us;
+  tel.budget_us = t.budget_us;
+  const std::uint64_t elapsed = hal::now_us() - received_us;
+  tel.tick_us = elapsed > 0xffffffffu ? 0xffffffffu : static_cast<std::uint32_t>(elapsed);
+  const double period_us = 1e6 / g_core.config().rate_hz;
+  tel.deadline_missed = tel.tick_us > period_us ? 1 : 0;
+  g_faults.deadline_misses += tel.deadline_missed;
+  send(tel, p.seq);
+}
+
+void handle(const proto::Packet& p, std::uint64_t received_us) {
+  if (p.version != proto::kVersion) {
+    ++g_faults.version_errors;
+    send_error(p, ErrorCode::BadVersion, proto::kNoField, "protocol version must be 1");
+    return;
+  }
+  bool length_ok = true;
+  switch (p.type) {
+    case MsgType::Hello: {
+      proto::Hello m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m)))
+        send(proto::make_info(static_cast<std::uint16_t>(kMaxHorizon), static_cast<std::uint8_t>(g_target)), p.seq);
+      break;
+    }
+    case MsgType::Configure: {
+      static proto::Configure m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) on_configure(p, m);
+      break;
+    }
+    case MsgType::Start: {
+      proto::Start m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) on_start(p);
+      break;
+    }
+    case MsgType::Stop: {
+      proto::Stop m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) {
+        if (g_core.mode() == Mode::Estop) {
+          refuse_mode(p, "STOP not allowed in ESTOP");
+        } else {
+          g_core.stop();
+          send_ack(p);
+        }
+      }
+      break;
+    }
+    case MsgType::Estop: {
+      proto::Estop m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) {
+        g_core.estop();
+        send_ack(p);
+      }
+      break;
+    }
+    case MsgType::Reset: {
+      proto::Reset m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) {
+        if (g_core.mode() == Mode::Run) {
+          refuse_mode(p, "RESET not allowed in RUN");
+        } else {
+          g_core.reset();
+          send_ack(p);
+        }
+      }
+      break;
+    }
+    case MsgType::GetFaults: {
+      proto::GetFaults m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) send(faults(), p.seq);
+      break;
+    }
+    case MsgType::Measurement: {
+      proto::Measurement m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) on_measurement(p, m, received_us);
+      break;
+    }
+    case MsgType::ReferencePoint: {
+      proto::ReferencePoint m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m)) && !g_core.push_reference(m.time, m.xm, m.ym)) {
+        ++g_faults.bad_value;
+        send_error(p, ErrorCode::BadValue, proto::kNoField, "reference point not finite or not increasing");
+      }
+      break;
+    }
+    default:
+      ++g_faults.unknown_type;
+      send_error(p, ErrorCode::UnknownType, proto::kNoField, "unknown message type");
+      return;
+  }
+  if (!length_ok) {
+    ++g_faults.bad_length;
+    send_error(p, ErrorCode::BadLength, proto::kNoField, "payload length wrong for the type");
+  }
+}
+
+}  // namespace
+
+void init(Target target) { g_target = target; }
+
+void poll(std::uint32_t wait_us) {
+  static std::uint8_t rx[256];
+  std::size_t n = hal::read(rx, sizeof rx);
+  if (n == 0) {
+    hal::wait_for_input(wait_us);
+    n = hal::read(rx, sizeof rx);
+  }
+  const std::uint64_t received_us = hal::now_us();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (g_decoder.push(rx[i])) handle(g_decoder.packet(), received_us);
+  }
+  CommandOut cmd;
+  if (g_core.check_watchdog(hal::now_us(), &cmd)) send(to_message(cmd), 0);
+}
+
+void send_log(std::uint8_t level, const char* text) {
+  send(proto::make_log(static_cast<proto::LogLevel>(level), text), 0);
+}
+
+}  // namespace virhc::firmware

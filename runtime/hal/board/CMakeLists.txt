@@ -1,0 +1,26 @@
+# Board HAL for the MPS2 AN500 (QEMU -M mps2-an500). Only added when cross-compiling
+# (runtime/CMakeLists.txt); see shared/board.md for the facts behind it.
+enable_language(ASM)
+
+# The HAL implementation (hal.hpp) plus startup code, vector table and fault handlers.
+add_library(virhc_hal_board STATIC
+  startup.S
+  startup.cpp
+  clock.cpp
+  wait.cpp
+  uart.cpp
+  stack.cpp
+  faults.cpp
+  fault_report.cpp)
+# Firmware code includes "hal.hpp" and "board/board.hpp".
+target_include_directories(virhc_hal_board PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_compile_options(virhc_hal_board PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${VIRHC_CXX_WARNINGS}>)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
+
+# Bring-up firmware: ASCII requests over UART0 exercising the HAL, the FPU and Eigen.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+add_executable(board_selftest selftest_main.cpp)
+target_link_libraries(board_selftest PRIVATE Eigen3::Eigen)
+target_compile_options(board_selftest PRIVATE ${VIRHC_CXX_WARNINGS})
+virhc_board_firmware(board_selftest)

@@ -1,0 +1,45 @@
+# virhc_board_firmware(<target> [STACK_SIZE <bytes>])
+#
+# Turns an executable target into board firmware <target>.elf: the mps2-an500 linker
+# script, a stack of STACK_SIZE bytes (default VIRHC_BOARD_STACK_SIZE), a link map
+# <target>.map beside it, and virhc_hal_board (startup, vector table, HAL). After every
+# link, check_elf.cmake fails the build if the ELF contains malloc/free/_sbrk, exception
+# or operator new symbols (and deletes it), and prints a size report.
+set(VIRHC_BOARD_STACK_SIZE 65536 CACHE STRING "Default stack size (bytes) of board firmware")
+set(VIRHC_BOARD_DIR ${CMAKE_CURRENT_LIST_DIR} CACHE INTERNAL "runtime/hal/board")
+get_filename_component(_virhc_toolchain_bin ${CMAKE_CXX_COMPILER} DIRECTORY)
+find_program(VIRHC_ARM_SIZE NAMES arm-none-eabi-size HINTS ${_virhc_toolchain_bin} REQUIRED)
+if(NOT CMAKE_NM)
+  message(FATAL_ERROR "CMAKE_NM not set: configure with cmake/arm-none-eabi.cmake")
+endif()
+
+function(virhc_board_firmware target)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "STACK_SIZE" "")
+  if(arg_UNPARSED_ARGUMENTS)
+    message(FATAL_ERROR "virhc_board_firmware(${target}): unknown arguments ${arg_UNPARSED_ARGUMENTS}")
+  endif()
+  get_target_property(type ${target} TYPE)
+  if(NOT type STREQUAL "EXECUTABLE")
+    message(FATAL_ERROR "virhc_board_firmware(${target}): not an executable target")
+  endif()
+  if(NOT arg_STACK_SIZE)
+    set(arg_STACK_SIZE ${VIRHC_BOARD_STACK_SIZE})
+  endif()
+  math(EXPR misaligned "${arg_STACK_SIZE} % 8")
+  if(NOT misaligned EQUAL 0)
+    message(FATAL_ERROR "virhc_board_firmware(${target}): STACK_SIZE must be a multiple of 8")
+  endif()
+
+  set(ld ${VIRHC_BOARD_DIR}/mps2_an500.ld)
+  target_link_libraries(${target} PRIVATE virhc_hal_board)
+  target_link_options(${target} PRIVATE
+    "-T${ld}"
+    "-Wl,--defsym=__stack_size=${arg_STACK_SIZE}"
+    "-Wl,-Map=$<TARGET_FILE_DIR:${target}>/${target}.map")
+  set_target_properties(${target} PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${ld})
+  add_custom_command(TARGET ${target} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -DELF=$<TARGET_FILE:${target}> -DNM=${CMAKE_NM}
+            -DSIZE=${VIRHC_ARM_SIZE} -P ${VIRHC_BOARD_DIR}/check_elf.cmake
+    COMMENT "Checking ${target}.elf for heap/exception symbols"
+    VERBATIM)
+endfunction()

@@ -1,0 +1,78 @@
+// crane_fw for a POSIX host: the firmware loop on a pty or an existing tty.
+#include <signal.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+
+#include "firmware.hpp"
+#include "optimizer.hpp"
+#include "serial_port.hpp"
+
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+const char kUsage[] =
+    "usage: crane_fw (--pty | --port PATH) [--version] [--help]\n"
+    "\n"
+    "The virhc crane controller firmware, host (POSIX) build. It speaks the binary\n"
+    "protocol of runtime/protocol.md on a serial line:\n"
+    "  --pty         create a pseudo-terminal and print its path as 'PTY /dev/pts/N'\n"
+    "                on stdout; the host opens that path (e.g. with pyserial)\n"
+    "  --port PATH   use an existing tty (e.g. one end of a pty the host created)\n"
+    "  --version     print the model, its hash and the horizon capacity\n"
+    "Runs until SIGINT/SIGTERM.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const char* port = nullptr;
+  bool pty = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--pty") == 0) {
+      pty = true;
+    } else if (std::strcmp(argv[i], "--port") == 0 && i + 1 < argc) {
+      port = argv[++i];
+    } else if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (std::strcmp(argv[i], "--version") == 0) {
+      std::printf("crane_fw model %s hash %s generator %d horizon capacity %d\n", CRANE_MODEL_NAME,
+                  CRANE_MODEL_HASH, CRANE_GENERATOR_VERSION, virhc::kMaxHorizon);
+      return 0;
+    } else {
+      std::fprintf(stderr, "crane_fw: unknown argument '%s'\n\n%s", argv[i], kUsage);
+      return 2;
+    }
+  }
+  if (pty == (port != nullptr)) {
+    std::fprintf(stderr, "crane_fw: give exactly one of --pty or --port PATH\n\n%s", kUsage);
+    return 2;
+  }
+  int fd;
+  if (pty) {
+    char path[128];
+    fd = virhc::posix::open_pty(path, sizeof path);
+    if (fd < 0) {
+      std::perror("crane_fw: cannot create a pty");
+      return 1;
+    }
+    std::printf("PTY %s\n", path);
+    std::fflush(stdout);
+  } else {
+    fd = virhc::posix::open_tty(port);
+    if (fd < 0) {
+      std::fprintf(stderr, "crane_fw: cannot open %s as a raw tty: %s\n", port, std::strerror(errno));
+      return 1;
+    }
+  }
+  virhc::posix::use_fd(fd);
+  signal(SIGINT, on_signal);
+  signal(SIGTERM, on_signal);
+  virhc::firmware::init(virhc::firmware::Target::Host);
+  while (!g_stop) virhc::firmware::poll(20000);
+  close(fd);
+  return 0;
+}

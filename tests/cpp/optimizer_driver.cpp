@@ -1,0 +1,196 @@
+/**
+ * @file optimizer_driver.cpp
+ * @brief Exposes the C++ optimizer and Riccati code to the Python tests over stdin/stdout.
+ *
+ * Requests (whitespace-separated numbers, one request per line):
+ *   optimize dt N tol first_method first_iters second_method max_iters
+ *            x0[8] q[8] r[2] p[8] xref[(N+1)*8] uref[N*2] guess[N*2]
+ *     -> "iter i method cost dcost trials converged status" lines, then
+ *        "X ..." and "U ..." lines and "done <status>"
+ *   dare dt q[8] r[2] q_eq[4]   -> "K ..." (row-major 2x8) "P ..." (row-major 8x8) or "error"
+ *   lq N A[N*64] B[N*16] q[(N+1)*8] r[N*2] Q[N*64] S[N*16] R[N*4] QN[64]  (column-major)
+ *     -> "dU ..." "dX ..." or "error"
+ * Methods: 0 steepest, 1 quasi, 2 newton.
+ */
+#include <cstdio>
+#include <cstring>
+#include <memory>
+
+#include "optimizer.hpp"
+#include "riccati.hpp"
+
+using namespace virhc;
+
+namespace {
+
+bool read(double* v, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (std::scanf("%lf", &v[i]) != 1) return false;
+  }
+  return true;
+}
+
+template <class M>
+bool read_mat(M* m) {
+  return read(m->data(), static_cast<int>(m->size()));
+}
+
+void print(const char* tag, const double* v, int n) {
+  std::printf("%s", tag);
+  for (int i = 0; i < n; ++i) std::printf(" %.17g", v[i]);
+  std::printf("\n");
+}
+
+Optimizer* g_opt = nullptr;  // large: lives on the heap of this test tool only
+
+int optimize() {
+  double dt, nd, tol, m1, it1, m2, maxit;
+  if (!read(&dt, 1) || !read(&nd, 1) || !read(&tol, 1) || !read(&m1, 1) || !read(&it1, 1) || !read(&m2, 1) ||
+      !read(&maxit, 1))
+    return 1;
+  const int n = static_cast<int>(nd);
+  Params prm = default_params();
+  prm[CRANE_PRM_DT] = dt;
+  static CraneVi vi;
+  vi.set_params(prm);
+  static Optimizer opt(&vi);
+  State x0;
+  CostWeights w;
+  if (!read_mat(&x0) || !read_mat(&w.q) || !read_mat(&w.r) || !read_mat(&w.p)) return 1;
+  if (opt.set_horizon(n) != Status::Ok) {
+    std::printf("done bad-horizon\n");
+    return 0;
+  }
+  opt.set_weights(w);
+  opt.set_tolerance(tol);
+  for (int k = 0; k <= n; ++k) {
+    if (!read_mat(&opt.xref(k))) return 1;
+  }
+  for (int k = 0; k < n; ++k) {
+    if (!read_mat(&opt.uref(k))) return 1;
+  }
+  static Input guess[kMaxHorizon];
+  for (int k = 0; k < n; ++k) {
+    if (!read_mat(&guess[k])) return 1;
+  }
+  Status st = opt.start_rollout(x0, guess);
+  if (st != Status::Ok) {
+    std::printf("done %s\n", message(st));
+    return 0;
+  }
+  std::printf("start %.17g\n", opt.cost());
+  for (int i = 0; i < static_cast<int>(maxit); ++i) {
+    const Method m = static_cast<Method>(static_cast<int>(i < it1 ? m1 : m2));
+    const IterationReport rep = opt.iterate(m);
+    std::printf("iter %d %d %.17g %.17g %d %d %d\n", i, static_cast<int>(rep.method), rep.cost, rep.dcost,
+                rep.trials, rep.converged ? 1 : 0, static_cast<int>(rep.status));
+    if (rep.converged || rep.status != Status::Ok) break;
+  }
+  std::printf("X");
+  for (int k = 0; k <= n; ++k)
+    for (int i = 0; i < kNx; ++i) std::printf(" %.17g", opt.x(k)[i]);
+  std::printf("\nU");
+  for (int k = 0; k < n; ++k)
+    for (int i = 0; i < kNu; ++i) std::printf(" %.17g", opt.u(k)[i]);
+  std::printf("\ndone ok\n");
+  return 0;
+}
+
+int dare() {
+  double dt;
+  State q;
+  Input r;
+  Config q_eq;
+  if (!read(&dt, 1) || !read_mat(&q) || !read_mat(&r) || !read_mat(&q_eq)) return 1;
+  Params prm = default_params();
+  prm[CRANE_PRM_DT] = dt;
+  const CraneVi vi(prm);
+  State x_eq, x_next;
+  StepSolution w;
+  Input u_eq = q_eq.tail<kNu>();
+  MatA a, p;
+  MatB b;
+  Gain k;
+  if (vi.rest_state(q_eq, &x_eq) != Status::Ok || vi.step(x_eq, u_eq, &x_next, &w) != Status::Ok ||
+      vi.linearize(x_eq, u_eq, w, &a, &b) != Status::Ok) {
+    std::printf("error linearization\n");
+    return 0;
+  }
+  const Status st = dare_gain(a, b, q.asDiagonal(), r.asDiagonal(), &k, &p);
+  if (st != Status::Ok) {
+    std::printf("error %s\n", message(st));
+    return 0;
+  }
+  const Eigen::Matrix<double, kNu, kNx, Eigen::RowMajor> kr = k;
+  const Eigen::Matrix<double, kNx, kNx, Eigen::RowMajor> pr = p;
+  print("K", kr.data(), kNu * kNx);
+  print("P", pr.data(), kNx * kNx);
+  print("A", Eigen::Matrix<double, kNx, kNx, Eigen::RowMajor>(a).data(), kNx * kNx);
+  print("B", Eigen::Matrix<double, kNx, kNu, Eigen::RowMajor>(b).data(), kNx * kNu);
+  return 0;
+}
+
+int lq() {
+  double nd;
+  if (!read(&nd, 1)) return 1;
+  const int n = static_cast<int>(nd);
+  if (n < 1 || n > 64) return 1;
+  static MatA a[64], qq[64];
+  static MatB b[64], s[64];
+  static MatUU rr[64];
+  static State q[65];
+  static Input r[64];
+  MatA qn;
+  for (int k = 0; k < n; ++k) read_mat(&a[k]);
+  for (int k = 0; k < n; ++k) read_mat(&b[k]);
+  for (int k = 0; k <= n; ++k) read_mat(&q[k]);
+  for (int k = 0; k < n; ++k) read_mat(&r[k]);
+  for (int k = 0; k < n; ++k) read_mat(&qq[k]);
+  for (int k = 0; k < n; ++k) read_mat(&s[k]);
+  for (int k = 0; k < n; ++k) read_mat(&rr[k]);
+  if (!read_mat(&qn)) return 1;
+  static Gain kk[64];
+  static Input c[64];
+  MatA p = qn;
+  State bvec = q[n];
+  for (int k = n - 1; k >= 0; --k) {
+    if (lq_step(a[k], b[k], q[k], r[k], qq[k], s[k], rr[k], &p, &bvec, &kk[k], &c[k]) != Status::Ok) {
+      std::printf("error not-positive-definite\n");
+      return 0;
+    }
+  }
+  State dx = State::Zero();
+  std::printf("dU");
+  static State dxs[65];
+  dxs[0] = dx;
+  for (int k = 0; k < n; ++k) {
+    const Input du = -kk[k] * dx - c[k];
+    for (int i = 0; i < kNu; ++i) std::printf(" %.17g", du[i]);
+    dx = a[k] * dx + b[k] * du;
+    dxs[k + 1] = dx;
+  }
+  std::printf("\ndX");
+  for (int k = 0; k <= n; ++k)
+    for (int i = 0; i < kNx; ++i) std::printf(" %.17g", dxs[k][i]);
+  std::printf("\n");
+  return 0;
+}
+
+}  // namespace
+
+int main() {
+  char cmd[32];
+  while (std::scanf("%31s", cmd) == 1) {
+    int rc = 1;
+    if (std::strcmp(cmd, "optimize") == 0) rc = optimize();
+    else if (std::strcmp(cmd, "dare") == 0) rc = dare();
+    else if (std::strcmp(cmd, "lq") == 0) rc = lq();
+    if (rc != 0) {
+      std::printf("error bad-request %s\n", cmd);
+      return 2;
+    }
+    std::fflush(stdout);
+  }
+  (void)g_opt;
+  return 0;
+}

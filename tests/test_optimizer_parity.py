@@ -1,0 +1,78 @@
+"""The C++ optimizer against the readable Python reference (host/reference_optimizer.py)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from host.reference_optimizer import METHODS, ProjectionOptimizer, rollout
+from optimizer_problems import OptimizerDriver, full_horizon, reference_window
+
+
+def _python(pb, tol, schedule, max_iterations=50):
+    mdl = pb.model()
+    opt = ProjectionOptimizer.from_guess(mdl, pb.cost(), pb.x0, pb.guess, tolerance=tol)
+    first, first_iters, second = schedule
+    reps = []
+    for i in range(max_iterations):
+        rep = opt.iterate(METHODS[first if i < first_iters else second])
+        reps.append(rep)
+        if rep.converged or rep.line_search_failed:
+            break
+    return opt, reps
+
+
+def _rel(a, b):
+    return float(np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(np.max(np.abs(b)), 1e-300))
+
+
+CASES = [
+    ("window 10 Hz N=15 at t=2 s", lambda: reference_window(10, 20, 15), 1e-6, (0, 1, 2)),
+    ("window 30 Hz N=15 at t=0", lambda: reference_window(30, 0, 15), 1e-6, (0, 1, 2)),
+    ("window 6 Hz N=10 at t=5 s", lambda: reference_window(6, 30, 10), 1e-6, (0, 1, 2)),
+    ("full horizon 10 Hz", lambda: full_horizon(10), 1e-6, (1, 2, 2)),
+    ("full horizon 6 Hz quasi only", lambda: full_horizon(6), 1e-6, (1, 50, 1)),
+]
+
+
+@pytest.mark.parametrize("name,make,tol,schedule", CASES, ids=[c[0] for c in CASES])
+def test_cpp_matches_python_reference(built, name, make, tol, schedule):
+    pb = make()
+    py_opt, py_reps = _python(pb, tol, schedule)
+    cpp = OptimizerDriver(built).optimize(pb, tol, schedule)
+    assert cpp["done"] == "ok"
+    assert len(cpp["iterations"]) == len(py_reps), "different iteration counts"
+    for i, (c, p) in enumerate(zip(cpp["iterations"], py_reps)):
+        assert METHODS[c["method"]] == p.method, f"iteration {i}: method"
+        assert c["converged"] == p.converged and c["trials"] == p.trials, f"iteration {i}"
+        assert abs(c["cost"] - p.cost) <= 1e-8 * abs(p.cost), f"iteration {i}: cost {c['cost']} vs {p.cost}"
+        assert abs(c["dcost"] - p.dcost) <= 1e-8 * max(abs(p.dcost), 1e-6), f"iteration {i}: dcost"
+    assert _rel(cpp["X"], py_opt.traj.X) <= 1e-8
+    assert _rel(cpp["U"], py_opt.traj.U) <= 1e-8
+    assert py_reps[-1].converged
+
+
+def test_every_accepted_iterate_is_feasible_and_lowers_the_cost():
+    pb = reference_window(10, 20, 15)
+    mdl = pb.model()
+    opt = ProjectionOptimizer.from_guess(mdl, pb.cost(), pb.x0, pb.guess, tolerance=1e-9)
+    previous = opt.J
+    for i in range(30):
+        rep = opt.iterate("steepest" if i == 0 else "newton")
+        if rep.converged:
+            break
+        assert not rep.line_search_failed
+        assert rep.cost < previous
+        # Re-simulating the accepted inputs reproduces the trajectory: it is feasible.
+        again = rollout(mdl, pb.x0, opt.traj.U)
+        assert np.allclose(again.X, opt.traj.X, rtol=0, atol=1e-12)
+        previous = rep.cost
+    assert rep.converged
+
+
+def test_full_horizon_converges_to_1e_6_in_cpp(built):
+    for rate in (6, 10, 30):
+        cpp = OptimizerDriver(built).optimize(full_horizon(rate), 1e-6, (1, 2, 2), max_iterations=100)
+        last = cpp["iterations"][-1]
+        assert last["converged"] and abs(last["dcost"]) < 1e-6, (rate, last)
+        costs = [it["cost"] for it in cpp["iterations"]]
+        assert all(b <= a for a, b in zip([cpp["start"]] + costs, costs))

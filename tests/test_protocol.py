@@ -1,0 +1,454 @@
+"""The host protocol codec (host/protocol.py) against runtime/protocol.md and the shared
+test vectors (runtime/protocol/protocol_vectors.txt); the C++ codec is checked against the
+same vectors by tests/cpp/test_protocol.cpp."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import random
+import re
+import struct
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from host import protocol as p
+from host import protocol_vectors
+
+ROOT = Path(__file__).resolve().parent.parent
+VECTORS = ROOT / "runtime" / "protocol" / "protocol_vectors.txt"
+SPEC = ROOT / "runtime" / "protocol.md"
+LINK_COUNTERS = [f.name for f in dataclasses.fields(p.LinkCounters)]
+
+
+def load_vectors() -> list[tuple[str, dict[str, Any], bytes]]:
+    """(name, JSON comment, frame bytes) for every vector line of the file."""
+    out = []
+    meta: dict[str, Any] | None = None
+    for line in VECTORS.read_text().splitlines():
+        if line.startswith("# {"):
+            meta = json.loads(line[2:])
+        elif line and not line.startswith("#"):
+            name, hexdata = line.split()
+            assert meta is not None and meta["name"] == name, f"{name}: no JSON comment before it"
+            out.append((name, meta, bytes.fromhex(hexdata)))
+            meta = None
+    return out
+
+
+ALL_VECTORS = load_vectors()
+GOOD = [v for v in ALL_VECTORS if "message" in v[1]]
+REJECT = [v for v in ALL_VECTORS if v[0].startswith("reject_")]
+BAD = [v for v in ALL_VECTORS if v[0].startswith("bad_")]
+
+
+def counts(dec: p.FrameDecoder) -> dict[str, int]:
+    return dataclasses.asdict(dec.counters)
+
+
+def error_total(dec: p.FrameDecoder) -> int:
+    return sum(n for k, n in counts(dec).items() if k != "frames_ok")
+
+
+def wire_bytes(msg: Any) -> bytes:
+    """Payload bytes: compares messages bit for bit, NaN included."""
+    return p.encode_payload(msg)
+
+
+# --- CRC and COBS ---------------------------------------------------------------------
+def test_crc_check_value() -> None:
+    assert p.crc16(b"123456789") == 0x29B1
+    assert p.crc16(b"") == 0xFFFF
+    # Incremental use gives the same result.
+    assert p.crc16(b"56789", p.crc16(b"1234")) == 0x29B1
+
+
+@pytest.mark.parametrize("data, encoded", [
+    # The examples of the COBS article (Cheshire & Baker, as listed on Wikipedia).
+    ("00", "0101"),
+    ("0000", "010101"),
+    ("00110000", "0102110101"),
+    ("11220033", "0311220233"),
+    ("11223344", "0511223344"),
+    ("11000000", "0211010101"),
+    (bytes(range(1, 255)).hex(), "ff" + bytes(range(1, 255)).hex()),
+    (bytes(range(0, 255)).hex(), "01ff" + bytes(range(1, 255)).hex()),
+    (bytes(range(1, 256)).hex(), "ff" + bytes(range(1, 255)).hex() + "02ff"),
+    (bytes(range(2, 256)).hex() + "00", "ff" + bytes(range(2, 256)).hex() + "0101"),
+    (bytes(range(3, 256)).hex() + "0001", "fe" + bytes(range(3, 256)).hex() + "0201"),
+    ("", "01"),
+])
+def test_cobs_known_encodings(data: str, encoded: str) -> None:
+    assert p.cobs_encode(bytes.fromhex(data)).hex() == encoded
+    assert p.cobs_decode(bytes.fromhex(encoded)) == bytes.fromhex(data)
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 253, 254, 255, 256, 507, 508, 509, 512, 1000])
+def test_cobs_round_trip(n: int) -> None:
+    rng = random.Random(n)
+    patterns = [
+        bytes(rng.randrange(256) for _ in range(n)),                      # random
+        bytes(rng.choice((0, 0, 0, rng.randrange(256))) for _ in range(n)),  # zero-heavy
+        bytes(n),                                                          # all zeros
+        bytes(rng.randrange(1, 256) for _ in range(n)),                    # no zeros
+    ]
+    for data in patterns:
+        enc = p.cobs_encode(data)
+        assert 0 not in enc
+        assert len(enc) <= p.cobs_max_encoded(n)
+        assert p.cobs_decode(enc) == data
+
+
+@pytest.mark.parametrize("frame, why", [
+    ("", "empty"),
+    ("0501020300", "0x00"),
+    ("05010203", "past the end"),
+    ("ff" + "01" * 253, "past the end"),
+    ("ff" + "01" * 254 + "01", "non-canonical"),
+])
+def test_cobs_decode_rejects(frame: str, why: str) -> None:
+    with pytest.raises(ValueError, match=why):
+        p.cobs_decode(bytes.fromhex(frame))
+
+
+def test_max_sizes() -> None:
+    assert (p.MAX_PACKET, p.MAX_PAYLOAD, p.MAX_ENCODED, p.MAX_FRAME) == (512, 507, 515, 516)
+    # The worst case is reached: 512 non-zero bytes need 3 code bytes.
+    assert len(p.cobs_encode(b"\x01" * 512)) == p.MAX_ENCODED
+
+
+# --- the shared vectors -----------------------------------------------------------------
+def test_vectors_file_is_up_to_date() -> None:
+    assert protocol_vectors.main(["--check"]) == 0, "run python -m host.protocol_vectors"
+
+
+def test_vectors_cover_the_catalog() -> None:
+    covered = {meta["message"] for _, meta, _ in GOOD}
+    assert covered == {cls.TYPE.name for cls in p.MESSAGE_CLASSES}
+    assert {meta["expect"] for _, meta, _ in BAD} == set(LINK_COUNTERS) - {"frames_ok"}
+    assert {meta["expect"] for _, meta, _ in REJECT} == {"version_errors", "unknown_type",
+                                                         "bad_length"}
+    split = next(frame for name, _, frame in GOOD if name == "configure_cobs_split")
+    assert split[0] == 0xFF  # the first COBS block is a full one
+
+
+@pytest.mark.parametrize("name, meta, frame", GOOD, ids=[v[0] for v in GOOD])
+def test_good_vector(name: str, meta: dict[str, Any], frame: bytes) -> None:
+    expected = p.message_from_dict(meta["message"], meta["fields"])
+    dec = p.FrameDecoder()
+    packets = dec.feed(frame)
+    assert counts(dec) == {**dict.fromkeys(LINK_COUNTERS, 0), "frames_ok": 1}
+    assert len(packets) == 1
+    pkt = packets[0]
+    assert pkt.ok and pkt.error is None
+    assert (pkt.version, pkt.type, pkt.seq) == (1, int(expected.TYPE), meta["seq"])
+    assert pkt.message == expected
+    assert p.encode_frame(pkt.message, pkt.seq) == frame
+    assert p.encode_frame(expected, meta["seq"]) == frame
+    header, msg = p.decode_packet(p.cobs_decode(frame[:-1]))
+    assert header == p.Header(1, int(expected.TYPE), meta["seq"]) and msg == expected
+
+
+@pytest.mark.parametrize("name, meta, frame", REJECT, ids=[v[0] for v in REJECT])
+def test_reject_vector(name: str, meta: dict[str, Any], frame: bytes) -> None:
+    dec = p.FrameDecoder()
+    packets = dec.feed(frame)
+    assert counts(dec) == {**dict.fromkeys(LINK_COUNTERS, 0), "frames_ok": 1}
+    assert len(packets) == 1
+    pkt = packets[0]
+    assert (pkt.version, pkt.type, pkt.seq) == (meta["version"], meta["type"], meta["seq"])
+    assert pkt.payload == bytes.fromhex(meta["payload"])
+    assert pkt.message is None and pkt.error == meta["expect"] and pkt.detail
+    assert pkt.error_code is not None
+    with pytest.raises(p.ProtocolError) as info:
+        p.decode_packet(p.cobs_decode(frame[:-1]))
+    assert info.value.kind == meta["expect"]
+
+
+@pytest.mark.parametrize("name, meta, frame", BAD, ids=[v[0] for v in BAD])
+def test_bad_vector(name: str, meta: dict[str, Any], frame: bytes) -> None:
+    dec = p.FrameDecoder()
+    assert dec.feed(frame) == []
+    assert counts(dec) == {**dict.fromkeys(LINK_COUNTERS, 0), meta["expect"]: 1}
+    # The decoder is back in sync: the next good frame comes through.
+    good = GOOD[1][2]
+    assert len(dec.feed(good)) == 1 and dec.counters.frames_ok == 1
+
+
+def test_spec_quotes_the_vectors_and_sizes() -> None:
+    spec = SPEC.read_text()
+    assert VECTORS.read_text() in spec
+    # The catalog table of section 6 agrees with the codec.
+    rows = re.findall(r"^\| 0x([0-9A-F]{2}) \| ([A-Z_]+) \| [^|]+ \| ([0-9.]+) \|", spec, re.M)
+    assert len(rows) == len(p.MESSAGE_CLASSES)
+    for type_hex, name, size in rows:
+        cls = p.MSG_TYPES[int(type_hex, 16)]
+        assert cls.TYPE.name == name
+        assert size == ("1..121" if cls is p.Log else str(p.payload_size(cls)))
+
+
+# --- streaming behaviour ----------------------------------------------------------------
+def frames_of(vectors: list[tuple[str, dict[str, Any], bytes]]) -> list[bytes]:
+    return [frame for _, _, frame in vectors]
+
+
+def test_chunking_does_not_matter() -> None:
+    stream = b"".join(frames_of(GOOD) + frames_of(BAD) + frames_of(REJECT))
+    whole = p.FrameDecoder()
+    expected = whole.feed(stream)
+    for chunk in (1, 2, 7, 64, 515, 516):
+        dec = p.FrameDecoder()
+        got = []
+        for i in range(0, len(stream), chunk):
+            got += dec.feed(stream[i:i + chunk])
+        assert got == expected and dec.counters == whole.counters
+
+
+def test_resync_after_garbage() -> None:
+    rng = random.Random(7)
+    frames = frames_of(GOOD)
+    stream = bytearray(b"\x00\x00")  # lone delimiters are ignored
+    runs = 0
+    for frame in frames:
+        garbage = bytes(rng.randrange(1, 256) for _ in range(rng.randrange(1, 40)))
+        stream += garbage + b"\x00" + frame  # garbage is cut off by its own delimiter
+        runs += 1
+    stream += bytes(rng.randrange(1, 256) for _ in range(700)) + b"\x00" + frames[0]
+    runs += 1
+    dec = p.FrameDecoder()
+    packets = dec.feed(bytes(stream))
+    assert [p.encode_frame(pk.message, pk.seq) for pk in packets] == frames + frames[:1]
+    assert error_total(dec) == runs  # every garbage run counted exactly once
+    assert dec.counters.oversize_frames == 1
+
+
+def test_garbage_glued_to_a_frame_costs_only_that_frame() -> None:
+    frames = frames_of(GOOD)
+    dec = p.FrameDecoder()
+    packets = dec.feed(b"\x13\x37" + frames[1] + frames[2])
+    assert len(packets) == 1 and p.encode_frame(packets[0].message, packets[0].seq) == frames[2]
+    assert error_total(dec) == 1
+
+
+def test_every_single_bit_flip_is_rejected() -> None:
+    for name, _, frame in GOOD + REJECT:
+        for i in range(len(frame)):
+            for bit in range(8):
+                bad = bytearray(frame)
+                bad[i] ^= 1 << bit
+                dec = p.FrameDecoder()
+                # The extra 0x00 ends the frame even if its delimiter was hit.
+                packets = dec.feed(bytes(bad) + b"\x00" + frame)
+                assert len(packets) == 1, (name, i, bit)
+                assert p.cobs_encode(
+                    p.encode_packet_raw(packets[0].type, packets[0].seq, packets[0].payload,
+                                        packets[0].version)) + b"\x00" == frame, (name, i, bit)
+                assert error_total(dec) >= 1, (name, i, bit)
+                assert dec.counters.frames_ok == 1
+
+
+def test_truncated_frames_are_rejected() -> None:
+    for name, _, frame in GOOD + REJECT:
+        for cut in range(1, len(frame) - 1):
+            dec = p.FrameDecoder()
+            assert dec.feed(frame[:cut] + b"\x00") == [], (name, cut)
+            assert error_total(dec) == 1, (name, cut)
+
+
+def test_oversize_stream() -> None:
+    frame = GOOD[2][2]
+    dec = p.FrameDecoder()
+    assert dec.feed(b"\x55" * 5000) == []
+    assert dec.counters.oversize_frames == 1  # counted once, however long
+    assert dec.feed(b"\x55" * 100 + b"\x00") == []
+    assert dec.counters.oversize_frames == 1
+    assert len(dec.feed(frame)) == 1 and error_total(dec) == 1
+
+
+def largest_zero_free_packet() -> bytes:
+    """A 512-byte packet without any 0x00 (CRC included): its frame is the longest."""
+    for last in range(1, 256):
+        packet = p.encode_packet_raw(0x3E, 1, b"\x5a" * 506 + bytes([last]))
+        if 0 not in packet:
+            return packet
+    raise AssertionError("no zero-free packet")
+
+
+def test_longest_frame_is_accepted_and_one_more_byte_is_not() -> None:
+    packet = largest_zero_free_packet()
+    frame = p.cobs_encode(packet) + b"\x00"
+    assert len(frame) == p.MAX_FRAME
+    dec = p.FrameDecoder()
+    packets = dec.feed(frame)
+    assert len(packets) == 1 and packets[0].error == "unknown_type"
+    assert dec.feed(b"\x01" + frame) == []
+    assert dec.counters.oversize_frames == 1
+
+
+def test_max_payload_limits() -> None:
+    assert len(p.encode_packet_raw(0x3E, 0, bytes(507))) == 512
+    with pytest.raises(ValueError, match="payload"):
+        p.encode_packet_raw(0x3E, 0, bytes(508))
+    dec = p.FrameDecoder()
+    body = bytes([1, 0x3E, 0]) + bytes(508)
+    assert dec.feed(p.cobs_encode(body + p.crc16(body).to_bytes(2, "little")) + b"\x00") == []
+    assert dec.counters.oversize_frames == 1
+
+
+# --- messages ---------------------------------------------------------------------------
+def random_message(cls: type, rng: random.Random, specials: bool) -> Any:
+    floats = [math.nan, math.inf, -math.inf, -0.0, 5e-324, 1.7976931348623157e308]
+    kwargs: dict[str, Any] = {}
+    for spec in cls.LAYOUT:
+        if spec.kind == "char":
+            n = rng.randrange(spec.count + 1)
+            kwargs[spec.name] = "".join(chr(rng.randrange(32, 127)) for _ in range(n))
+        elif spec.kind == "f64":
+            vals = [rng.choice(floats) if specials and rng.random() < 0.3
+                    else rng.uniform(-1e3, 1e3) for _ in range(spec.count)]
+            kwargs[spec.name] = tuple(vals) if spec.array else vals[0]
+        else:
+            kwargs[spec.name] = rng.randrange(1 << (8 * spec.size))
+    return cls(**kwargs)
+
+
+@pytest.mark.parametrize("cls", p.MESSAGE_CLASSES, ids=lambda c: c.__name__)
+def test_round_trip_every_type(cls: type) -> None:
+    rng = random.Random(cls.__name__)
+    for trial in range(50):
+        msg = random_message(cls, rng, specials=trial % 2 == 1)
+        seq = rng.randrange(256)
+        frame = p.encode_frame(msg, seq)
+        assert len(frame) <= p.MAX_FRAME and frame.count(0) == 1 and frame[-1] == 0
+        packets = p.FrameDecoder().feed(frame)
+        assert len(packets) == 1 and packets[0].seq == seq
+        got = packets[0].message
+        assert type(got) is cls
+        assert wire_bytes(got) == wire_bytes(msg)  # bit-exact, NaN payloads included
+        if trial % 2 == 0:
+            assert got == msg
+
+
+@pytest.mark.parametrize("cls", p.MESSAGE_CLASSES, ids=lambda c: c.__name__)
+def test_wrong_lengths_are_bad_length(cls: type) -> None:
+    good = len(p.encode_payload(cls()))
+    lengths = [0, 122] if cls is p.Log else [good - 1, good + 1]
+    for n in lengths:
+        if n < 0:
+            continue
+        frame = p.encode_frame_raw(int(cls.TYPE), 3, bytes(n))
+        packets = p.FrameDecoder().feed(frame)
+        assert len(packets) == 1
+        assert packets[0].error == "bad_length" and packets[0].error_code == p.ErrorCode.BAD_LENGTH
+        assert packets[0].message is None and cls.TYPE.name in packets[0].detail
+
+
+def test_log_lengths_and_text() -> None:
+    for n in (0, 1, 119, 120):
+        msg = p.Log(level=1, text="x" * n)
+        payload = p.encode_payload(msg)
+        assert len(payload) == 1 + n  # no NUL, no padding
+        assert p.decode_payload(int(p.MsgType.LOG), payload) == msg
+    # A receiver stops at a NUL if a sender pads.
+    assert p.decode_payload(int(p.MsgType.LOG), b"\x02abc\x00\x00").text == "abc"
+    with pytest.raises(ValueError, match="Log.text: 121 bytes"):
+        p.encode_payload(p.Log(text="x" * 121))
+
+
+def test_char_fields_are_nul_padded() -> None:
+    payload = p.encode_payload(p.Error(request_type=2, request_seq=9, code=4, field=4,
+                                       message="rate_hz must be in [1, 200]"))
+    assert payload[4:] == b"rate_hz must be in [1, 200]".ljust(48, b"\x00")
+    full = p.Info(model_name="x" * 16)
+    assert p.decode_payload(int(p.MsgType.INFO), p.encode_payload(full)).model_name == "x" * 16
+
+
+def test_numpy_arrays_are_accepted() -> None:
+    msg = p.Measurement(tick=1, time=0.5, flags=1, q=np.array([1.0, 2.0, 3.0, 4.0]))
+    got = p.decode_payload(int(p.MsgType.MEASUREMENT), p.encode_payload(msg))
+    assert got.q == (1.0, 2.0, 3.0, 4.0) and all(type(v) is float for v in got.q)
+    assert p.encode_payload(got) == p.encode_payload(msg)
+
+
+def test_field_layout_bytes() -> None:
+    """Spot-check the byte layout against a hand-built struct (offsets of protocol.md)."""
+    msg = p.Command(tick=0x01020304, mode=3, flags=6, velocity=(1.5, -2.0), target=(0.25, 4.0))
+    assert p.encode_payload(msg) == struct.pack("<IBB4d", 0x01020304, 3, 6, 1.5, -2.0, 0.25, 4.0)
+    info = p.Info(protocol_version=1, generator_version=0x0102, model_name="crane",
+                  model_hash=0x1122334455667788, nq=4, nx=8, nu=2, horizon_capacity=0x0304,
+                  target=1)
+    assert p.encode_payload(info) == (b"\x01\x02\x01" + b"crane" + bytes(11)
+                                      + bytes.fromhex("8877665544332211") + b"\x04\x08\x02"
+                                      + b"\x04\x03\x01")
+
+
+@pytest.mark.parametrize("msg, field_name", [
+    (p.Configure(q_diag=(1.0,) * 7), "Configure.q_diag"),
+    (p.Configure(r_diag=np.zeros((2, 1))), "Configure.r_diag"),
+    (p.Configure(limits="abcdef"), "Configure.limits"),
+    (p.Configure(horizon=65536), "Configure.horizon"),
+    (p.Configure(controller=-1), "Configure.controller"),
+    (p.Configure(budget_us=1.5), "Configure.budget_us"),
+    (p.Configure(flags=True), "Configure.flags"),
+    (p.Configure(rate_hz="10"), "Configure.rate_hz"),
+    (p.Measurement(tick=1 << 32), "Measurement.tick"),
+    (p.Measurement(q=[0.0] * 5), "Measurement.q"),
+    (p.Info(model_hash=1 << 64), "Info.model_hash"),
+    (p.Info(model_name="x" * 17), "Info.model_name"),
+    (p.Info(model_name="cr\u00e4ne"), "Info.model_name"),
+    (p.Error(message="x" * 49), "Error.message"),
+    (p.Error(field=256), "Error.field"),
+    (p.Log(text="a\x00b"), "Log.text"),
+    (p.Telemetry(estimate=(0.0,) * 9), "Telemetry.estimate"),
+])
+def test_encode_validation_names_the_field(msg: Any, field_name: str) -> None:
+    with pytest.raises(ValueError, match=re.escape(field_name)):
+        p.encode_frame(msg, 0)
+
+
+def test_encode_validation_misc() -> None:
+    with pytest.raises(ValueError, match="seq"):
+        p.encode_frame(p.Hello(), 256)
+    with pytest.raises(ValueError, match="not a protocol message"):
+        p.encode_frame(object(), 0)
+    # NaN and infinities pass the codec; the firmware rejects them.
+    msg = p.Configure(rate_hz=math.nan, q_diag=(math.inf,) * 8)
+    got = p.FrameDecoder().feed(p.encode_frame(msg, 1))[0].message
+    assert math.isnan(got.rate_hz) and got.q_diag == (math.inf,) * 8
+    # numpy integers are integers.
+    assert p.encode_payload(p.Ack(acked_type=np.uint8(4), acked_seq=np.int64(7))) == b"\x04\x07"
+
+
+def test_decode_packet_errors() -> None:
+    good = p.encode_packet(p.Hello(), 1)
+    cases = {
+        "short_frames": good[:4],
+        "crc_errors": good[:-1] + bytes([good[-1] ^ 1]),
+        "oversize_frames": bytes(513),
+        "version_errors": p.encode_packet_raw(1, 1, b"", version=0),
+        "unknown_type": p.encode_packet_raw(0x7F, 1, b""),
+        "bad_length": p.encode_packet_raw(int(p.MsgType.HELLO), 1, b"\x00"),
+    }
+    for kind, packet in cases.items():
+        with pytest.raises(p.ProtocolError) as info:
+            p.decode_packet(packet)
+        assert info.value.kind == kind and isinstance(info.value, ValueError)
+
+
+def test_catalog_matches_the_brief() -> None:
+    assert {cls.__name__: int(cls.TYPE) for cls in p.MESSAGE_CLASSES} == {
+        "Hello": 0x01, "Configure": 0x02, "Start": 0x03, "Stop": 0x04, "Estop": 0x05,
+        "GetFaults": 0x06, "Reset": 0x07, "Measurement": 0x10, "ReferencePoint": 0x11,
+        "Ack": 0x80, "Info": 0x81, "Started": 0x83, "Command": 0x90, "Telemetry": 0x91,
+        "Faults": 0x92, "Log": 0x9F, "Error": 0xEE}
+    sizes = {cls.__name__: p.payload_size(cls) for cls in p.MESSAGE_CLASSES}
+    assert sizes == {"Hello": 0, "Configure": 370, "Start": 0, "Stop": 0, "Estop": 0,
+                     "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
+                     "Ack": 2, "Info": 33, "Started": 24, "Command": 38, "Telemetry": 101,
+                     "Faults": 76, "Log": 121, "Error": 52}
+    assert [f.name for f in dataclasses.fields(p.Faults)][:5] == LINK_COUNTERS
+    assert list(p.ConfigureField.__members__) == [
+        spec.name.upper() for spec in p.Configure.LAYOUT]

@@ -1,0 +1,43 @@
+#!/bin/sh
+# Configure (once) and build the board tree (arm-none-eabi, QEMU mps2-an500) into
+# build-board/, then print the firmware ELF paths.
+#   tools/build-board.sh [target...]   (default: all targets)
+# Environment: BOARD_BUILD (build
+# directory, default build-board), JOBS (default 2), VPY (python with cmeel-eigen,
+# default .venv/bin/python).
+set -eu
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+cd "$ROOT"
+BUILD=${BOARD_BUILD:-build-board}
+JOBS=${JOBS:-2}
+VPY=${VPY:-$ROOT/.venv/bin/python}
+
+for tool in cmake ninja arm-none-eabi-gcc; do
+  if ! command -v "$tool" >/dev/null 2>&1; then
+    echo "build-board.sh: '$tool' not found (run tools/ensure-board-deps.sh as root)" >&2
+    exit 3
+  fi
+done
+
+if [ ! -f "$BUILD/CMakeCache.txt" ]; then
+  # Eigen's CMake package from the venv's cmeel-eigen wheel (as the host build uses);
+  # without it, find_package falls back to a system Eigen (libeigen3-dev), if any.
+  prefix=""
+  if [ -x "$VPY" ]; then
+    prefix=$("$VPY" -c "import sysconfig; print(sysconfig.get_paths()['purelib'] + '/cmeel.prefix')")
+    [ -d "$prefix" ] || prefix=""
+  fi
+  cmake -S . -B "$BUILD" -G Ninja \
+    -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
+    -DCMAKE_BUILD_TYPE=Release \
+    ${prefix:+"-DCMAKE_PREFIX_PATH=$prefix"}
+fi
+if [ "$#" -gt 0 ]; then
+  cmake --build "$BUILD" -j "$JOBS" --target "$@"
+else
+  cmake --build "$BUILD" -j "$JOBS"
+fi
+
+find "$BUILD" -name '*.elf' -not -path '*/CMakeFiles/*' | sort | while read -r elf; do
+  echo "board firmware: $(cd "$(dirname "$elf")" && pwd)/$(basename "$elf")"
+done
