@@ -69,6 +69,7 @@ class VIFunctions:
     energy: ca.Function  # (q, qdot, prm) -> E  (Python-side checks only)
     constraint: ca.Function  # (q, prm) -> h    (Python-side checks only)
     momentum: ca.Function  # (q, qdot, prm) -> dL/dqdot_dyn (continuous momentum, Python side)
+    residual: ca.Function  # (x, u, w, prm) -> R: the step equations (multiple shooting baselines)
 
     def emitted(self) -> list[ca.Function]:
         """The functions that go into generated C, in file order."""
@@ -176,5 +177,6 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
                              ["q", "prm"], ["h"])
     momentum = ca.Function(f"{name}_momentum", [qs, qds, prm], [ca.gradient(lag, qds)[:nd]],
                            ["q", "qdot", "prm"], ["p"])
+    residual_fn = ca.Function(f"{name}_vi_residual", [x, u, w, prm], [residual], ["x", "u", "w", "prm"], ["R"])
     return VIFunctions(dims, guess, newton, state, linearize, hessian_z, rest_state, energy,
-                       constraint, momentum)
+                       constraint, momentum, residual_fn)

@@ -131,8 +131,8 @@ def parser() -> argparse.ArgumentParser:
         q.add_argument("--no-progress", action="store_true")
         if name == "fig1":
             q.add_argument("--horizons", type=float, nargs="+", metavar="SECONDS",
-                           default=[0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.5, 2.0, 2.5, 3.0],
-                           help="horizon lengths in seconds (default 0.2 .. 3.0)")
+                           default=[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0, 3.0],
+                           help="horizon lengths in seconds (default 0.1 .. 3.0)")
             q.add_argument("--jobs", type=int, default=2, help="parallel runs (default 2, the cores here)")
         q.set_defaults(func=func)
     b = sub.add_parser("bench", help="benchmark: C++ solver, board, Python reference, CasADi/IPOPT")

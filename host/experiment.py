@@ -97,6 +97,7 @@ def _fig1_point(args):
     return {"rate_hz": rate, "horizon": steps, "horizon_s": steps / rate, "normed_cost": sm["normed_cost"],
             "rms_error_m": sm["rms_error_m"], "solve_us_mean": sm["solve_us"]["mean"],
             "solve_us_std": sm["solve_us"]["std"], "solve_us_max": sm["solve_us"]["max"],
+            "solve_us_min": sm["solve_us"]["min"],
             "iterations_max": sm["iterations"]["max"], "deadline_misses": sm["deadline_misses"],
             "converged": sm["solver_status"].get("converged", 0), "steps": sm["steps"]}
 

@@ -52,6 +52,6 @@ def tracking_errors(payload: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
 def stats(values) -> dict:
     v = np.asarray(list(values), dtype=float)
     if v.size == 0:
-        return {"median": None, "p99": None, "max": None, "mean": None, "std": None}
+        return {"median": None, "p99": None, "max": None, "min": None, "mean": None, "std": None}
     return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99)), "max": float(v.max()),
-            "mean": float(v.mean()), "std": float(v.std())}
+            "min": float(v.min()), "mean": float(v.mean()), "std": float(v.std())}

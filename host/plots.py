@@ -84,7 +84,8 @@ def fig1_plot(rows: list[dict], path: Path) -> None:
         mean = np.array([r["solve_us_mean"] for r in rr]) / 1e3
         std = np.array([r["solve_us_std"] for r in rr]) / 1e3
         ax2.plot(h, mean, "s-", color="tab:red", label="compute time per step")
-        ax2.fill_between(h, np.maximum(mean - std, 1e-4), mean + std, color="tab:red", alpha=0.2)
+        low = np.maximum(mean - std, np.array([r["solve_us_min"] for r in rr]) / 1e3)  # skewed: keep it visible
+        ax2.fill_between(h, low, mean + std, color="tab:red", alpha=0.2, label="+- one std")
         ax2.axhline(1e3 / rate, color="gray", ls="--", lw=1, label="dt")
         ax2.set_ylabel("compute time per step [ms]", color="tab:red"); ax2.set_yscale("log")
         ax.set_title(f"{rate:g} Hz")

@@ -74,6 +74,13 @@ def format_summary(s: dict, paths: dict | None = None) -> str:
         st = s["start"]
         lines.append(f"  plan         {st['iterations']} iterations, cost {st['cost']:.4f}, |dcost| "
                      f"{abs(st['dcost']):.1e}, {_us(st['compute_us'])} on the target")
+    if "board" in s:
+        b = s["board"]
+        ins = b["instructions_per_step"]
+        elf = b["elf"] or {}
+        lines.append(f"  board        {ins['median']} instructions per step (median), max {ins['max']}, at "
+                     f"{b['instructions_per_second'] / 1e6:.0f} MIPS; stack {b['stack_high_water_bytes']} of "
+                     f"{b['stack_size_bytes']} B; flash {elf.get('flash_bytes', '-')} B, RAM {elf.get('ram_bytes', '-')} B")
     if paths:
         lines.append("  wrote        " + "  ".join(str(p) for p in paths.values()))
     return "\n".join(lines)

@@ -211,5 +211,10 @@ def _results(settings, target, started, trace: Trace, plant, faults, retries, po
         "firmware": {"model": target.info.model_name, "model_hash": f"{target.info.model_hash:016x}",
                      "horizon_capacity": target.info.horizon_capacity, "board": target.info.target == 1},
     }
+    if target.name == "qemu":
+        from .board_figures import board_summary
+        from .targets import board_elf_path
+
+        summary["board"] = board_summary(tels, faults, board_elf_path())
     return {"summary": summary, "trace": trace, "t": t, "q_true": q_true, "x_true": x_true, "q_ref": q_ref,
             "u_cmd": u_cmd, "error": err, "points": points}

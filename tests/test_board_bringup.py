@@ -20,72 +20,19 @@ sys.path.insert(0, str(ROOT))
 
 pytestmark = pytest.mark.board
 
-BUILD = Path(os.environ.get("VIRHC_BOARD_BUILD_DIR", ROOT / "build-board"))
-SELFTEST_ELF = BUILD / "runtime" / "hal" / "board" / "board_selftest.elf"
-CPU_FLAGS = ["-mcpu=cortex-m7", "-mthumb", "-mfpu=fpv5-d16", "-mfloat-abi=hard"]
-FORBIDDEN = {"malloc", "_malloc_r", "calloc", "_calloc_r", "realloc", "_realloc_r", "free", "_free_r",
-             "_sbrk", "_sbrk_r", "__cxa_throw", "__cxa_allocate_exception"}
+from board_support import BOARD_DIR, build_board, forbidden_symbols, nm as _nm
+
+SELFTEST_ELF = BOARD_DIR / "board_selftest.elf"
 REGION = 4 * 1024 * 1024
-
-# tool -> Debian package that provides it
-TOOLS = {
-    "cmake": "cmake",
-    "ninja": "ninja-build",
-    "arm-none-eabi-gcc": "gcc-arm-none-eabi",
-    "arm-none-eabi-g++": "gcc-arm-none-eabi",
-    "arm-none-eabi-nm": "binutils-arm-none-eabi",
-    "arm-none-eabi-size": "binutils-arm-none-eabi",
-    "qemu-system-arm": "qemu-system-arm",
-}
-
-
-def _missing_prerequisite() -> str | None:
-    for tool, package in TOOLS.items():
-        if shutil.which(tool) is None:
-            return f"{tool} not found (Debian package {package}; see tools/ensure-board-deps.sh)"
-    for compiler, lib, package in (("arm-none-eabi-gcc", "libc_nano.a", "libnewlib-arm-none-eabi"),
-                                   ("arm-none-eabi-g++", "libstdc++_nano.a", "libstdc++-arm-none-eabi-newlib")):
-        found = subprocess.run([compiler, *CPU_FLAGS, f"-print-file-name={lib}"],
-                               capture_output=True, text=True).stdout.strip()
-        if not os.path.isabs(found):
-            return f"{lib} not found for the Cortex-M7 multilib (Debian package {package})"
-    try:
-        import serial  # noqa: F401
-    except ImportError:
-        return "pyserial not installed (pip install pyserial)"
-    return None
 
 
 @pytest.fixture(scope="module")
 def selftest_elf() -> Path:
     """Build the board tree with tools/build-board.sh; returns board_selftest.elf."""
-    reason = _missing_prerequisite()
-    if reason:
-        pytest.skip(reason)
-    env = dict(os.environ, BOARD_BUILD=str(BUILD))
     # Only the selftest: the bring-up must not depend on the rest of the board tree.
-    proc = subprocess.run([str(ROOT / "tools" / "build-board.sh"), "board_selftest"], cwd=ROOT, env=env,
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        pytest.fail(f"board build failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
-    assert f"board firmware: {SELFTEST_ELF.resolve()}" in proc.stdout
+    out = build_board("board_selftest")
+    assert f"board firmware: {SELFTEST_ELF.resolve()}" in out
     return SELFTEST_ELF
-
-
-def _nm(elf: Path) -> list[tuple[int | None, int | None, str, str]]:
-    """(address, size, type, name) of every symbol in ``elf``."""
-    out = subprocess.run(["arm-none-eabi-nm", "-S", str(elf)], check=True, capture_output=True,
-                         text=True).stdout
-    symbols = []
-    for line in out.splitlines():
-        parts = line.split()
-        if len(parts) == 4:
-            symbols.append((int(parts[0], 16), int(parts[1], 16), parts[2], parts[3]))
-        elif len(parts) == 3:
-            symbols.append((int(parts[0], 16), None, parts[1], parts[2]))
-        elif len(parts) == 2:
-            symbols.append((None, None, parts[0], parts[1]))
-    return symbols
 
 
 def test_elf_exists(selftest_elf):
@@ -94,9 +41,9 @@ def test_elf_exists(selftest_elf):
 
 
 def test_no_heap_or_exception_symbols(selftest_elf):
-    defined = {name for _, _, kind, name in _nm(selftest_elf) if kind not in ("U", "w", "v")}
-    bad = sorted(n for n in defined if n in FORBIDDEN or n.startswith(("_Znw", "_Zna")))
+    bad = forbidden_symbols(selftest_elf)
     assert not bad, f"forbidden symbols in {selftest_elf.name}: {bad}"
+    defined = {name for _, _, kind, name in _nm(selftest_elf) if kind not in ("U", "w", "v")}
     assert "Reset_Handler" in defined and "virhc_board_vectors" in defined
 
 

@@ -25,13 +25,16 @@ void RecedingHorizon::fill_reference(double t_start) {
 
 SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn clock, std::uint64_t start_us) {
   SolveReport rep;
+  // compute_us counts the optimizer alone; the budget counts from start_us (the
+  // measurement's arrival), which includes sending this tick's command.
+  const std::uint64_t solve_start = clock();
   fill_reference(t_start);
-  const Status started =
-      (have_solution_ && !settings_.cold_start) ? opt_->start_shifted(x_start) : opt_->start_cold(x_start);
+  const bool warm = have_solution_ && !settings_.cold_start;
+  const Status started = warm ? opt_->start_shifted(x_start) : opt_->start_cold(x_start);
   if (started != Status::Ok) {
     have_solution_ = false;
     rep.status = SolveStatus::Failed;
-    rep.compute_us = static_cast<std::uint32_t>(clock() - start_us);
+    rep.compute_us = static_cast<std::uint32_t>(clock() - solve_start);
     return rep;
   }
   have_solution_ = true;
@@ -42,7 +45,9 @@ SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn
     if (settings_.max_iterations > 0 && rep.iterations >= settings_.max_iterations) break;
     const std::uint64_t t0 = clock();
     if (static_cast<double>(t0 - start_us) + predictor_.predict() > settings_.budget_us) break;
-    const Method m = rep.iterations == 0 ? settings_.first_method : settings_.method;
+    // The paper's first steepest step tames a cold rollout; a shifted solution is already
+    // close, so Newton from the start saves an iteration there.
+    const Method m = (rep.iterations == 0 && !warm) ? settings_.first_method : settings_.method;
     const IterationReport it = opt_->iterate(m, clock, deadline);
     predictor_.push(static_cast<double>(clock() - t0));
     ++rep.iterations;
@@ -58,7 +63,7 @@ SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn
       break;
     }
   }
-  rep.compute_us = static_cast<std::uint32_t>(clock() - start_us);
+  rep.compute_us = static_cast<std::uint32_t>(clock() - solve_start);
   return rep;
 }
 

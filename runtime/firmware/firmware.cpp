@@ -134,6 +134,8 @@ void on_measurement(const proto::Packet& p, const proto::Measurement& m, std::ui
   const CommandOut cmd = g_core.on_measurement(m.tick, m.time, valid, Config(m.q), received_us);
   send(to_message(cmd), p.seq);
   if (g_core.mode() != Mode::Run) return;
+  // How long sending took depends on the line; what the optimizer takes must not.
+  hal::mark_time();
   const TelemetryOut t = g_core.finish_tick();
   proto::Telemetry tel{};
   tel.tick = t.tick;
@@ -249,9 +251,10 @@ void poll(std::uint32_t wait_us) {
     hal::wait_for_input(wait_us);
     n = hal::read(rx, sizeof rx);
   }
-  const std::uint64_t received_us = hal::now_us();
   for (std::size_t i = 0; i < n; ++i) {
-    if (g_decoder.push(rx[i])) handle(g_decoder.packet(), received_us);
+    // Stamp each packet when its last byte is in: budgets and tick times then count
+    // only what the firmware did with it (not how the line chunked the bytes).
+    if (g_decoder.push(rx[i])) handle(g_decoder.packet(), hal::now_us());
   }
   CommandOut cmd;
   if (g_core.check_watchdog(hal::now_us(), &cmd)) send(to_message(cmd), 0);

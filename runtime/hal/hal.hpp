@@ -16,6 +16,12 @@ namespace virhc::hal {
 /** @brief Monotonic time in microseconds since an arbitrary origin (wraps after ~584k years). */
 std::uint64_t now_us();
 
+/**
+ * @brief Start a timed interval here: durations measured from now on depend only on the
+ * work done (the board restarts the sub-microsecond phase of its clock; a no-op on POSIX).
+ */
+void mark_time();
+
 /** @brief Copy up to @p max received bytes into @p buf without blocking; returns the count. */
 std::size_t read(std::uint8_t* buf, std::size_t max);
 

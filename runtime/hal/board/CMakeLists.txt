@@ -24,3 +24,11 @@ add_executable(board_selftest selftest_main.cpp)
 target_link_libraries(board_selftest PRIVATE Eigen3::Eigen)
 target_compile_options(board_selftest PRIVATE ${VIRHC_CXX_WARNINGS})
 virhc_board_firmware(board_selftest)
+
+# The controller firmware: the portable firmware loop on this board's HAL.
+if(TARGET virhc_firmware)
+  add_executable(crane_fw board_main.cpp)
+  target_link_libraries(crane_fw PRIVATE virhc_firmware)
+  target_compile_options(crane_fw PRIVATE ${VIRHC_CXX_WARNINGS})
+  virhc_board_firmware(crane_fw)
+endif()

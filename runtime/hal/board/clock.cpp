@@ -15,7 +15,8 @@
  * difference of two floored microsecond values would then come out one apart from run to
  * run. Writing TIMER0's VALUE restarts its tick grid at that exact instruction, so each
  * wait_for_input() ends by restarting it (clock_anchor()), and now_us() is
- *   floor(FPGAIO time at the anchor, in us) + floor(TIMER0 time since the anchor, in us).
+ *   max(floor(FPGAIO time at the anchor, in us), last value returned)
+ *     + floor(TIMER0 time since the anchor, in us).
  * Elapsed times measured after a wait_for_input() are then a function of the instructions
  * executed only. The clock stays monotonic (enforced below) and lags true time by < 2 us.
  */
@@ -25,6 +26,7 @@
 #include "board_internal.hpp"
 #include "mps2_an500_regs.hpp"
 
+extern "C" std::uint32_t g_anchor_fpga_raw;
 namespace virhc::board {
 namespace {
 
@@ -79,13 +81,42 @@ void clock_anchor() {
   const std::uint32_t primask = irq_save();
   track_fpga();
   restart_timer0();
-  g_anchor_us = g_fpga.us;
+  g_anchor_fpga_raw = reg::at(reg::kFpgaioCounter);
+  // The two counters' tick grids differ by up to a tick, so the FPGAIO time can floor to
+  // just below the last value returned. Start the new base there instead of clamping
+  // later readings: then every reading until the next anchor is base + TIMER0 time, and
+  // differences between them depend on the instructions executed only.
+  g_anchor_us = g_fpga.us > g_last_us ? g_fpga.us : g_last_us;
   irq_restore(primask);
 }
 
 }  // namespace virhc::board
 
+// ---- TEMPORARY TRACE ----
+extern "C" {
+volatile std::uint32_t g_isr_rx = 0, g_isr_t1 = 0, g_tx_spins = 0;
+struct TraceCall { std::uint32_t t0, fpga, isr; };
+struct TraceTick { std::uint32_t ncalls, isr_at_mark, spins_at_mark, anchor_fpga; TraceCall c[64]; };
+__attribute__((section(".psram_bss"))) TraceTick g_trace[160];
+volatile std::uint32_t g_trace_n = 0;
+volatile std::uint32_t g_trace_on = 0;
+std::uint32_t g_anchor_fpga_raw = 0;
+}
+
 namespace virhc::hal {
+
+void mark_time() {
+  virhc::board::clock_anchor();
+  const std::uint32_t n = g_trace_n;
+  if (n < 160) {
+    g_trace[n].ncalls = 0;
+    g_trace[n].isr_at_mark = g_isr_rx + (g_isr_t1 << 16);
+    g_trace[n].spins_at_mark = g_tx_spins;
+    g_trace[n].anchor_fpga = g_anchor_fpga_raw;
+  }
+  g_trace_n = n + 1;
+  g_trace_on = 1;
+}
 
 std::uint64_t now_us() {
   using namespace virhc::board;
@@ -94,6 +125,17 @@ std::uint64_t now_us() {
   const std::uint32_t value = reg::at(reg::kTimer0 + reg::kTimerValue);
   g_since.add(g_since.last - value);  // down-counter: elapsed = previous - current
   g_since.last = value;
+  if (g_trace_on && g_trace_n - 1 < 160) {
+    TraceTick& tt = g_trace[g_trace_n - 1];
+    if (tt.ncalls < 64) {
+      tt.c[tt.ncalls] = TraceCall{0xFFFFFFFFu - value, reg::at(reg::kFpgaioCounter) - g_anchor_fpga_raw,
+                                  g_isr_rx + (g_isr_t1 << 16)};
+    } else {
+      tt.c[63] = TraceCall{0xFFFFFFFFu - value, reg::at(reg::kFpgaioCounter) - g_anchor_fpga_raw,
+                                  g_isr_rx + (g_isr_t1 << 16)};
+    }
+    ++tt.ncalls;
+  }
   std::uint64_t us = g_anchor_us + g_since.us;
   // The two counters round differently by up to a tick; never let time run backwards.
   if (us < g_last_us) us = g_last_us;

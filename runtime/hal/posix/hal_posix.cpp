@@ -70,6 +70,8 @@ std::uint64_t now_us() {
   return static_cast<std::uint64_t>(ts.tv_sec) * 1000000u + static_cast<std::uint64_t>(ts.tv_nsec) / 1000u;
 }
 
+void mark_time() {}
+
 std::size_t read(std::uint8_t* buf, std::size_t max) {
   const ssize_t n = ::read(posix::g_fd, buf, max);
   return n > 0 ? static_cast<std::size_t>(n) : 0;

@@ -1,0 +1,75 @@
+"""What the board tests share: prerequisites, building the board tree, symbols of an ELF."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+BUILD = Path(os.environ.get("VIRHC_BOARD_BUILD_DIR", ROOT / "build-board"))
+BOARD_DIR = BUILD / "runtime" / "hal" / "board"
+CPU_FLAGS = ["-mcpu=cortex-m7", "-mthumb", "-mfpu=fpv5-d16", "-mfloat-abi=hard"]
+FORBIDDEN = {"malloc", "_malloc_r", "calloc", "_calloc_r", "realloc", "_realloc_r", "free", "_free_r",
+             "_sbrk", "_sbrk_r", "__cxa_throw", "__cxa_allocate_exception"}
+
+# tool -> Debian package that provides it
+TOOLS = {
+    "cmake": "cmake",
+    "ninja": "ninja-build",
+    "arm-none-eabi-gcc": "gcc-arm-none-eabi",
+    "arm-none-eabi-g++": "gcc-arm-none-eabi",
+    "arm-none-eabi-nm": "binutils-arm-none-eabi",
+    "arm-none-eabi-size": "binutils-arm-none-eabi",
+    "qemu-system-arm": "qemu-system-arm",
+}
+
+
+def missing_prerequisite() -> str | None:
+    """Why the board tests cannot run here, or None."""
+    for tool, package in TOOLS.items():
+        if shutil.which(tool) is None:
+            return f"{tool} not found (Debian package {package}; see tools/ensure-board-deps.sh)"
+    for compiler, lib, package in (("arm-none-eabi-gcc", "libc_nano.a", "libnewlib-arm-none-eabi"),
+                                   ("arm-none-eabi-g++", "libstdc++_nano.a", "libstdc++-arm-none-eabi-newlib")):
+        found = subprocess.run([compiler, *CPU_FLAGS, f"-print-file-name={lib}"],
+                               capture_output=True, text=True).stdout.strip()
+        if not os.path.isabs(found):
+            return f"{lib} not found for the Cortex-M7 multilib (Debian package {package})"
+    return None
+
+
+def build_board(*targets: str) -> str:
+    """Build ``targets`` of the board tree (skip the test when it cannot be built here)."""
+    reason = missing_prerequisite()
+    if reason:
+        pytest.skip(reason)
+    env = dict(os.environ, BOARD_BUILD=str(BUILD))
+    proc = subprocess.run([str(ROOT / "tools" / "build-board.sh"), *targets], cwd=ROOT, env=env,
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        pytest.fail(f"board build failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
+    return proc.stdout
+
+
+def nm(elf: Path) -> list[tuple[int | None, int | None, str, str]]:
+    """(address, size, type, name) of every symbol in ``elf``."""
+    out = subprocess.run(["arm-none-eabi-nm", "-S", str(elf)], check=True, capture_output=True,
+                         text=True).stdout
+    symbols = []
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 4:
+            symbols.append((int(parts[0], 16), int(parts[1], 16), parts[2], parts[3]))
+        elif len(parts) == 3:
+            symbols.append((int(parts[0], 16), None, parts[1], parts[2]))
+        elif len(parts) == 2:
+            symbols.append((None, None, parts[0], parts[1]))
+    return symbols
+
+
+def forbidden_symbols(elf: Path) -> list[str]:
+    defined = {name for _, _, kind, name in nm(elf) if kind not in ("U", "w", "v")}
+    return sorted(n for n in defined if n in FORBIDDEN or n.startswith(("_Znw", "_Zna")))
