@@ -71,6 +71,18 @@ def test_normed_cost_ordering_ik_lqr_optimal(runs, rate):
     assert cost["ik"] > cost["lqr"] > max(cost["rhc"], cost["full-fb"]), cost
 
 
+# Regression guard on the optimizer's work, true on any machine: warm-started Newton
+# needed (measured) median 3 / max 3 iterations per converged N=15 step at 10 Hz and
+# median 2 / max 6 at 30 Hz; a change that needs more is a change of behaviour.
+ITERATIONS_MEDIAN_BOUND, ITERATIONS_MAX_BOUND = 4, 8
+
+
+def test_rhc_iterations_per_converged_step_stay_bounded_at_10hz(runs):
+    s = runs[("rhc", 10.0)][0]
+    assert s["solver_status"]["converged"] == s["steps"]
+    assert s["iterations"]["median"] <= ITERATIONS_MEDIAN_BOUND and s["iterations"]["max"] <= ITERATIONS_MAX_BOUND
+
+
 def test_rhc_at_30hz_meets_every_deadline_on_the_host(built, tmp_path):
     os.environ["VIRHC_FIRMWARE"] = str(built / "bin" / "crane_fw")
     res, _ = run_one(RunSettings(controller="rhc", rate_hz=30.0, horizon=15), "host", tmp_path, progress=False)
@@ -79,6 +91,8 @@ def test_rhc_at_30hz_meets_every_deadline_on_the_host(built, tmp_path):
     assert s["deadline_misses"] == 0 and s["faults"]["deadline_misses"] == 0
     assert s["tick_us"]["max"] < 1e6 / 30
     assert s["rms_error_m"] < 0.015
+    assert s["solver_status"]["converged"] == 300
+    assert s["iterations"]["median"] <= ITERATIONS_MEDIAN_BOUND and s["iterations"]["max"] <= ITERATIONS_MAX_BOUND
 
 
 def test_streamed_reference_from_a_file(built, tmp_path):

@@ -10,11 +10,12 @@ namespace {
 static_assert(crane_vi_newton_SZ_W == 0 && crane_vi_linearize_SZ_W == 0 && crane_vi_hessian_z_SZ_W == 0,
               "generated code unexpectedly needs a work array");
 
+// One sum instead of a test per entry: NaN and inf propagate through it (a finite sum
+// of finite entries can only overflow for values near 1e308, which are no solution either).
 bool all_finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) sum += v[i];
+  return std::isfinite(sum);
 }
 }  // namespace
 

@@ -5,6 +5,20 @@
 namespace virhc {
 
 namespace {
+// A' M for symmetric results (M = P A with P symmetric): only the lower triangle is
+// computed, 36 dot products instead of 64 (the Riccati recursions spend most of their
+// time in this product).
+MatA symmetric_at_m(const MatA& a, const MatA& m) {
+  MatA out;
+  for (int j = 0; j < kNx; ++j) {
+    for (int i = j; i < kNx; ++i) {
+      out(i, j) = a.col(i).dot(m.col(j));
+      out(j, i) = out(i, j);
+    }
+  }
+  return out;
+}
+
 // x = G^{-1} rhs, column by column (see file comment in riccati.hpp).
 template <class Rhs, class Out>
 void solve_columns(const Eigen::LLT<MatUU>& llt, const Rhs& rhs, Out* out) {
@@ -22,8 +36,9 @@ Status lqr_step(const MatA& a, const MatB& b, const MatA& q, const MatUU& r, Mat
   if (llt.info() != Eigen::Success) return Status::NotPositiveDefinite;
   const Gain h = pb.transpose() * a;
   solve_columns(llt, h, k);
-  const MatA closed = a - b * (*k);
-  MatA next = q + a.transpose() * (*p) * closed;
+  // Q + A'P(A - BK) = Q + A'PA - H'K with H = B'PA (P symmetric).
+  const MatA pa = (*p) * a;
+  MatA next = q + symmetric_at_m(a, pa) - h.transpose() * (*k);
   *p = 0.5 * (next + next.transpose());
   return Status::Ok;
 }
@@ -38,7 +53,8 @@ Status lq_step(const MatA& a, const MatB& b, const State& qlin, const Input& rli
   const Input glin = rlin + b.transpose() * (*bvec);
   solve_columns(llt, h, k);
   *c = llt.solve(glin);
-  MatA next = qq + a.transpose() * (*p) * a - k->transpose() * g * (*k);
+  const MatA pa = (*p) * a;
+  MatA next = qq + symmetric_at_m(a, pa) - k->transpose() * g * (*k);
   *p = 0.5 * (next + next.transpose());
   *bvec = qlin + a.transpose() * (*bvec) - k->transpose() * glin;
   return Status::Ok;
