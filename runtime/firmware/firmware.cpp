@@ -83,6 +83,17 @@ bool refuse_mode(const proto::Packet& p, const char* text) {
   return true;
 }
 
+// STOP / ESTOP / RESET: refused in mode @p refused_in (if @p why), else done and acked.
+template <class Action>
+void mode_change(const proto::Packet& p, Mode refused_in, const char* why, Action action) {
+  if (why && g_core.mode() == refused_in) {
+    refuse_mode(p, why);
+    return;
+  }
+  action();
+  send_ack(p);
+}
+
 void on_configure(const proto::Packet& p, const proto::Configure& m) {
   if (g_core.mode() == Mode::Run || g_core.mode() == Mode::Estop) {
     refuse_mode(p, "CONFIGURE not allowed in RUN or ESTOP");
@@ -179,38 +190,18 @@ void handle(const proto::Packet& p, std::uint64_t received_us) {
       if ((length_ok = proto::decode(p.payload, p.len, &m))) on_start(p);
       break;
     }
-    case MsgType::Stop: {
-      proto::Stop m;
-      if ((length_ok = proto::decode(p.payload, p.len, &m))) {
-        if (g_core.mode() == Mode::Estop) {
-          refuse_mode(p, "STOP not allowed in ESTOP");
-        } else {
-          g_core.stop();
-          send_ack(p);
-        }
-      }
+    case MsgType::Stop:
+      length_ok = p.len == proto::Stop::kSize;
+      if (length_ok) mode_change(p, Mode::Estop, "STOP not allowed in ESTOP", [] { g_core.stop(); });
       break;
-    }
-    case MsgType::Estop: {
-      proto::Estop m;
-      if ((length_ok = proto::decode(p.payload, p.len, &m))) {
-        g_core.estop();
-        send_ack(p);
-      }
+    case MsgType::Estop:
+      length_ok = p.len == proto::Estop::kSize;
+      if (length_ok) mode_change(p, Mode::Estop, nullptr, [] { g_core.estop(); });
       break;
-    }
-    case MsgType::Reset: {
-      proto::Reset m;
-      if ((length_ok = proto::decode(p.payload, p.len, &m))) {
-        if (g_core.mode() == Mode::Run) {
-          refuse_mode(p, "RESET not allowed in RUN");
-        } else {
-          g_core.reset();
-          send_ack(p);
-        }
-      }
+    case MsgType::Reset:
+      length_ok = p.len == proto::Reset::kSize;
+      if (length_ok) mode_change(p, Mode::Run, "RESET not allowed in RUN", [] { g_core.reset(); });
       break;
-    }
     case MsgType::GetFaults: {
       proto::GetFaults m;
       if ((length_ok = proto::decode(p.payload, p.len, &m))) send(faults(), p.seq);

@@ -1,7 +1,7 @@
 /**
  * @file clock.cpp
  * @brief hal::now_us() from the FPGAIO 25 MHz counter, with its sub-microsecond phase
- *        restarted on TIMER0 by wait_for_input().
+ *        restarted on TIMER0 by wait_for_input() and hal::mark_time().
  *
  * Why the FPGAIO counter and not SysTick: it is 32 bits wide (SysTick is 24 bits and
  * would wrap every 0.67 s at 25 MHz, needing an interrupt to count wraps; interrupts
@@ -13,12 +13,31 @@
  * instructions between two now_us() calls are deterministic, but the board wakes from
  * WFI at a host-dependent instant, i.e. at a random phase of the microsecond grid, and a
  * difference of two floored microsecond values would then come out one apart from run to
- * run. Writing TIMER0's VALUE restarts its tick grid at that exact instruction, so each
- * wait_for_input() ends by restarting it (clock_anchor()), and now_us() is
- *   max(floor(FPGAIO time at the anchor, in us), last value returned)
- *     + floor(TIMER0 time since the anchor, in us).
- * Elapsed times measured after a wait_for_input() are then a function of the instructions
- * executed only. The clock stays monotonic (enforced below) and lags true time by < 2 us.
+ * run. Writing TIMER0's VALUE restarts its tick grid at that exact instruction (measured:
+ * the ticks from the write to a later read are the same whatever the phase of the write),
+ * so every anchor restarts it, and now_us() is
+ *   base at the last anchor + floor(TIMER0 time since the anchor, in us).
+ * The two anchors differ only in their base:
+ *   - clock_anchor() (every return of wait_for_input()) re-syncs to the FPGAIO counter:
+ *     base = max(floor(FPGAIO time, in us), last value returned). After a sleep, board
+ *     time has followed host time, and this brings now_us() back to it.
+ *   - hal::mark_time() continues from the clock's own reading: base = the value now_us()
+ *     would return there (the sub-microsecond remainder is dropped). Durations measured
+ *     across it (e.g. from a wait_for_input() to after the mark) then stay a function of
+ *     the instructions executed too, instead of picking up the FPGAIO phase.
+ * The clock stays monotonic (both bases are >= the last value returned) and lags true
+ * board time by < 2 us, plus < 1 us per mark_time() since the last wait_for_input().
+ *
+ * The second condition for exact durations: the instructions the clock code itself
+ * executes between the restart and each TIMER0 read must not depend on host-timed data.
+ * The FPGAIO value (kept for its wrap count) and the bases depend on the instant the
+ * board woke, so everything from the TIMER0 write on is straight-line code, the same
+ * instructions whatever the values (no branch on them; `if`s on host-timed values
+ * once added 4 instructions to about half of the now_us() calls, at random, and with it
+ * a 1 us difference to a quarter of the optimizer's compute_us between runs). After
+ * changing this file, check the disassembly of hal::now_us(), clock_anchor() and
+ * hal::mark_time() for conditional branches (`arm-none-eabi-objdump -d`); IT blocks are
+ * fine: QEMU counts the instructions of an IT block whether their condition holds or not.
  */
 #include <cstdint>
 
@@ -26,30 +45,40 @@
 #include "board_internal.hpp"
 #include "mps2_an500_regs.hpp"
 
-extern "C" std::uint32_t g_anchor_fpga_raw;
 namespace virhc::board {
 namespace {
+
+static_assert(reg::kTicksPerUs <= 32, "carry trick below assumes at most 32 ticks per us");
 
 /** A 32-bit tick counter extended into whole microseconds plus leftover ticks. */
 struct TickAccumulator {
   std::uint32_t last = 0;  ///< raw value at the previous read
   std::uint64_t us = 0;    ///< whole microseconds accumulated
-  std::uint32_t rem = 0;   ///< ticks not yet making a whole microsecond (< 25)
+  std::uint32_t rem = 0;   ///< ticks not yet making a whole microsecond (< kTicksPerUs)
 
-  /** Add @p ticks elapsed since the previous read (at most 2^32 - 1: one read per 171 s). */
+  /**
+   * Add @p ticks elapsed since the previous read (at most 2^32 - 1: one read per 171 s).
+   * Branch-free: the instruction count must not depend on the values (see the header).
+   */
   void add(std::uint32_t ticks) {
-    us += ticks / reg::kTicksPerUs;
-    rem += ticks % reg::kTicksPerUs;
-    if (rem >= reg::kTicksPerUs) {
-      rem -= reg::kTicksPerUs;
-      ++us;
-    }
+    const std::uint32_t whole = ticks / reg::kTicksPerUs;  // umull + shift: no branch
+    const std::uint32_t r = rem + (ticks - whole * reg::kTicksPerUs);  // < 2 * kTicksPerUs - 1
+    // 1 iff r >= kTicksPerUs: r + (32 - kTicksPerUs) < 64 reaches 32 exactly then.
+    const std::uint32_t carry = (r + (32u - reg::kTicksPerUs)) >> 5;
+    rem = r - carry * reg::kTicksPerUs;
+    us += whole + carry;
   }
 };
 
+/** max(a, b) without a branch (a mask from the comparison's carry). */
+inline std::uint64_t max_u64(std::uint64_t a, std::uint64_t b) {
+  const std::uint64_t mask = 0 - static_cast<std::uint64_t>(a < b);
+  return a ^ ((a ^ b) & mask);
+}
+
 TickAccumulator g_fpga;       // FPGAIO counter (counts up) since clock_init()
 TickAccumulator g_since;      // TIMER0 (counts down) since the last anchor
-std::uint64_t g_anchor_us = 0;  // g_fpga.us at the last anchor
+std::uint64_t g_anchor_us = 0;  // base of now_us() since the last anchor
 std::uint64_t g_last_us = 0;    // last value returned, for monotonicity
 
 constexpr std::uint32_t kTimerFull = 0xFFFFFFFFu;
@@ -60,9 +89,28 @@ void track_fpga() {
   g_fpga.last = raw;
 }
 
-void restart_timer0() {
+/** Bring g_since up to TIMER0's current value; returns now_us()'s value. IRQs masked. */
+std::uint64_t read_locked() {
+  const std::uint32_t value = reg::at(reg::kTimer0 + reg::kTimerValue);
+  track_fpga();  // only to keep its wrap count; the value comes from TIMER0
+  g_since.add(g_since.last - value);  // down-counter: elapsed = previous - current
+  g_since.last = value;
+  // base >= g_last_us at the anchor and g_since only grows: this is monotonic by
+  // construction; the (branch-free) max only guards it.
+  const std::uint64_t us = max_u64(g_anchor_us + g_since.us, g_last_us);
+  g_last_us = us;
+  return us;
+}
+
+/**
+ * Start a new anchor with @p base_us at this instruction. The TIMER0 write is the anchor
+ * instant; what follows it is straight-line code. IRQs masked.
+ */
+inline void restart_at(std::uint64_t base_us) {
   reg::at(reg::kTimer0 + reg::kTimerValue) = kTimerFull;
   g_since = TickAccumulator{kTimerFull, 0, 0};
+  g_anchor_us = base_us;
+  g_last_us = base_us;
 }
 
 }  // namespace
@@ -72,74 +120,37 @@ void clock_init() {
   reg::at(reg::kTimer0 + reg::kTimerReload) = kTimerFull;
   reg::at(reg::kTimer0 + reg::kTimerCtrl) = reg::kTimerCtrlEnable;  // no interrupt
   g_fpga = TickAccumulator{reg::at(reg::kFpgaioCounter), 0, 0};
-  g_anchor_us = 0;
   g_last_us = 0;
-  restart_timer0();
+  restart_at(0);
 }
 
 void clock_anchor() {
   const std::uint32_t primask = irq_save();
-  track_fpga();
-  restart_timer0();
-  g_anchor_fpga_raw = reg::at(reg::kFpgaioCounter);
+  // Everything that depends on the FPGAIO value happens before the restart.
+  (void)read_locked();  // keeps TIMER0's and the FPGAIO's counts (and g_last_us) current
   // The two counters' tick grids differ by up to a tick, so the FPGAIO time can floor to
   // just below the last value returned. Start the new base there instead of clamping
   // later readings: then every reading until the next anchor is base + TIMER0 time, and
   // differences between them depend on the instructions executed only.
-  g_anchor_us = g_fpga.us > g_last_us ? g_fpga.us : g_last_us;
+  restart_at(max_u64(g_fpga.us, g_last_us));
   irq_restore(primask);
 }
 
 }  // namespace virhc::board
 
-// ---- TEMPORARY TRACE ----
-extern "C" {
-volatile std::uint32_t g_isr_rx = 0, g_isr_t1 = 0, g_tx_spins = 0;
-struct TraceCall { std::uint32_t t0, fpga, isr; };
-struct TraceTick { std::uint32_t ncalls, isr_at_mark, spins_at_mark, anchor_fpga; TraceCall c[64]; };
-__attribute__((section(".psram_bss"))) TraceTick g_trace[160];
-volatile std::uint32_t g_trace_n = 0;
-volatile std::uint32_t g_trace_on = 0;
-std::uint32_t g_anchor_fpga_raw = 0;
-}
-
 namespace virhc::hal {
 
 void mark_time() {
-  virhc::board::clock_anchor();
-  const std::uint32_t n = g_trace_n;
-  if (n < 160) {
-    g_trace[n].ncalls = 0;
-    g_trace[n].isr_at_mark = g_isr_rx + (g_isr_t1 << 16);
-    g_trace[n].spins_at_mark = g_tx_spins;
-    g_trace[n].anchor_fpga = g_anchor_fpga_raw;
-  }
-  g_trace_n = n + 1;
-  g_trace_on = 1;
+  using namespace virhc::board;
+  const std::uint32_t primask = irq_save();
+  restart_at(read_locked());
+  irq_restore(primask);
 }
 
 std::uint64_t now_us() {
   using namespace virhc::board;
   const std::uint32_t primask = irq_save();
-  track_fpga();  // only to keep its wrap count; the value comes from TIMER0
-  const std::uint32_t value = reg::at(reg::kTimer0 + reg::kTimerValue);
-  g_since.add(g_since.last - value);  // down-counter: elapsed = previous - current
-  g_since.last = value;
-  if (g_trace_on && g_trace_n - 1 < 160) {
-    TraceTick& tt = g_trace[g_trace_n - 1];
-    if (tt.ncalls < 64) {
-      tt.c[tt.ncalls] = TraceCall{0xFFFFFFFFu - value, reg::at(reg::kFpgaioCounter) - g_anchor_fpga_raw,
-                                  g_isr_rx + (g_isr_t1 << 16)};
-    } else {
-      tt.c[63] = TraceCall{0xFFFFFFFFu - value, reg::at(reg::kFpgaioCounter) - g_anchor_fpga_raw,
-                                  g_isr_rx + (g_isr_t1 << 16)};
-    }
-    ++tt.ncalls;
-  }
-  std::uint64_t us = g_anchor_us + g_since.us;
-  // The two counters round differently by up to a tick; never let time run backwards.
-  if (us < g_last_us) us = g_last_us;
-  g_last_us = us;
+  const std::uint64_t us = read_locked();
   irq_restore(primask);
   return us;
 }

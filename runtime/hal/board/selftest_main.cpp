@@ -19,7 +19,6 @@
 #include <cstring>
 
 #include "board/fmt.hpp"
-#include "board/mps2_an500_regs.hpp"
 #include "hal.hpp"
 
 namespace {
@@ -89,66 +88,6 @@ std::uint64_t bits_of(double v) {
   return u;
 }
 
-/** Busy loop of exactly @p n iterations (2 instructions each). */
-__attribute__((noinline)) void spin_insns(std::uint32_t n) {
-  if (n == 0) return;
-  __asm volatile("1: subs %0, %0, #1\n\tbne 1b" : "+r"(n)::"cc");
-}
-
-// EXPERIMENT: restart TIMER0, spin M, read; pre-phase p = i % 10 extra loop iterations.
-void phase(Line& line, std::uint32_t n, std::uint32_t m) {
-  namespace reg = virhc::board::reg;
-  std::uint32_t hist[10][4] = {};
-  std::uint32_t base[10] = {};
-  std::uint32_t fmin = 0xFFFFFFFF, fmax = 0;
-  for (std::uint32_t i = 0; i < n; ++i) {
-    const std::uint32_t p = i % 10;
-    spin_insns(p + 1);
-    reg::at(reg::kTimer0 + reg::kTimerValue) = 0xFFFFFFFFu;
-    const std::uint32_t f0 = reg::at(reg::kFpgaioCounter);
-    spin_insns(m);
-    const std::uint32_t v = reg::at(reg::kTimer0 + reg::kTimerValue);
-    const std::uint32_t f1 = reg::at(reg::kFpgaioCounter);
-    const std::uint32_t e = 0xFFFFFFFFu - v;
-    if (i < 10) base[p] = e;
-    const std::uint32_t k = e - base[p] + 1;
-    if (k < 4) ++hist[p][k];
-    const std::uint32_t fd = f1 - f0;
-    if (fd < fmin) fmin = fd;
-    if (fd > fmax) fmax = fd;
-  }
-  for (int p = 0; p < 10; ++p) {
-    line.dec(base[p]).put(':').dec(hist[p][0]).put('/').dec(hist[p][1]).put('/').dec(hist[p][2]).put(' ');
-  }
-  line.str("f ").dec(fmin).put('-').dec(fmax);
-}
-
-void xp(Line& line, std::uint32_t mode, std::uint32_t n, std::uint32_t m) {
-  namespace reg = virhc::board::reg;
-  std::uint32_t hist[5] = {};
-  std::uint32_t base = 0;
-  static const std::uint8_t dots[16] = {'.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.', '.'};
-  for (std::uint32_t i = 0; i < n; ++i) {
-    if (mode & 1) {
-      std::uint8_t c;
-      do {
-        hal::wait_for_input(1000000);
-      } while (hal::read(&c, 1) != 1);
-    }
-    if (mode & 2) hal::write(dots, 16);
-    if (mode & 4) spin_insns(i % 10 + 1);
-    reg::at(reg::kTimer0 + reg::kTimerValue) = 0xFFFFFFFFu;
-    spin_insns(m);
-    const std::uint32_t v = reg::at(reg::kTimer0 + reg::kTimerValue);
-    const std::uint32_t e = 0xFFFFFFFFu - v;
-    if (i == 0) base = e;
-    const std::uint32_t k = e - base + 2;
-    ++hist[k < 5 ? k : 4];
-  }
-  line.str("R ").dec(base);
-  for (int k = 0; k < 5; ++k) line.put(' ').dec(hist[k]);
-}
-
 }  // namespace
 
 /** Out of line and unspecialised, so that a test can match the fault PC to this symbol. */
@@ -182,28 +121,6 @@ void handle(const char* cmd) {
       elapsed = hal::now_us() - t0;
     }
     reply(line.dec(elapsed));
-  } else if (std::strncmp(cmd, "phase ", 6) == 0) {
-    std::uint32_t m = 0;
-    char* sp = const_cast<char*>(std::strchr(cmd + 6, ' '));
-    if (sp) *sp = 0;
-    if (parse_u32(cmd + 6, n) && sp && parse_u32(sp + 1, m)) {
-      char big[400];
-      Line l2(big, sizeof big);
-      phase(l2, n, m);
-      reply(l2);
-    }
-  } else if (std::strncmp(cmd, "xp ", 3) == 0) {
-    std::uint32_t a[3] = {};
-    char* q = const_cast<char*>(cmd + 3);
-    for (int j = 0; j < 3; ++j) {
-      char* sp = std::strchr(q, ' ');
-      if (sp) *sp = 0;
-      parse_u32(q, a[j]);
-      q = sp ? sp + 1 : q + std::strlen(q);
-    }
-    Line l2(buf, sizeof buf);
-    xp(l2, a[0], a[1], a[2]);
-    reply(l2);
   } else if (std::strcmp(cmd, "fault") == 0) {
     volatile std::uint32_t zero = 0;  // DIV_0_TRP is on: this traps (UsageFault)
     reply(line.str("err no fault: ").dec(virhc_selftest_divide(1, zero)));

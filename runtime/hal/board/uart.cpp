@@ -55,10 +55,8 @@ bool uart_rx_pending() {
 }  // namespace virhc::board
 
 /** @brief UART0 RX interrupt: move the received byte(s) into the ring buffer. */
-extern "C" volatile std::uint32_t g_isr_rx, g_tx_spins;
 extern "C" void virhc_board_uart0_rx_irq() {
   using namespace virhc::board;
-  ++g_isr_rx;
   // The RX interrupt status is latched until cleared; clear it before reading DATA, so
   // that a byte arriving after the read raises it again instead of being lost.
   reg::at(reg::kUartIntStatus) = reg::kUartIntRx;
@@ -91,7 +89,6 @@ void write(const std::uint8_t* buf, std::size_t n) {
   using namespace virhc::board;
   for (std::size_t i = 0; i < n; ++i) {
     while ((reg::at(reg::kUartState) & reg::kUartStateTxFull) != 0) {
-      ++g_tx_spins;
     }
     reg::at(reg::kUartData) = buf[i];
   }

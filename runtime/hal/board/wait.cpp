@@ -51,10 +51,8 @@ void wake_init() {
 }  // namespace virhc::board
 
 /** @brief TIMER1 interrupt: the wait_for_input() time-out expired (one shot). */
-extern "C" volatile std::uint32_t g_isr_t1;
 extern "C" void virhc_board_wake_timer_irq() {
   using namespace virhc::board;
-  ++g_isr_t1;
   reg::at(reg::kTimer1 + reg::kTimerCtrl) = 0;
   reg::at(reg::kTimer1 + reg::kTimerIntStatus) = 1;
   g_wake_fired = true;
