@@ -57,19 +57,25 @@ def _plots(rows, out: Path) -> None:
     fig.savefig(out / "bench_time.png", dpi=110)
     plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    for rate in rates:
-        rr = sorted((r for r in rows if r["rate_hz"] == rate and r["solver"] == "host"), key=lambda r: r["horizon"])
-        if len(rr) < 2:
-            continue
-        n = np.array([r["horizon"] for r in rr], float)
-        t = np.array([r["solve_us_median"] for r in rr])
-        per_iter = t / np.array([max(r["iterations_median"], 1) for r in rr])
-        fit = np.polyfit(n, per_iter, 1)
-        ax.plot(n, per_iter, "o", label=f"{rate:g} Hz: time per iteration")
-        ax.plot(n, np.polyval(fit, n), "-", lw=1, label=f"linear fit {fit[0]:.2f} us/step + {fit[1]:.1f} us")
-    ax.set_xlabel("horizon N [steps]"); ax.set_ylabel("C++ time per optimizer iteration [us]")
-    ax.set_title("scaling with the horizon (C++ solver alone)"); ax.legend(fontsize=8)
+    # Scaling: work per optimizer iteration against N, timed on the host (noisy) and
+    # counted on the board (deterministic).
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for ax, solver, key, unit, label in ((axes[0], "host", "solve_us_median", 1.0, "C++ time per iteration [us]"),
+                                         (axes[1], "board", "instructions_median", 1e6,
+                                          "board instructions per iteration [millions]")):
+        for rate in rates:
+            rr = sorted((r for r in rows if r["rate_hz"] == rate and r["solver"] == solver and r[key]),
+                        key=lambda r: r["horizon"])
+            if len(rr) < 2:
+                continue
+            n = np.array([r["horizon"] for r in rr], float)
+            per_iter = np.array([r[key] / max(r["iterations_median"], 1) for r in rr]) / unit
+            fit = np.polyfit(n, per_iter, 1)
+            ax.plot(n, per_iter, "o", label=f"{rate:g} Hz")
+            ax.plot(n, np.polyval(fit, n), "-", lw=1, label=f"{rate:g} Hz fit: {fit[0]:.3g} per step + {fit[1]:.3g}")
+        ax.set_xlabel("horizon N [steps]"); ax.set_ylabel(label); ax.legend(fontsize=8)
+    axes[0].set_title("C++ solver alone on the host (median of the windows)")
+    axes[1].set_title("emulated Cortex-M7 (instruction counts, exact)")
     fig.tight_layout()
     fig.savefig(out / "bench_scaling.png", dpi=110)
     plt.close(fig)

@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
 
 from .link import FaultInjection
 from .report import format_summary, write_results

@@ -5,7 +5,6 @@ import csv
 import json
 from pathlib import Path
 
-import numpy as np
 
 from .plots import tracking_plot
 from .settings import CONTROLLER_LABELS

@@ -4,7 +4,6 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import pytest
 
 from host import protocol as proto
 from host.settings import RunSettings

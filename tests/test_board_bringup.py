@@ -5,9 +5,7 @@ Skipped, naming what is missing, when the cross toolchain, QEMU or pyserial is a
 """
 from __future__ import annotations
 
-import os
 import re
-import shutil
 import subprocess
 import sys
 import time

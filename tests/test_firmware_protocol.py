@@ -4,13 +4,11 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 import pytest
 
 import codegen
 from firmware_fixtures import configure_message, host_target
 from host import protocol as proto
-from host.link import LinkError
 
 
 @pytest.fixture
