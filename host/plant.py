@@ -34,7 +34,7 @@ t = 0) plus Gaussian noise; with probability ``dropout_prob`` a measurement is m
 
 Scenarios (:data:`SCENARIOS`): ``nominal`` is the controller's own assumptions (ideal servos,
 exact instant measurements, nominal mass and damping). ``realistic``: servos with a 30 ms lag,
-1.5 m/s and 4 m/s^2 on both axes (a belt-driven carriage; the paper's 1 m wide path in 10 s
+1.5 m/s and 20 m/s^2 on both axes (a light, stiff carriage; the paper's 1 m wide path in 10 s
 needs ~0.5 m/s); a 30 fps camera tracker with 3 mm noise on the payload, 1 mm on the robot and
 winch, one frame (33 ms) of latency and 3 % lost frames; the payload 10 % heavier and twice the
 nominal damping (drag and string friction are the least known parameters). ``servo``,
@@ -87,7 +87,7 @@ class PlantConfig:
 _IDEAL = dict(servo_tau=0.0, accel_max=math.inf, speed_max=math.inf)
 _PERFECT_SENSING = dict(noise_std=(0.0, 0.0, 0.0, 0.0), latency_s=0.0, dropout_prob=0.0)
 # Realistic values: see the module docstring for why.
-_REAL_SERVO = dict(servo_tau=0.03, accel_max=4.0, speed_max=1.5)
+_REAL_SERVO = dict(servo_tau=0.03, accel_max=20.0, speed_max=1.5)
 _REAL_SENSING = dict(noise_std=(0.003, 0.003, 0.001, 0.001), latency_s=1 / 30, dropout_prob=0.03)
 _REAL_MISMATCH = dict(mass_scale=1.1, damping_scale=2.0)
 _NO_MISMATCH = dict(mass_scale=1.0, damping_scale=1.0)
@@ -96,7 +96,7 @@ SCENARIOS: dict[str, PlantConfig] = {
     "nominal": PlantConfig(**_IDEAL, **_PERFECT_SENSING, **_NO_MISMATCH,
                            description="ideal servos, exact instant measurements, nominal parameters"),
     "realistic": PlantConfig(**_REAL_SERVO, **_REAL_SENSING, **_REAL_MISMATCH,
-                             description="30 ms servo lag, 1.5 m/s, 4 m/s^2; 3/1 mm noise, 1 frame "
+                             description="30 ms servo lag, 1.5 m/s, 20 m/s^2; 3/1 mm noise, 1 frame "
                                          "latency at 30 fps, 3 % dropouts; mass +10 %, damping x2"),
     # One factor at a time, to tell which imperfection costs what.
     "servo": PlantConfig(**_REAL_SERVO, **_PERFECT_SENSING, **_NO_MISMATCH,

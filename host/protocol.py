@@ -116,6 +116,7 @@ class MeasurementStatus(enum.IntEnum):
     FUSED = 0
     MISSING = 1
     REJECTED = 2
+    RESYNCED = 3  # the filter restarted around the measurement after consistent disagreement
 
 
 class LogLevel(enum.IntEnum):
@@ -494,7 +495,7 @@ class Telemetry:
         _f("cost", "f64", "cost after the iterations"),
         _f("dcost", "f64", "last cost change"),
         _f("solver_status", "u8", "0 none/not run, 1 converged, 2 budget, 3 fallback, 4 failed"),
-        _f("measurement_status", "u8", "0 fused, 1 missing/predicted, 2 rejected"),
+        _f("measurement_status", "u8", "0 fused, 1 missing/predicted, 2 rejected, 3 resynced"),
         _f("compute_us", "u32", "optimizer time this tick (us)"),
         _f("tick_us", "u32", "whole handling time of this measurement (us)"),
         _f("budget_us", "u32", "budget that applied (us)"),

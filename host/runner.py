@@ -200,6 +200,8 @@ def _results(settings, target, started, trace: Trace, plant, faults, retries, po
         "budget_us": tels[0].budget_us if tels else None,
         "iterations": {k: v for k, v in stats(tel.iterations for tel in tels).items() if k in ("median", "max", "mean")},
         "solver_status": statuses,
+        "measurements": {m.name.lower(): sum(tel.measurement_status == m for tel in tels)
+                         for m in proto.MeasurementStatus},
         "start": {"status": started.status, "iterations": started.iterations, "cost": started.cost,
                   "dcost": started.dcost, "compute_us": started.compute_us},
         "faults": {f.name: getattr(faults, f.name) for f in dataclasses.fields(faults)},

@@ -256,7 +256,7 @@ def test_scenarios():
     n, r = SCENARIOS["nominal"], SCENARIOS["realistic"]
     assert (n.servo_tau, n.latency_s, n.dropout_prob, n.mass_scale, n.damping_scale) == (0, 0, 0, 1, 1)
     assert math.isinf(n.accel_max) and math.isinf(n.speed_max) and not any(n.noise_std)
-    assert 0.01 <= r.servo_tau <= 0.1 and r.speed_max == 1.5 and 1 <= r.accel_max <= 10
+    assert 0.01 <= r.servo_tau <= 0.1 and r.speed_max == 1.5 and 1 <= r.accel_max <= 30
     assert r.latency_s == pytest.approx(1 / 30) and 0 < r.dropout_prob < 0.1
     assert (r.mass_scale, r.damping_scale) == (1.1, 2.0)
 

@@ -10,6 +10,7 @@ using MatXQ = Eigen::Matrix<double, kNx, kNq>;
 
 void Ekf::reset(const State& x0) {
   x_ = x0;
+  far_in_a_row_ = 0;
   State var = noise_.proc_std.cwiseAbs2();
   var.head<kNq>() = noise_.meas_std.cwiseAbs2();
   p_ = var.asDiagonal();
@@ -22,18 +23,30 @@ void Ekf::predict(const State& x_pred, const MatA& a) {
   p_.diagonal() += noise_.proc_std.cwiseAbs2();
 }
 
-bool Ekf::plausible(const Config& z) const {
+bool Ekf::in_workspace(const Config& z) const {
   for (int i = 0; i < kNq; ++i) {
     if (!std::isfinite(z[i]) || std::fabs(z[i]) > gates_.workspace) return false;
   }
-  if (!(z[CRANE_IX_R] > 0.0)) return false;
+  return z[CRANE_IX_R] > 0.0;
+}
+
+bool Ekf::near_prediction(const Config& z) const {
   const Config innovation = z - x_.head<kNq>();
   return innovation.cwiseAbs().maxCoeff() <= gates_.innovation;
 }
 
 MeasurementResult Ekf::update(const Config& z, bool valid) {
   if (!valid) return MeasurementResult::Missing;
-  if (!plausible(z)) return MeasurementResult::Rejected;
+  if (!in_workspace(z)) return MeasurementResult::Rejected;
+  if (!near_prediction(z)) {
+    if (++far_in_a_row_ < gates_.resync_after) return MeasurementResult::Rejected;
+    // The sensor has disagreed consistently: believe it (momenta kept, covariance reset).
+    far_in_a_row_ = 0;
+    x_.head<kNq>() = z;
+    reset(x_);
+    return MeasurementResult::Resynced;
+  }
+  far_in_a_row_ = 0;
   // H = [I 0]: S = P_qq + R, K = P_{:,q} S^-1, solved column by column (no heap on the board).
   MatQQ s = p_.topLeftCorner<kNq, kNq>();
   s.diagonal() += noise_.meas_std.cwiseAbs2();

@@ -24,9 +24,13 @@ struct EkfNoise {
 struct EkfGates {
   double workspace = 5.0;   ///< |xm|, |ym|, |xr|, r must be below this [m]
   double innovation = 0.25; ///< largest accepted |z - H x_pred| component [m]
+  /// After this many consecutive measurements rejected only for their distance from the
+  /// prediction, the filter trusts the sensor again and restarts around it: otherwise a
+  /// prediction that drifted away would lock out every measurement that could correct it.
+  int resync_after = 3;
 };
 
-enum class MeasurementResult : unsigned char { Fused = 0, Missing = 1, Rejected = 2 };
+enum class MeasurementResult : unsigned char { Fused = 0, Missing = 1, Rejected = 2, Resynced = 3 };
 
 class Ekf {
  public:
@@ -39,14 +43,19 @@ class Ekf {
   /** @brief Predict with a VI step already solved: x = f(x, u), P = A P A' + Qproc. */
   void predict(const State& x_pred, const MatA& a);
 
-  /** @brief Fuse a measurement of q if valid and plausible; else keep the prediction. */
+  /**
+   * @brief Fuse a measurement of q if valid and plausible; else keep the prediction.
+   * Resynced: the measurement replaced the configurations and the covariance restarted.
+   */
   MeasurementResult update(const Config& z, bool valid);
 
   const State& x() const { return x_; }
   const MatA& covariance() const { return p_; }
 
  private:
-  bool plausible(const Config& z) const;
+  bool in_workspace(const Config& z) const;
+  bool near_prediction(const Config& z) const;
+  int far_in_a_row_ = 0;
 
   EkfNoise noise_;
   EkfGates gates_;

@@ -74,7 +74,7 @@ enum class Mode : std::uint8_t { Idle = 0, Run = 1, Stop = 2, Estop = 3 };
 enum class SolverStatus : std::uint8_t { None = 0, Converged = 1, Budget = 2, Fallback = 3, Failed = 4 };
 
 /** Telemetry::measurement_status values. */
-enum class MeasurementStatus : std::uint8_t { Fused = 0, Missing = 1, Rejected = 2 };
+enum class MeasurementStatus : std::uint8_t { Fused = 0, Missing = 1, Rejected = 2, Resynced = 3 };
 
 /** Log::level values. */
 enum class LogLevel : std::uint8_t { Info = 0, Warning = 1, Fault = 2 };

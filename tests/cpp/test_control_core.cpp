@@ -156,4 +156,22 @@ TEST(watchdog_stops_with_zero_velocity) {
   CHECK(cmd.velocity.isZero() && (cmd.flags & kCmdWatchdog) && c.mode() == Mode::Stop);
 }
 
+TEST(ekf_resyncs_after_consistent_disagreement_instead_of_locking_out) {
+  Ekf ekf;
+  State x0 = State::Zero();
+  x0[CRANE_IX_R] = 1.0;
+  ekf.reset(x0);
+  Config z;
+  z << 0.5, 0.0, 0.5, 1.0;  // 0.5 m from the prediction: beyond the 0.25 m gate
+  CHECK(ekf.update(z, true) == MeasurementResult::Rejected);
+  CHECK(ekf.update(z, true) == MeasurementResult::Rejected);
+  CHECK(ekf.update(z, true) == MeasurementResult::Resynced);
+  CHECK((ekf.x().head<kNq>() - z).cwiseAbs().maxCoeff() < 1e-15);
+  // A NaN is never taken, however often it comes, and does not count as disagreement.
+  Config bad = z;
+  bad[0] = NAN;
+  for (int i = 0; i < 5; ++i) CHECK(ekf.update(bad, true) == MeasurementResult::Rejected);
+  CHECK(ekf.update(z, true) == MeasurementResult::Fused);
+}
+
 VIRHC_TEST_MAIN
