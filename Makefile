@@ -8,7 +8,9 @@ JOBS   ?= 2
 VPY    := $(VENV)/bin/python
 # Eigen headers come from the cmeel-eigen wheel installed into the venv.
 EIGEN_PREFIX = $(shell $(VPY) -c "import sysconfig; print(sysconfig.get_paths()['purelib'] + '/cmeel.prefix')")
-CMAKE_FLAGS = -G Ninja -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$(EIGEN_PREFIX)"
+# Ninja when installed (.ci/run installs it), else CMake's default Makefiles.
+GENERATOR := $(if $(shell command -v ninja),Ninja,Unix Makefiles)
+CMAKE_FLAGS = -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$(EIGEN_PREFIX)"
 
 .PHONY: setup build codegen check-codegen demo test ctest sanitize board board-deps bench table1 fig1 clean
 

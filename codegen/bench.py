@@ -6,6 +6,7 @@ nothing of Python's call overhead is measured.
 from __future__ import annotations
 
 import os
+import shutil
 import platform
 import subprocess
 from pathlib import Path
@@ -18,7 +19,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def _build_dir() -> Path:
     out = Path(os.environ.get("VIRHC_BUILD_DIR", ROOT / "build"))
     if not (out / "CMakeCache.txt").is_file():
-        subprocess.run(["cmake", "-S", str(ROOT), "-B", str(out), "-G", "Ninja",
+        subprocess.run(["cmake", "-S", str(ROOT), "-B", str(out), "-G", "Ninja" if shutil.which("ninja") else "Unix Makefiles",
                         "-DCMAKE_BUILD_TYPE=Release"], check=True, stdout=subprocess.DEVNULL)
     subprocess.run(["cmake", "--build", str(out)], check=True, stdout=subprocess.DEVNULL)
     return out

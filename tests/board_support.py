@@ -18,7 +18,6 @@ FORBIDDEN = {"malloc", "_malloc_r", "calloc", "_calloc_r", "realloc", "_realloc_
 # tool -> Debian package that provides it
 TOOLS = {
     "cmake": "cmake",
-    "ninja": "ninja-build",
     "arm-none-eabi-gcc": "gcc-arm-none-eabi",
     "arm-none-eabi-g++": "gcc-arm-none-eabi",
     "arm-none-eabi-nm": "binutils-arm-none-eabi",

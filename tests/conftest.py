@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -21,7 +22,7 @@ def built() -> Path:
     """Configure (once) and build the host tree; returns the build directory."""
     out = build_dir()
     if not (out / "CMakeCache.txt").is_file():
-        subprocess.run(["cmake", "-S", str(ROOT), "-B", str(out), "-G", "Ninja",
+        subprocess.run(["cmake", "-S", str(ROOT), "-B", str(out), "-G", "Ninja" if shutil.which("ninja") else "Unix Makefiles",
                         "-DCMAKE_BUILD_TYPE=Release"], check=True, capture_output=True)
     proc = subprocess.run(["cmake", "--build", str(out)], capture_output=True, text=True)
     if proc.returncode != 0:

@@ -12,7 +12,7 @@ BUILD=${BOARD_BUILD:-build-board}
 JOBS=${JOBS:-2}
 VPY=${VPY:-$ROOT/.venv/bin/python}
 
-for tool in cmake ninja arm-none-eabi-gcc; do
+for tool in cmake arm-none-eabi-gcc; do
   if ! command -v "$tool" >/dev/null 2>&1; then
     echo "build-board.sh: '$tool' not found (run tools/ensure-board-deps.sh as root)" >&2
     exit 3
@@ -27,7 +27,9 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
     prefix=$("$VPY" -c "import sysconfig; print(sysconfig.get_paths()['purelib'] + '/cmeel.prefix')")
     [ -d "$prefix" ] || prefix=""
   fi
-  cmake -S . -B "$BUILD" -G Ninja \
+  generator="Unix Makefiles"
+  command -v ninja >/dev/null 2>&1 && generator=Ninja
+  cmake -S . -B "$BUILD" -G "$generator" \
     -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
     -DCMAKE_BUILD_TYPE=Release \
     ${prefix:+"-DCMAKE_PREFIX_PATH=$prefix"}
