@@ -37,6 +37,7 @@ check-codegen: setup
 demo: build
 	$(VPY) -m host run --controller rhc --rate 10 --horizon 15 --out out/demo
 	@echo "plot: out/demo/tracking.png"
+	@if [ -n "$$DISPLAY" ] && command -v xdg-open >/dev/null 2>&1; then xdg-open out/demo/tracking.png >/dev/null 2>&1 & fi
 
 ctest: build
 	ctest --test-dir $(BUILD) --output-on-failure
