@@ -77,10 +77,9 @@ proto::Faults faults() {
   return f;
 }
 
-bool refuse_mode(const proto::Packet& p, const char* text) {
+void refuse_mode(const proto::Packet& p, const char* text) {
   ++g_faults.bad_mode;
   send_error(p, ErrorCode::BadMode, proto::kNoField, text);
-  return true;
 }
 
 // STOP / ESTOP / RESET: refused in mode @p refused_in (if @p why), else done and acked.

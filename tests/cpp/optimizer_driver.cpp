@@ -14,7 +14,6 @@
  */
 #include <cstdio>
 #include <cstring>
-#include <memory>
 
 #include "optimizer.hpp"
 #include "riccati.hpp"
@@ -40,8 +39,6 @@ void print(const char* tag, const double* v, int n) {
   for (int i = 0; i < n; ++i) std::printf(" %.17g", v[i]);
   std::printf("\n");
 }
-
-Optimizer* g_opt = nullptr;  // large: lives on the heap of this test tool only
 
 int optimize() {
   double dt, nd, tol, m1, it1, m2, maxit;
@@ -191,6 +188,5 @@ int main() {
     }
     std::fflush(stdout);
   }
-  (void)g_opt;
   return 0;
 }
