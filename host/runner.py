@@ -69,7 +69,7 @@ def _initial_configs(settings: RunSettings, points) -> np.ndarray:
     return reference_configs(settings, np.array([0.0]), points)[0]
 
 
-def _exchange(link, msg, want_telemetry: bool, timeout: float, trace_retries: list):
+def _exchange(link, msg, timeout: float, trace_retries: list):
     """Send a measurement and collect its COMMAND (and TELEMETRY), resending on silence."""
     for attempt in range(REPLY_RETRIES):
         seq = link.send(msg)
@@ -79,12 +79,8 @@ def _exchange(link, msg, want_telemetry: bool, timeout: float, trace_retries: li
             continue
         if isinstance(cmd, proto.Error):
             raise LinkError(f"MEASUREMENT refused: {cmd.message}")
-        tel = None
-        if want_telemetry:
-            tel = link.wait([proto.Telemetry], seq, timeout)
-            if isinstance(tel, proto.Error):
-                tel = None
-        return cmd, tel
+        tel = link.wait([proto.Telemetry], seq, timeout)
+        return cmd, (None if isinstance(tel, proto.Error) else tel)
     raise LinkError(f"no COMMAND for tick {msg.tick} after {REPLY_RETRIES} attempts")
 
 
@@ -129,7 +125,7 @@ def run_closed_loop(settings: RunSettings, target, progress: bool = True, points
             if settings.realtime:
                 cmd, tel, late = _realtime_exchange(link, msg, wall0 + (k + 1) * dt, wall0 + k * dt)
             else:
-                cmd, tel = _exchange(link, msg, True, reply_timeout, retries)
+                cmd, tel = _exchange(link, msg, reply_timeout, retries)
                 late = False
             trace.late.append(late)
             trace.commands.append(cmd)

@@ -201,9 +201,12 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
     double j = 0.0;
     if (project_trial(lam, &j) != Status::Ok) continue;  // no VI solution: a failed trial
     if (j < cost_ + armijo_.alpha * lam * dcost) {
-      std::swap(x_, xt_);
-      std::swap(u_, ut_);
-      std::swap(w_, wt_);
+      // Only the stages in use: swapping whole arrays would move the full capacity.
+      for (int k = 0; k < n_; ++k) {
+        std::swap(u_[k], ut_[k]);
+        std::swap(w_[k], wt_[k]);
+        std::swap(x_[k + 1], xt_[k + 1]);
+      }
       cost_ = j;
       rep.cost = j;
       return rep;
