@@ -116,7 +116,17 @@ class MeasurementStatus(enum.IntEnum):
     FUSED = 0
     MISSING = 1
     REJECTED = 2
-    RESYNCED = 3  # the filter restarted around the measurement after consistent disagreement
+    RESYNCED = 3  # the filter restarted around the measurement (consistent disagreement, or a lost estimate)
+
+
+class StopReason(enum.IntEnum):
+    """FAULTS.stop_reason: why the last run left RUN."""
+
+    NONE = 0
+    STOP = 1  # the host sent STOP
+    ESTOP = 2
+    WATCHDOG = 3  # measurements stopped arriving for watchdog_s
+    NO_MEASUREMENT = 4  # no usable (plausible) measurement for watchdog_s
 
 
 class LogLevel(enum.IntEnum):
@@ -152,6 +162,7 @@ MEAS_VALID = 0x01
 CMD_CLAMPED = 0x01
 CMD_WATCHDOG = 0x02
 CMD_SAFE = 0x04
+CMD_FAULT = 0x08
 
 
 # --- CRC-16/CCITT-FALSE -----------------------------------------------------------------
@@ -472,7 +483,8 @@ class Command:
         _f("tick", "u32", "tick of the MEASUREMENT this answers"),
         _f("mode", "u8", "0 idle, 1 run, 2 stop, 3 estop"),
         _f("flags", "u8", "bit0 clamped by limits, bit1 watchdog (measurements stopped), "
-           "bit2 safe command because the solver failed"),
+           "bit2 safe command (no estimate or the solver failed), bit3 this command stopped the run "
+           "for a fault (FAULTS.stop_reason)"),
         _a("velocity", NU, "v_xr, v_r (m/s)"),
         _a("target", NU, "xr, r expected at the next tick (m)"),
     )
@@ -534,6 +546,10 @@ FAULT_COUNTERS: tuple[tuple[str, str], ...] = (
     ("reference_overflow", "reference points dropped because the buffer was full"),
     ("stack_high_water_bytes", "deepest stack use seen (bytes; 0 = unknown)"),
     ("stack_size_bytes", "stack size (bytes; 0 = unknown)"),
+    ("estimator_resets", "estimates re-initialized from a plausible measurement after being lost"),
+    ("nonfinite_faults", "non-finite estimates or predictions caught (a safe command was sent)"),
+    ("stop_reason", "why the last run left RUN (StopReason)"),
+    ("input_gap_max_us", "longest time the busy firmware did not look at its input (us)"),
 )
 
 
@@ -562,6 +578,10 @@ class Faults:
     reference_overflow: int = 0
     stack_high_water_bytes: int = 0
     stack_size_bytes: int = 0
+    estimator_resets: int = 0
+    nonfinite_faults: int = 0
+    stop_reason: int = 0
+    input_gap_max_us: int = 0
 
 
 @dataclass

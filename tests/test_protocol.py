@@ -448,7 +448,7 @@ def test_catalog_matches_the_brief() -> None:
     assert sizes == {"Hello": 0, "Configure": 370, "Start": 0, "Stop": 0, "Estop": 0,
                      "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
                      "Ack": 2, "Info": 33, "Started": 24, "Command": 38, "Telemetry": 101,
-                     "Faults": 76, "Log": 121, "Error": 52}
+                     "Faults": 92, "Log": 121, "Error": 52}
     assert [f.name for f in dataclasses.fields(p.Faults)][:5] == LINK_COUNTERS
     assert list(p.ConfigureField.__members__) == [
         spec.name.upper() for spec in p.Configure.LAYOUT]

@@ -58,6 +58,23 @@ struct ConfigError {
 
 constexpr double kMinRateHz = 1.0;
 constexpr double kMaxRateHz = 200.0;
+/** @brief Every position the firmware accepts (measured or referenced) is within +-this [m]. */
+constexpr double kWorkspaceM = 5.0;
+/** @brief A measured robot position or string length this far outside its limits is implausible [m]. */
+constexpr double kPlausibleMarginM = 0.25;
+/** @brief Largest MEASUREMENT / REFERENCE_POINT time [s] (a run is at most an hour; this leaves room). */
+constexpr double kMaxTimeS = 1e6;
+/** @brief Ranges of the CONFIGURE values (protocol.md lists them). */
+constexpr double kMaxWeight = 1e6;
+constexpr double kMinRWeight = 1e-9;
+constexpr double kMinTolerance = 1e-12, kMaxTolerance = 1e3;
+constexpr double kMaxDurationS = 3600.0;
+constexpr double kMaxSpeed = 10.0;             ///< m/s
+constexpr double kMinMeasStd = 1e-9, kMaxMeasStd = 1.0;  ///< m
+constexpr double kMaxProcStd = 10.0;           ///< state units per step
+constexpr double kMinEllipsePower = 0.1, kMaxEllipsePower = 100.0;
+constexpr double kMinPeriodS = 0.1;
+constexpr double kMaxWatchdogS = 60.0;
 /** @brief Share of the period the optimizer may use when budget_us is 0. */
 constexpr double kDefaultBudgetFraction = 0.8;
 

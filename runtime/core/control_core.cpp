@@ -24,7 +24,12 @@ bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   vi_.set_params(prm);
   ref_.set_superellipse(c.ellipse, prm[CRANE_PRM_H0]);
   ref_.set_streamed(c.streamed_reference);
+  ref_.clear_stream();  // a new configuration is a new run: its points start afresh
+  time_ = 0.0;
   ekf_.set_noise(c.noise);
+  // Without a usable measurement for as long as the watchdog allows silence, stop.
+  unobserved_limit_ = static_cast<int>(std::ceil(c.watchdog_s * c.rate_hz));
+  hold_ = ref_.configs(0.0).tail<kNu>();
   configured_ = true;
   return true;
 }
@@ -43,7 +48,8 @@ Status ControlCore::compute_lqr_gain() {
   if (st == Status::Ok) st = vi_.step(x_eq, u_eq, &x_next, &w);
   if (st == Status::Ok) st = vi_.linearize(x_eq, u_eq, w, &a, &b);
   if (st == Status::Ok) {
-    st = dare_gain(a, b, MatA(cfg_.weights.q.asDiagonal()), MatUU(cfg_.weights.r.asDiagonal()), &lqr_gain_, &p);
+    st = dare_gain(a, b, MatA(cfg_.weights.q.asDiagonal()), MatUU(cfg_.weights.r.asDiagonal()), &lqr_gain_, &p,
+                   20000, 1e-12, opt_.preempt());
   }
   return st;
 }
@@ -55,16 +61,32 @@ StartReport ControlCore::plan_full_horizon() {
   opt_.set_weights(cfg_.weights);
   opt_.set_tolerance(kFullTolerance);
   for (int k = 0; k <= n; ++k) {
+    if (preempt_due(opt_.preempt(), k)) {
+      rep.preempted = true;
+      return rep;
+    }
     opt_.xref(k) = ref_.state(k * dt_);
     if (k < n) opt_.uref(k) = ref_.input(k * dt_, dt_);
   }
   State x0;
-  if (vi_.rest_state(ref_.configs(0.0), &x0) != Status::Ok || opt_.start_cold(x0) != Status::Ok) return rep;
+  const Status st = vi_.rest_state(ref_.configs(0.0), &x0);
+  const Status rolled = st == Status::Ok ? opt_.start_cold(x0) : st;
+  if (rolled != Status::Ok) {
+    rep.preempted = rolled == Status::Preempted;
+    rep.field = rep.preempted ? kFieldNone : kFieldDuration;
+    rep.message = rep.preempted ? "START preempted by ESTOP" : "full horizon: the plan's rollout has no VI solution";
+    return rep;
+  }
   rep.status = SolveStatus::Budget;
   for (int i = 0; i < kFullMaxIterations; ++i) {
     const IterationReport it = opt_.iterate(i < kFullFirstIterations ? Method::Quasi : Method::Newton);
     rep.iterations = i + 1;
     rep.dcost = it.dcost;
+    if (it.status == Status::Preempted) {
+      rep.preempted = true;
+      rep.message = "START preempted by ESTOP";
+      return rep;
+    }
     if (it.converged) {
       rep.status = SolveStatus::Converged;
       break;
@@ -78,7 +100,14 @@ StartReport ControlCore::plan_full_horizon() {
   plan_n_ = n;
   for (int k = 0; k <= n; ++k) plan_x_[k] = opt_.x(k);
   for (int k = 0; k < n; ++k) plan_u_[k] = opt_.u(k);
-  if (cfg_.controller == ControllerKind::FullFb && opt_.tracking_gains(plan_k_.data()) != Status::Ok) return rep;
+  if (cfg_.controller == ControllerKind::FullFb) {
+    const Status gains = opt_.tracking_gains(plan_k_.data());
+    if (gains != Status::Ok) {
+      rep.preempted = gains == Status::Preempted;
+      rep.message = rep.preempted ? "START preempted by ESTOP" : "full horizon: no feedback gains";
+      return rep;
+    }
+  }
   rep.ok = true;
   return rep;
 }
@@ -87,51 +116,78 @@ StartReport ControlCore::start() {
   StartReport rep;
   if (!configured_) return rep;
   const std::uint64_t t0 = clock_();
-  first_tick_ = true;
+  have_estimate_ = false;
+  initialized_once_ = false;
+  ticks_unobserved_ = 0;
   rhc_next_valid_ = false;
-  prediction_ok_ = false;
-  switch (cfg_.controller) {
-    case ControllerKind::Ik:
-      rep.ok = true;
-      break;
-    case ControllerKind::Lqr:
-      rep.ok = compute_lqr_gain() == Status::Ok;
-      break;
-    case ControllerKind::Rhc: {
-      RhcSettings s;
-      s.horizon = cfg_.horizon;
-      s.tolerance = cfg_.tolerance;
-      s.max_iterations = cfg_.max_iterations;
-      s.budget_us = budget_us_;
-      s.cold_start = cfg_.cold_start;
-      rep.ok = rhc_.configure(s, cfg_.weights, dt_) == Status::Ok;
-      if (rep.ok) {
-        // Solve the first window now, from rest where the reference starts, so that the
-        // first command is optimized too (the paper sent the reference input instead).
-        State x0;
-        if (vi_.rest_state(ref_.configs(0.0), &x0) == Status::Ok) {
-          const SolveReport first = rhc_.solve(x0, 0.0, clock_, clock_());
-          rhc_next_valid_ = first.status != SolveStatus::Failed;
-          rhc_next_ = rhc_.first_input();
-          rep.status = first.status;
-          rep.iterations = first.iterations;
-          rep.cost = first.cost;
-          rep.dcost = first.dcost;
+  time_ = 0.0;
+  stop_reason_ = StopReason::None;
+  // Every controller predicts with the VI at this rate: refuse a rate at which even
+  // standing still where the reference starts has no step solution.
+  State x0, x1;
+  StepSolution w;
+  if (vi_.rest_state(ref_.configs(0.0), &x0) != Status::Ok || vi_.step(x0, x0.segment<kNu>(kNd), &x1, &w) != Status::Ok) {
+    rep.field = kFieldRate;
+    rep.message = "no VI step at this rate from the reference start";
+  } else {
+    switch (cfg_.controller) {
+      case ControllerKind::Ik:
+        rep.ok = true;
+        break;
+      case ControllerKind::Lqr: {
+        const Status st = compute_lqr_gain();
+        rep.ok = st == Status::Ok;
+        rep.preempted = st == Status::Preempted;
+        if (!rep.ok && !rep.preempted) {
+          rep.field = kFieldQ;
+          rep.message = "LQR: no DARE solution for these weights";
         }
+        break;
       }
-      break;
+      case ControllerKind::Rhc:
+        rep = start_rhc(x0);
+        break;
+      case ControllerKind::FullFf:
+      case ControllerKind::FullFb:
+        rep = plan_full_horizon();
+        break;
     }
-    case ControllerKind::FullFf:
-    case ControllerKind::FullFb:
-      rep = plan_full_horizon();
-      break;
   }
   rep.compute_us = static_cast<std::uint32_t>(clock_() - t0);
   if (rep.ok) {
     mode_ = Mode::Run;
     last_measurement_us_ = clock_();
-  } else {
+  } else if (!rep.preempted) {
     ++counters_.solver_failures;
+  }
+  return rep;
+}
+
+StartReport ControlCore::start_rhc(const State& x0) {
+  StartReport rep;
+  RhcSettings s;
+  s.horizon = cfg_.horizon;
+  s.tolerance = cfg_.tolerance;
+  s.max_iterations = cfg_.max_iterations;
+  s.budget_us = budget_us_;
+  s.cold_start = cfg_.cold_start;
+  if (rhc_.configure(s, cfg_.weights, dt_) != Status::Ok) {
+    rep.field = kFieldHorizon;
+    return rep;
+  }
+  // Solve the first window now, from rest where the reference starts, so that the
+  // first command is optimized too (the paper sent the reference input instead).
+  const SolveReport first = rhc_.solve(x0, 0.0, clock_, clock_());
+  rep.status = first.status;
+  rep.iterations = first.iterations;
+  rep.cost = first.cost;
+  rep.dcost = first.dcost;
+  rhc_next_ = rhc_.first_input();
+  rhc_next_valid_ = first.status != SolveStatus::Failed && rhc_next_.allFinite();
+  rep.ok = rhc_next_valid_;
+  if (!rep.ok) {
+    rep.field = kFieldRate;
+    rep.message = "RHC: the first window has no VI solution at this rate";
   }
   return rep;
 }
@@ -152,83 +208,146 @@ Input ControlCore::controller_input(std::uint32_t tick, double time, const State
     }
     case ControllerKind::FullFf:
     case ControllerKind::FullFb: {
-      const int i = static_cast<int>(tick) < plan_n_ ? static_cast<int>(tick) : plan_n_ - 1;
+      // Compared unsigned: any tick past the plan holds its last stage.
+      const int i = tick < static_cast<std::uint32_t>(plan_n_) ? static_cast<int>(tick) : plan_n_ - 1;
       if (cfg_.controller == ControllerKind::FullFf) return plan_u_[i];
       return plan_u_[i] - plan_k_[i] * (xhat - plan_x_[i]);
     }
     case ControllerKind::Rhc:
-      if (rhc_next_valid_) return rhc_next_;
-      return first_tick_ ? ref_.input(time, dt_) : Input::Constant(NAN);
+      return rhc_next_valid_ ? rhc_next_ : Input::Constant(NAN);
   }
   return Input::Constant(NAN);
 }
 
-CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, const State& xhat, std::uint8_t flags) {
+CommandOut ControlCore::hold_command(std::uint32_t tick, const Input& at, std::uint8_t flags) {
+  const Limits& l = cfg_.limits;
   CommandOut cmd;
   cmd.tick = tick;
   cmd.mode = mode_;
-  const Input here = xhat.segment<kNu>(kNd);
-  if (!wanted.allFinite()) {
-    cmd.flags = static_cast<std::uint8_t>(flags | kCmdSafe);
-    cmd.target = here;
-    return cmd;
-  }
+  cmd.flags = flags;
+  cmd.target = at.allFinite() ? at : hold_;
+  cmd.target << clamp(cmd.target[CRANE_IU_XR], l.xr_min, l.xr_max), clamp(cmd.target[CRANE_IU_R], l.r_min, l.r_max);
+  hold_ = cmd.target;
+  return cmd;
+}
+
+CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, const Input& here, const Input* measured,
+                                     std::uint8_t flags) {
+  if (!wanted.allFinite()) return hold_command(tick, here, static_cast<std::uint8_t>(flags | kCmdSafe));
   const Limits& l = cfg_.limits;
-  Input target;
-  target << clamp(wanted[CRANE_IU_XR], l.xr_min, l.xr_max), clamp(wanted[CRANE_IU_R], l.r_min, l.r_max);
-  Input v = (target - here) / dt_;
-  v << clamp(v[0], -l.v_xr_max, l.v_xr_max), clamp(v[1], -l.v_r_max, l.v_r_max);
-  cmd.velocity = v;
-  cmd.target = here + v * dt_;
+  const double lo[kNu] = {l.xr_min, l.r_min};
+  const double hi[kNu] = {l.xr_max, l.r_max};
+  const double vmax[kNu] = {l.v_xr_max, l.v_r_max};
+  CommandOut cmd;
+  cmd.tick = tick;
+  cmd.mode = mode_;
+  for (int i = 0; i < kNu; ++i) {
+    // The speed limit, narrowed so that neither where we think we are nor where the
+    // sensor says we are is driven further beyond a position limit (moving back in is
+    // always allowed, so zero is always in the interval).
+    double v_lo = -vmax[i], v_hi = vmax[i];
+    const double at[2] = {here[i], measured ? (*measured)[i] : here[i]};
+    for (double p : at) {
+      v_hi = std::fmin(v_hi, std::fmax(0.0, (hi[i] - p) / dt_));
+      v_lo = std::fmax(v_lo, std::fmin(0.0, (lo[i] - p) / dt_));
+    }
+    const double goal = clamp(wanted[i], lo[i], hi[i]);
+    cmd.velocity[i] = clamp((goal - here[i]) / dt_, v_lo, v_hi);
+    cmd.target[i] = clamp(here[i] + cmd.velocity[i] * dt_, lo[i], hi[i]);
+  }
   if ((cmd.target - wanted).cwiseAbs().maxCoeff() > 1e-12) flags |= kCmdClamped;
   cmd.flags = flags;
+  hold_ = cmd.target;
   return cmd;
+}
+
+bool ControlCore::plausible(const Config& q) const {
+  // Finite, inside the workspace, and the kinematic configurations near their limits:
+  // a sample the actuators cannot have produced must never become the estimate.
+  const Limits& l = cfg_.limits;
+  for (int i = 0; i < kNq; ++i) {
+    if (!std::isfinite(q[i]) || std::fabs(q[i]) > kWorkspaceM) return false;
+  }
+  const double xr = q[CRANE_IX_XR], r = q[CRANE_IX_R];
+  return xr >= l.xr_min - kPlausibleMarginM && xr <= l.xr_max + kPlausibleMarginM &&
+         r >= l.r_min - kPlausibleMarginM && r <= l.r_max + kPlausibleMarginM && r > 0.0;
+}
+
+bool ControlCore::estimate(bool valid, const Config& q, bool time_ok) {
+  const bool usable = valid && time_ok && plausible(q);
+  if (!have_estimate_) {
+    // Start (again) at rest where the sensor says we are.
+    State x0;
+    if (usable && vi_.rest_state(q, &x0) == Status::Ok && x0.allFinite()) {
+      ekf_.reset(x0);
+      have_estimate_ = true;
+      meas_result_ = initialized_once_ ? MeasurementResult::Resynced : MeasurementResult::Fused;
+      if (initialized_once_) ++counters_.estimator_resets;
+      initialized_once_ = true;
+    } else {
+      meas_result_ = valid ? MeasurementResult::Rejected : MeasurementResult::Missing;
+    }
+  } else {
+    meas_result_ = valid && !usable ? MeasurementResult::Rejected : ekf_.update(q, valid);
+  }
+  if (meas_result_ == MeasurementResult::Missing) ++counters_.missing_measurements;
+  if (meas_result_ == MeasurementResult::Rejected) ++counters_.rejected_measurements;
+  if (have_estimate_ && !ekf_.x().allFinite()) {
+    have_estimate_ = false;
+    ++counters_.nonfinite_faults;
+    return false;
+  }
+  return meas_result_ == MeasurementResult::Fused || meas_result_ == MeasurementResult::Resynced;
+}
+
+void ControlCore::leave_run(Mode mode, StopReason why) {
+  if (mode_ == Mode::Run || mode == Mode::Estop) stop_reason_ = why;
+  if (mode_ != Mode::Estop) mode_ = mode;
+}
+
+void ControlCore::reset() {
+  mode_ = Mode::Idle;
+  ref_.clear_stream();
 }
 
 CommandOut ControlCore::on_measurement(std::uint32_t tick, double time, bool valid, const Config& q,
                                        std::uint64_t received_us) {
   last_measurement_us_ = received_us;
   tick_ = tick;
-  time_ = time;
+  // The reference runs on this clock: a time it cannot use keeps the expected one.
+  const bool time_ok = std::isfinite(time) && time >= 0.0 && time <= kMaxTimeS;
+  time_ = time_ok ? time : time_ + dt_;
   received_us_ = received_us;
-  if (mode_ != Mode::Run) {
-    State held = State::Zero();
-    if (valid && q.allFinite()) held.head<kNq>() = q;
-    CommandOut cmd = make_command(tick, held.segment<kNu>(kNd), held, 0);
-    cmd.velocity.setZero();
-    return cmd;
+  const bool measured_ok = valid && q.allFinite();
+  const Input measured = q.segment<kNu>(kNd);
+  if (mode_ != Mode::Run) return hold_command(tick, measured_ok ? measured : hold_, 0);
+
+  const bool observed = estimate(valid, q, time_ok);
+  ticks_unobserved_ = observed ? 0 : ticks_unobserved_ + 1;
+  if (ticks_unobserved_ > unobserved_limit_) {
+    leave_run(Mode::Stop, StopReason::NoMeasurement);
+    return hold_command(tick, hold_, kCmdSafe | kCmdFault);
   }
-  if (first_tick_) {
-    // Start at rest where we are (or where the reference starts if the measurement is unusable).
-    const bool usable = valid && q.allFinite() && q[CRANE_IX_R] > 0.0;
-    meas_result_ = usable ? MeasurementResult::Fused : (valid ? MeasurementResult::Rejected : MeasurementResult::Missing);
-    State x0;
-    if (vi_.rest_state(usable ? q : ref_.configs(time), &x0) != Status::Ok) x0 = ref_.state(time);
-    ekf_.reset(x0);
-  } else if (!prediction_ok_) {
-    meas_result_ = valid ? MeasurementResult::Rejected : MeasurementResult::Missing;
-  } else {
-    meas_result_ = ekf_.update(q, valid);
-  }
-  if (meas_result_ == MeasurementResult::Missing) ++counters_.missing_measurements;
-  if (meas_result_ == MeasurementResult::Rejected) ++counters_.rejected_measurements;
+  if (!have_estimate_) return hold_command(tick, hold_, kCmdSafe);
   xhat_ = ekf_.x();
 
-  const CommandOut cmd = make_command(tick, controller_input(tick, time, xhat_), xhat_, 0);
+  const Input here = xhat_.segment<kNu>(kNd);
+  const CommandOut cmd =
+      make_command(tick, controller_input(tick, time_, xhat_), here, measured_ok ? &measured : nullptr, 0);
   if (cmd.flags & kCmdSafe) ++counters_.solver_failures;
-  first_tick_ = false;
 
   // Look one tick ahead with the input actually sent: the EKF's next prediction and
   // the start of the next RHC window are the same VI step.
   StepSolution w;
   MatA a;
   MatB b;
-  prediction_ok_ = vi_.step(xhat_, cmd.target, &x_pred_, &w) == Status::Ok &&
-                   vi_.linearize(xhat_, cmd.target, w, &a, &b) == Status::Ok;
-  if (prediction_ok_) {
+  const bool predicted = vi_.step(xhat_, cmd.target, &x_pred_, &w) == Status::Ok &&
+                         vi_.linearize(xhat_, cmd.target, w, &a, &b) == Status::Ok;
+  if (predicted && x_pred_.allFinite()) {
     ekf_.predict(x_pred_, a);
   } else {
-    ++counters_.vi_failures;
+    have_estimate_ = false;  // re-initialize from the next plausible measurement
+    ++(predicted ? counters_.nonfinite_faults : counters_.vi_failures);
   }
   return cmd;
 }
@@ -240,14 +359,14 @@ TelemetryOut ControlCore::finish_tick() {
   tel.measurement = meas_result_;
   tel.budget_us = budget_us_;
   if (mode_ != Mode::Run || cfg_.controller != ControllerKind::Rhc) return tel;
-  if (!prediction_ok_) {
+  if (!have_estimate_) {
     tel.solve.status = SolveStatus::Failed;
     rhc_next_valid_ = false;
     rhc_.reset();
     return tel;
   }
   tel.solve = rhc_.solve(x_pred_, time_ + dt_, clock_, received_us_);
-  rhc_next_valid_ = tel.solve.status != SolveStatus::Failed;
+  rhc_next_valid_ = tel.solve.status != SolveStatus::Failed && rhc_.first_input().allFinite();
   if (rhc_next_valid_) {
     rhc_next_ = rhc_.first_input();
   } else {
@@ -259,20 +378,17 @@ TelemetryOut ControlCore::finish_tick() {
 bool ControlCore::check_watchdog(std::uint64_t now_us, CommandOut* cmd) {
   if (mode_ != Mode::Run) return false;
   if (static_cast<double>(now_us - last_measurement_us_) <= cfg_.watchdog_s * 1e6) return false;
-  mode_ = Mode::Stop;
+  leave_run(Mode::Stop, StopReason::Watchdog);
   ++counters_.watchdog_trips;
-  *cmd = CommandOut{};
-  cmd->tick = tick_;
-  cmd->mode = mode_;
-  cmd->flags = kCmdWatchdog;
-  cmd->target = xhat_.segment<kNu>(kNd);
+  *cmd = hold_command(tick_, hold_, kCmdWatchdog);
   return true;
 }
 
 bool ControlCore::push_reference(double t, double xm, double ym) {
-  bool dropped = false;
-  const bool ok = ref_.push(t, xm, ym, &dropped);
-  if (dropped) ++counters_.reference_overflow;
+  if (!(t >= 0.0 && t <= kMaxTimeS) || !(std::fabs(xm) <= kWorkspaceM) || !(std::fabs(ym) <= kWorkspaceM)) return false;
+  bool dropped_needed = false;
+  const bool ok = ref_.push(t, xm, ym, time_, &dropped_needed);
+  if (dropped_needed) ++counters_.reference_overflow;
   return ok;
 }
 

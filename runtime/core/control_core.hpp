@@ -9,6 +9,14 @@
  * with the VI, and then, in finish_tick(), optimize the window that starts at
  * the next tick within the budget. A solver failure degrades to a safe command
  * (hold the kinematic configuration: zero velocity), never to a garbage number.
+ *
+ * Safety invariants, whatever arrives: every command is finite, its target lies
+ * within the configured position limits, its velocity within the speed limits and
+ * never further out of a limit for the estimate or the measurement; outside RUN
+ * the velocity is zero. The estimator cannot freeze: without an estimate (lost
+ * prediction, non-finite state) it re-initializes from the next plausible
+ * measurement, and after watchdog_s of ticks without a usable measurement the run
+ * stops with a reason (StopReason).
  */
 #pragma once
 
@@ -25,8 +33,11 @@ namespace virhc {
 
 enum class Mode : std::uint8_t { Idle = 0, Run = 1, Stop = 2, Estop = 3 };
 
-/** @brief Command flags (COMMAND.flags). */
-enum CommandFlags : std::uint8_t { kCmdClamped = 1, kCmdWatchdog = 2, kCmdSafe = 4 };
+/** @brief Command flags (COMMAND.flags); kCmdFault: this command stopped the run (see StopReason). */
+enum CommandFlags : std::uint8_t { kCmdClamped = 1, kCmdWatchdog = 2, kCmdSafe = 4, kCmdFault = 8 };
+
+/** @brief Why the last run left RUN (FAULTS.stop_reason). */
+enum class StopReason : std::uint8_t { None = 0, Stop = 1, Estop = 2, Watchdog = 3, NoMeasurement = 4 };
 
 struct CommandOut {
   std::uint32_t tick = 0;
@@ -46,6 +57,9 @@ struct TelemetryOut {
 
 struct StartReport {
   bool ok = false;
+  bool preempted = false;              ///< an ESTOP stopped the preparation
+  std::uint8_t field = kFieldNone;     ///< the CONFIGURE field that makes START impossible
+  const char* message = "controller preparation failed";
   SolveStatus status = SolveStatus::None;  ///< full horizon: how the plan's optimization ended
   int iterations = 0;
   double cost = 0.0;
@@ -60,12 +74,17 @@ struct CoreCounters {
   std::uint32_t watchdog_trips = 0;
   std::uint32_t vi_failures = 0;
   std::uint32_t solver_failures = 0;
-  std::uint32_t reference_overflow = 0;
+  std::uint32_t reference_overflow = 0;  ///< streamed points dropped while still needed
+  std::uint32_t estimator_resets = 0;    ///< estimates re-initialized after being lost
+  std::uint32_t nonfinite_faults = 0;    ///< non-finite estimate or prediction caught
 };
 
 class ControlCore {
  public:
   explicit ControlCore(ClockFn clock) : clock_(clock), opt_(&vi_), rhc_(&opt_, &ref_) {}
+
+  /** @brief Consulted inside long computations (START, the optimizer): stop them at once. */
+  void set_preempt(PreemptFn f) { opt_.set_preempt(f); }
 
   /** @brief Validate and store a configuration (the caller checks the mode). */
   bool configure(const ControllerConfig& c, ConfigError* err);
@@ -74,10 +93,12 @@ class ControlCore {
 
   /** @brief Prepare the controller (LQR gain, full-horizon plan) and enter RUN. */
   StartReport start();
-  void stop() { mode_ = Mode::Stop; }
-  void estop() { mode_ = Mode::Estop; }
-  void reset() { mode_ = Mode::Idle; }
+  void stop() { leave_run(Mode::Stop, StopReason::Stop); }
+  void estop() { leave_run(Mode::Estop, StopReason::Estop); }
+  /** @brief Back to IDLE; streamed reference points are forgotten. */
+  void reset();
   Mode mode() const { return mode_; }
+  StopReason stop_reason() const { return stop_reason_; }
 
   /** @brief Fuse a measurement and return this tick's command. */
   CommandOut on_measurement(std::uint32_t tick, double time, bool valid, const Config& q, std::uint64_t received_us);
@@ -88,21 +109,31 @@ class ControlCore {
   /** @brief In RUN without measurements for watchdog_s: stop and return true with a zero command. */
   bool check_watchdog(std::uint64_t now_us, CommandOut* cmd);
 
-  /** @brief Append a streamed reference point; false if refused (non-finite / not increasing). */
+  /** @brief Append a streamed reference point; false if refused (outside the workspace / not increasing). */
   bool push_reference(double t, double xm, double ym);
 
   const CoreCounters& counters() const { return counters_; }
 
  private:
   Input controller_input(std::uint32_t tick, double time, const State& xhat);
-  CommandOut make_command(std::uint32_t tick, const Input& wanted, const State& xhat, std::uint8_t flags);
+  /** @brief The command for @p wanted from @p here, kept within every limit (see the file comment). */
+  CommandOut make_command(std::uint32_t tick, const Input& wanted, const Input& here, const Input* measured,
+                          std::uint8_t flags);
+  /** @brief Zero velocity, holding @p at (clamped to the limits). */
+  CommandOut hold_command(std::uint32_t tick, const Input& at, std::uint8_t flags);
+  bool plausible(const Config& q) const;
+  /** @brief Update the estimate from this measurement; returns whether it was usable. */
+  bool estimate(bool valid, const Config& q, bool time_ok);
+  void leave_run(Mode mode, StopReason why);
   Status compute_lqr_gain();
   StartReport plan_full_horizon();
+  StartReport start_rhc(const State& x0);
 
   ClockFn clock_;
   ControllerConfig cfg_;
   bool configured_ = false;
   Mode mode_ = Mode::Idle;
+  StopReason stop_reason_ = StopReason::None;
   CraneVi vi_;
   Optimizer opt_;
   Reference ref_;
@@ -113,14 +144,17 @@ class ControlCore {
   std::uint32_t budget_us_ = 0;
 
   // Per-tick state.
-  bool first_tick_ = true;
+  bool have_estimate_ = false;     ///< xhat_ and the EKF's prediction are usable
+  bool initialized_once_ = false;  ///< the run had an estimate before (a new one is a reset)
+  int ticks_unobserved_ = 0;       ///< consecutive ticks without a usable measurement
+  int unobserved_limit_ = 1;       ///< ticks of watchdog_s: more and the run stops
+  Input hold_ = Input::Zero();     ///< the last target commanded (finite, within the limits)
   std::uint32_t tick_ = 0;
   double time_ = 0.0;
   std::uint64_t received_us_ = 0;
   std::uint64_t last_measurement_us_ = 0;
   State xhat_ = State::Zero();
   MeasurementResult meas_result_ = MeasurementResult::Fused;
-  bool prediction_ok_ = false;
   State x_pred_ = State::Zero();
   bool rhc_next_valid_ = false;
   Input rhc_next_ = Input::Zero();

@@ -25,6 +25,7 @@ Status Optimizer::start_rollout(const State& x0, const Input* inputs) {
   feasible_ = false;
   x_[0] = x0;
   for (int k = 0; k < n_; ++k) {
+    if (preempted(k)) return Status::Preempted;
     u_[k] = inputs[k];
     const Status st = vi_->step(x_[k], u_[k], &x_[k + 1], &w_[k]);
     if (st != Status::Ok) return st;
@@ -50,6 +51,7 @@ Status Optimizer::start_shifted(const State& x0) {
   feasible_ = false;
   x_[0] = x0;
   for (int k = 0; k < n_; ++k) {
+    if (preempted(k)) return Status::Preempted;
     u_[k] = ut_[k] - kp_[k] * (x_[k] - xt_[k]);
     const Status st = vi_->step(x_[k], u_[k], &x_[k + 1], &w_[k]);
     if (st != Status::Ok) return start_cold(x0);
@@ -61,21 +63,25 @@ Status Optimizer::start_shifted(const State& x0) {
 
 Status Optimizer::linearize_all() {
   for (int k = 0; k < n_; ++k) {
+    if (preempted(k)) return Status::Preempted;
     const Status st = vi_->linearize(x_[k], u_[k], w_[k], &a_[k], &b_[k]);
     if (st != Status::Ok) return st;
   }
   return Status::Ok;
 }
 
-void Optimizer::projection_gains() {
+Status Optimizer::projection_gains() {
   MatA p = MatA::Identity();
   const MatA q = MatA::Identity();
   const MatUU r = MatUU::Identity();
+  have_gains_ = false;
   for (int k = n_ - 1; k >= 0; --k) {
+    if (preempted(k)) return Status::Preempted;
     // R = I keeps G = I + B'PB positive definite: this step cannot fail.
     lqr_step(a_[k], b_[k], q, r, &p, &kp_[k]);
   }
   have_gains_ = true;
+  return Status::Ok;
 }
 
 void Optimizer::cost_gradients() {
@@ -86,12 +92,14 @@ void Optimizer::cost_gradients() {
   q_[n_] = weights_.p.cwiseProduct(x_[n_] - xref_[n_]);
 }
 
-void Optimizer::adjoint() {
+Status Optimizer::adjoint() {
   z_[n_] = q_[n_];
   for (int k = n_ - 1; k >= 0; --k) {
+    if (preempted(k)) return Status::Preempted;
     const MatA closed = a_[k] - b_[k] * kp_[k];
     z_[k] = q_[k] - kp_[k].transpose() * r_[k] + closed.transpose() * z_[k + 1];
   }
+  return Status::Ok;
 }
 
 Status Optimizer::descent(Method m) {
@@ -106,6 +114,7 @@ Status Optimizer::descent(Method m) {
   MatB s;
   MatUU rr;
   for (int k = n_ - 1; k >= 0; --k) {
+    if (preempted(k)) return Status::Preempted;
     switch (m) {
       case Method::Steepest:
         qq.setIdentity();
@@ -132,21 +141,24 @@ Status Optimizer::descent(Method m) {
   return Status::Ok;
 }
 
-double Optimizer::simulate_direction() {
+Status Optimizer::simulate_direction(double* dcost_out) {
   dx_[0].setZero();
   double dcost = 0.0;
   for (int k = 0; k < n_; ++k) {
+    if (preempted(k)) return Status::Preempted;
     du_[k] = -k_[k] * dx_[k] - c_[k];
     dx_[k + 1] = a_[k] * dx_[k] + b_[k] * du_[k];
     dcost += q_[k].dot(dx_[k]) + r_[k].dot(du_[k]);
   }
-  return dcost + q_[n_].dot(dx_[n_]);
+  *dcost_out = dcost + q_[n_].dot(dx_[n_]);
+  return Status::Ok;
 }
 
 Status Optimizer::project_trial(double lam, double* cost) {
   xt_[0] = x_[0];
   double j = 0.0;
   for (int k = 0; k < n_; ++k) {
+    if (preempted(k)) return Status::Preempted;
     const State bx = x_[k] + lam * dx_[k];
     const Input bu = u_[k] + lam * du_[k];
     ut_[k] = bu - kp_[k] * (xt_[k] - bx);
@@ -166,22 +178,27 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
     return rep;
   }
   rep.status = linearize_all();
+  if (rep.status == Status::Ok) rep.status = projection_gains();
   if (rep.status != Status::Ok) return rep;
-  projection_gains();
   cost_gradients();
-  if (method == Method::Newton) adjoint();
+  if (method == Method::Newton) rep.status = adjoint();
+  if (rep.status != Status::Ok) return rep;
 
   // Newton -> quasi -> steepest while the model has no minimizer or is not a descent.
   double dcost = 0.0;
   for (int m = static_cast<int>(method); m >= 0; --m) {
     rep.method = static_cast<Method>(m);
-    const Status st = descent(rep.method);
-    if (st == Status::ViNonFinite || st == Status::GeneratedCallFailed) {
+    Status st = descent(rep.method);
+    if (st == Status::ViNonFinite || st == Status::GeneratedCallFailed || st == Status::Preempted) {
       rep.status = st;
       return rep;
     }
     if (st != Status::Ok) continue;
-    dcost = simulate_direction();
+    st = simulate_direction(&dcost);
+    if (st != Status::Ok) {
+      rep.status = st;
+      return rep;
+    }
     if (dcost <= 0.0 || rep.method == Method::Steepest) break;
   }
   dcost_ = dcost;
@@ -199,7 +216,12 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
     }
     rep.trials = trial + 1;
     double j = 0.0;
-    if (project_trial(lam, &j) != Status::Ok) continue;  // no VI solution: a failed trial
+    const Status st = project_trial(lam, &j);
+    if (st == Status::Preempted) {
+      rep.status = st;
+      return rep;
+    }
+    if (st != Status::Ok) continue;  // no VI solution: a failed trial
     if (j < cost_ + armijo_.alpha * lam * dcost) {
       // Only the stages in use: swapping whole arrays would move the full capacity.
       for (int k = 0; k < n_; ++k) {
@@ -222,6 +244,7 @@ Status Optimizer::tracking_gains(Gain* out) const {
   const MatA q = weights_.q.asDiagonal();
   const MatUU r = weights_.r.asDiagonal();
   for (int k = n_ - 1; k >= 0; --k) {
+    if (preempted(k)) return Status::Preempted;
     MatA a;
     MatB b;
     const Status lin = vi_->linearize(x_[k], u_[k], w_[k], &a, &b);

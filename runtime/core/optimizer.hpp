@@ -18,6 +18,7 @@
 
 #include "cost.hpp"
 #include "crane_model.hpp"
+#include "preempt.hpp"
 
 #ifndef VIRHC_MAX_HORIZON
 #define VIRHC_MAX_HORIZON 320
@@ -63,6 +64,8 @@ class Optimizer {
   const CostWeights& weights() const { return weights_; }
   void set_tolerance(double tol) { tolerance_ = tol; }
   void set_armijo(const ArmijoSettings& a) { armijo_ = a; }
+  void set_preempt(PreemptFn f) { preempt_ = f; }
+  PreemptFn preempt() const { return preempt_; }
 
   /** @brief Reference states x_ref(0..N) and inputs u_ref(0..N-1), written in place by the caller. */
   State& xref(int k) { return xref_[k]; }
@@ -101,14 +104,16 @@ class Optimizer {
 
  private:
   Status linearize_all();
-  void projection_gains();
+  Status projection_gains();
   void cost_gradients();
   Status descent(Method m);
-  double simulate_direction();
-  void adjoint();
+  Status simulate_direction(double* dcost);
+  Status adjoint();
   Status project_trial(double lam, double* cost);
+  bool preempted(int k) const { return preempt_due(preempt_, k); }
 
   const CraneVi* vi_;
+  PreemptFn preempt_ = nullptr;
   int n_ = 0;
   CostWeights weights_;
   double tolerance_ = 1e-6;

@@ -13,14 +13,15 @@ double signed_power(double c, double e) {
 }
 }  // namespace
 
-bool Reference::push(double t, double xm, double ym, bool* dropped_oldest) {
-  *dropped_oldest = false;
+bool Reference::push(double t, double xm, double ym, double now, bool* dropped_needed) {
+  *dropped_needed = false;
   if (!std::isfinite(t) || !std::isfinite(xm) || !std::isfinite(ym)) return false;
   if (count_ > 0 && !(t > at(count_ - 1).t)) return false;
   if (count_ == kMaxStreamPoints) {
+    // The oldest point still counts while it is the left end of the segment around now.
+    *dropped_needed = at(1).t > now;
     head_ = (head_ + 1) % kMaxStreamPoints;
     --count_;
-    *dropped_oldest = true;
   }
   points_[(head_ + count_) % kMaxStreamPoints] = Point{t, xm, ym};
   ++count_;

@@ -38,10 +38,11 @@ class Reference {
 
   /**
    * @brief Append a streamed point; times must increase.
-   * @return false (and nothing stored) for a non-finite or non-increasing point;
-   *         when full the oldest point is dropped and @p dropped_oldest is set.
+   * @return false (and nothing stored) for a non-finite or non-increasing point. When
+   * full the oldest point is dropped; @p dropped_needed is set only if the reference at
+   * time @p now still depended on it (the normal reuse of the ring is no loss).
    */
-  bool push(double t, double xm, double ym, bool* dropped_oldest);
+  bool push(double t, double xm, double ym, double now, bool* dropped_needed);
 
   int stream_size() const { return count_; }
 

@@ -14,13 +14,15 @@ Status RecedingHorizon::configure(const RhcSettings& s, const CostWeights& w, do
   return Status::Ok;
 }
 
-void RecedingHorizon::fill_reference(double t_start) {
+bool RecedingHorizon::fill_reference(double t_start) {
   const int n = settings_.horizon;
   for (int i = 0; i <= n; ++i) {
+    if (preempt_due(opt_->preempt(), i)) return false;
     const double t = t_start + i * dt_;
     opt_->xref(i) = ref_->state(t);
     if (i < n) opt_->uref(i) = ref_->input(t, dt_);
   }
+  return true;
 }
 
 SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn clock, std::uint64_t start_us) {
@@ -28,9 +30,9 @@ SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn
   // compute_us counts the optimizer alone; the budget counts from start_us (the
   // measurement's arrival), which includes sending this tick's command.
   const std::uint64_t solve_start = clock();
-  fill_reference(t_start);
   const bool warm = have_solution_ && !settings_.cold_start;
-  const Status started = warm ? opt_->start_shifted(x_start) : opt_->start_cold(x_start);
+  Status started = fill_reference(t_start) ? Status::Ok : Status::Preempted;
+  if (started == Status::Ok) started = warm ? opt_->start_shifted(x_start) : opt_->start_cold(x_start);
   if (started != Status::Ok) {
     have_solution_ = false;
     rep.status = SolveStatus::Failed;
@@ -57,7 +59,8 @@ SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn
       rep.status = SolveStatus::Converged;
       break;
     }
-    if (it.status == Status::BudgetExhausted) break;
+    // Out of time, or an ESTOP: the iterate in place is still a valid rollout.
+    if (it.status == Status::BudgetExhausted || it.status == Status::Preempted) break;
     if (it.status != Status::Ok) {  // no progress possible: keep the feasible iterate
       rep.status = SolveStatus::Fallback;
       break;

@@ -77,7 +77,8 @@ class RecedingHorizon {
   const Input& first_input() const { return opt_->u(0); }
 
  private:
-  void fill_reference(double t_start);
+  /** @brief False if preempted. */
+  bool fill_reference(double t_start);
 
   Optimizer* opt_;
   const Reference* ref_;

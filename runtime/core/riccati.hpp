@@ -10,6 +10,7 @@
 #include <Eigen/Cholesky>
 
 #include "crane_model.hpp"
+#include "preempt.hpp"
 
 namespace virhc {
 
@@ -34,6 +35,6 @@ Status lq_step(const MatA& a, const MatB& b, const State& qlin, const Input& rli
  * @param max_iterations cap; NotConverged if the relative change of P stays above @p tol.
  */
 Status dare_gain(const MatA& a, const MatB& b, const MatA& q, const MatUU& r, Gain* k, MatA* p,
-                 int max_iterations = 20000, double tol = 1e-12);
+                 int max_iterations = 20000, double tol = 1e-12, PreemptFn preempt = nullptr);
 
 }  // namespace virhc

@@ -19,6 +19,7 @@ enum class Status : std::uint8_t {
   BudgetExhausted,      ///< the deadline passed inside an iteration
   BadArgument,          ///< a size or value out of range
   NotConverged,         ///< an iterative computation did not settle
+  Preempted,            ///< stopped at once because an ESTOP arrived
 };
 
 /** @brief A short, fixed, human-readable message for @p s. */
@@ -33,6 +34,7 @@ constexpr const char* message(Status s) {
     case Status::BudgetExhausted: return "time budget exhausted";
     case Status::BadArgument: return "argument out of range";
     case Status::NotConverged: return "iteration did not converge";
+    case Status::Preempted: return "preempted by ESTOP";
   }
   return "unknown status";
 }

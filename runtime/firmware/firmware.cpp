@@ -24,7 +24,54 @@ Target g_target = Target::Host;
 struct LinkFaults {
   std::uint32_t version_errors = 0, unknown_type = 0, bad_length = 0, bad_value = 0, bad_mode = 0;
   std::uint32_t deadline_misses = 0;
+  std::uint32_t input_gap_max_us = 0;  ///< longest look away from the input while busy
 } g_faults;
+
+// Every received byte enters through ingest(): into g_pending, which the main decoder
+// consumes in order, and through g_lookahead, a second decoder over the same bytes that
+// only watches for ESTOP. The optimizer asks preempt_now() every few stages, so an ESTOP
+// that arrives during a long computation stops it at once instead of waiting behind it.
+constexpr std::uint32_t kPendingSize = 2048;  // power of two
+static_assert((kPendingSize & (kPendingSize - 1)) == 0, "pending size must be a power of two");
+constexpr std::uint64_t kLookEveryUs = 100;  // how often a busy firmware reads its input
+std::uint8_t g_pending[kPendingSize];
+std::uint32_t g_pending_head = 0, g_pending_tail = 0;  // free-running indices
+proto::FrameDecoder g_lookahead;
+std::uint64_t g_last_look_us = 0;
+
+bool is_estop(const proto::Packet& p) {
+  return p.version == proto::kVersion && p.type == MsgType::Estop && p.len == proto::Estop::kSize;
+}
+
+void ingest(std::uint64_t now) {
+  g_last_look_us = now;
+  std::uint8_t chunk[256];
+  for (;;) {
+    const std::uint32_t space = kPendingSize - (g_pending_head - g_pending_tail);
+    if (space == 0) return;  // the rest waits in the HAL until the main loop catches up
+    const std::size_t n = hal::read(chunk, space < sizeof chunk ? space : sizeof chunk);
+    if (n == 0) return;
+    for (std::size_t i = 0; i < n; ++i) {
+      g_pending[g_pending_head++ % kPendingSize] = chunk[i];
+      if (g_lookahead.push(chunk[i]) && is_estop(g_lookahead.packet())) g_core.estop();
+    }
+  }
+}
+
+void note_look(std::uint64_t now) {
+  const std::uint64_t gap = now - g_last_look_us;
+  const std::uint32_t gap32 = gap > 0xffffffffu ? 0xffffffffu : static_cast<std::uint32_t>(gap);
+  if (gap32 > g_faults.input_gap_max_us) g_faults.input_gap_max_us = gap32;
+}
+
+bool preempt_now() {
+  const std::uint64_t now = hal::now_us();
+  if (now - g_last_look_us >= kLookEveryUs) {
+    note_look(now);
+    ingest(now);
+  }
+  return g_core.mode() == Mode::Estop;
+}
 
 template <class T>
 void send(const T& msg, std::uint8_t seq) {
@@ -74,6 +121,10 @@ proto::Faults faults() {
   f.reference_overflow = c.reference_overflow;
   f.stack_high_water_bytes = hal::stack_high_water_bytes();
   f.stack_size_bytes = hal::stack_size_bytes();
+  f.estimator_resets = c.estimator_resets;
+  f.nonfinite_faults = c.nonfinite_faults;
+  f.stop_reason = static_cast<std::uint32_t>(g_core.stop_reason());
+  f.input_gap_max_us = g_faults.input_gap_max_us;
   return f;
 }
 
@@ -125,7 +176,15 @@ void on_start(const proto::Packet& p) {
   }
   const StartReport r = g_core.start();
   if (!r.ok) {
-    send_error(p, ErrorCode::SolverFailed, proto::kNoField, "controller preparation failed");
+    if (r.preempted || g_core.mode() == Mode::Estop) {
+      send_error(p, ErrorCode::SolverFailed, proto::kNoField, "START preempted by ESTOP");
+    } else if (r.field != kFieldNone) {
+      // A configuration that cannot work: name the field to change.
+      ++g_faults.bad_value;
+      send_error(p, ErrorCode::BadValue, r.field, r.message);
+    } else {
+      send_error(p, ErrorCode::SolverFailed, proto::kNoField, r.message);
+    }
     return;
   }
   proto::Started s{};
@@ -232,19 +291,27 @@ void handle(const proto::Packet& p, std::uint64_t received_us) {
 
 }  // namespace
 
-void init(Target target) { g_target = target; }
+void init(Target target) {
+  g_target = target;
+  g_core.set_preempt(&preempt_now);
+}
 
 void poll(std::uint32_t wait_us) {
-  static std::uint8_t rx[256];
-  std::size_t n = hal::read(rx, sizeof rx);
-  if (n == 0) {
-    hal::wait_for_input(wait_us);
-    n = hal::read(rx, sizeof rx);
+  if (g_pending_head == g_pending_tail) {
+    ingest(hal::now_us());
+    if (g_pending_head == g_pending_tail) {
+      hal::wait_for_input(wait_us);
+      ingest(hal::now_us());
+    }
   }
-  for (std::size_t i = 0; i < n; ++i) {
+  while (g_pending_head != g_pending_tail) {
     // Stamp each packet when its last byte is in: budgets and tick times then count
     // only what the firmware did with it (not how the line chunked the bytes).
-    if (g_decoder.push(rx[i])) handle(g_decoder.packet(), hal::now_us());
+    if (!g_decoder.push(g_pending[g_pending_tail++ % kPendingSize])) continue;
+    const std::uint64_t now = hal::now_us();
+    g_last_look_us = now;
+    handle(g_decoder.packet(), now);
+    note_look(hal::now_us());
   }
   CommandOut cmd;
   if (g_core.check_watchdog(hal::now_us(), &cmd)) send(to_message(cmd), 0);

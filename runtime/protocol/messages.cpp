@@ -274,6 +274,10 @@ std::size_t encode(const Faults& m, std::uint8_t* payload) {
   w.u32(m.reference_overflow);
   w.u32(m.stack_high_water_bytes);
   w.u32(m.stack_size_bytes);
+  w.u32(m.estimator_resets);
+  w.u32(m.nonfinite_faults);
+  w.u32(m.stop_reason);
+  w.u32(m.input_gap_max_us);
   return finish(w, Faults::kSize);
 }
 
@@ -299,6 +303,10 @@ bool decode(const std::uint8_t* payload, std::size_t len, Faults* out) {
   out->reference_overflow = r.u32();
   out->stack_high_water_bytes = r.u32();
   out->stack_size_bytes = r.u32();
+  out->estimator_resets = r.u32();
+  out->nonfinite_faults = r.u32();
+  out->stop_reason = r.u32();
+  out->input_gap_max_us = r.u32();
   return r.ok() && r.remaining() == 0;
 }
 

@@ -150,7 +150,7 @@ struct Command {
   static constexpr std::size_t kSize = 38;
   std::uint32_t tick;
   std::uint8_t mode;     ///< Mode
-  std::uint8_t flags;    ///< kCmdClamped | kCmdWatchdog | kCmdSafe
+  std::uint8_t flags;    ///< kCmdClamped | kCmdWatchdog | kCmdSafe | kCmdFault
   double velocity[kNu];  ///< v_xr, v_r (m/s)
   double target[kNu];    ///< xr, r expected at the next tick (m)
 };
@@ -175,7 +175,7 @@ struct Telemetry {
 /** FAULTS (device -> host): reply to GET_FAULTS; every counter since power-up. */
 struct Faults {
   static constexpr MsgType kType = MsgType::Faults;
-  static constexpr std::size_t kSize = 76;
+  static constexpr std::size_t kSize = 92;
   std::uint32_t frames_ok;
   std::uint32_t cobs_errors;
   std::uint32_t crc_errors;
@@ -195,6 +195,10 @@ struct Faults {
   std::uint32_t reference_overflow;
   std::uint32_t stack_high_water_bytes;
   std::uint32_t stack_size_bytes;
+  std::uint32_t estimator_resets;   ///< estimates re-initialized after being lost
+  std::uint32_t nonfinite_faults;   ///< non-finite estimate or prediction caught (safe command sent)
+  std::uint32_t stop_reason;        ///< StopReason of the last run: why it left RUN
+  std::uint32_t input_gap_max_us;   ///< longest time the busy firmware did not look at its input
 };
 
 /** LOG (device -> host, seq 0): a line of text; variable length. */

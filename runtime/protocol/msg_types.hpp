@@ -88,6 +88,7 @@ constexpr std::uint8_t kMeasValid = 0x01;
 constexpr std::uint8_t kCmdClamped = 0x01;
 constexpr std::uint8_t kCmdWatchdog = 0x02;
 constexpr std::uint8_t kCmdSafe = 0x04;
+constexpr std::uint8_t kCmdFault = 0x08;
 
 /**
  * Index of each CONFIGURE field in wire order (arrays count as one field); this is

@@ -16,3 +16,4 @@ set_target_properties(optimizer_driver PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMA
 
 virhc_cpp_test(test_control_core virhc_core)
 virhc_cpp_test(test_no_heap virhc_core)
+virhc_cpp_test(test_core_safety virhc_core)

@@ -1,0 +1,284 @@
+// The control core's safety defects found by fuzzing, one test each (each failed on the
+// code before the fix), and the invariants every command must satisfy.
+#include <cmath>
+#include <cstdint>
+
+#include "check.hpp"
+#include "closed_loop.hpp"
+
+using namespace virhc;
+using virhc_test::default_config;
+using virhc_test::fake_clock;
+using virhc_test::VirtualPlant;
+
+namespace {
+
+ControlCore& core() {
+  static ControlCore c(&fake_clock);
+  return c;
+}
+
+bool preempt_always() { return true; }
+
+/** Configure and start @p cfg from IDLE; false if either is refused. */
+bool start(const ControllerConfig& cfg) {
+  ControlCore& c = core();
+  c.set_preempt(nullptr);
+  c.reset();
+  ConfigError err;
+  return c.configure(cfg, &err) && c.start().ok;
+}
+
+/** The invariants of every command: finite, within the limits, zero velocity outside RUN. */
+bool command_safe(const CommandOut& cmd, const Limits& l) {
+  if (!cmd.target.allFinite() || !cmd.velocity.allFinite()) return false;
+  if (cmd.target[0] < l.xr_min || cmd.target[0] > l.xr_max || cmd.target[1] < l.r_min || cmd.target[1] > l.r_max)
+    return false;
+  if (std::fabs(cmd.velocity[0]) > l.v_xr_max || std::fabs(cmd.velocity[1]) > l.v_r_max) return false;
+  return cmd.mode == Mode::Run || cmd.velocity.isZero();
+}
+
+Config configs(double xm, double ym, double xr, double r) {
+  Config q;
+  q << xm, ym, xr, r;
+  return q;
+}
+
+}  // namespace
+
+// D1: a tick >= 2^31 became a negative index into the plan (SIGSEGV on the host).
+TEST(full_horizon_tick_past_2_to_the_31_holds_the_last_stage) {
+  for (ControllerKind kind : {ControllerKind::FullFf, ControllerKind::FullFb}) {
+    ControllerConfig cfg = default_config(kind, 10.0);
+    cfg.duration_s = 2.0;
+    CHECK(start(cfg));
+    VirtualPlant plant(10.0);
+    for (std::uint32_t tick : {0u, 0x80000000u, 0xFFFFFFFFu}) {
+      const CommandOut cmd = core().on_measurement(tick, 0.0, true, plant.q(), fake_clock());
+      core().finish_tick();
+      CHECK(command_safe(cmd, cfg.limits));
+      CHECK(!(cmd.flags & kCmdSafe));  // a plan stage, not the fallback
+    }
+  }
+}
+
+// D2: noise levels whose squares overflow made the EKF NaN and the command (nan, nan).
+TEST(noise_beyond_its_range_is_refused_and_names_the_field) {
+  ControlCore& c = core();
+  c.reset();
+  ConfigError err;
+  ControllerConfig cfg = default_config(ControllerKind::Lqr, 30.0);
+  cfg.noise.proc_std[2] = 1.35e154;
+  CHECK(!c.configure(cfg, &err) && err.field == kFieldProcStd);
+  cfg = default_config(ControllerKind::Lqr, 30.0);
+  cfg.noise.meas_std[0] = 1e200;
+  CHECK(!c.configure(cfg, &err) && err.field == kFieldMeasStd);
+  cfg = default_config(ControllerKind::Rhc, 10.0);
+  cfg.weights.q[0] = 1e300;
+  CHECK(!c.configure(cfg, &err) && err.field == kFieldQ);
+}
+
+// D3: an implausible first measurement became the estimate; the VI then failed from it,
+// every later measurement was rejected, and limits were enforced against the frozen
+// estimate while the robot was driven to xr = -30 m.
+TEST(implausible_first_measurement_never_becomes_the_estimate) {
+  ControllerConfig cfg = default_config(ControllerKind::Lqr, 30.0);
+  CHECK(start(cfg));
+  ControlCore& c = core();
+  const CommandOut first = c.on_measurement(0, 0.0, true, configs(1e6, 0.0, 1e6, 1.0), fake_clock());
+  c.finish_tick();
+  CHECK(command_safe(first, cfg.limits) && (first.flags & kCmdSafe) && first.velocity.isZero());
+  CHECK(c.counters().rejected_measurements >= 1);
+  // The next plausible sample starts the estimate; the loop then tracks normally.
+  VirtualPlant plant(30.0);
+  for (int k = 1; k < 60; ++k) {
+    const CommandOut cmd = c.on_measurement(static_cast<std::uint32_t>(k), k / 30.0, true, plant.q(), fake_clock());
+    c.finish_tick();
+    CHECK(command_safe(cmd, cfg.limits));
+    if (k > 1) CHECK(!(cmd.flags & kCmdSafe));
+    CHECK(plant.step(cmd.target));
+  }
+  CHECK(c.mode() == Mode::Run);
+}
+
+TEST(string_of_one_centimetre_is_implausible_and_cannot_lock_the_estimator) {
+  ControllerConfig cfg = default_config(ControllerKind::Ik, 30.0);
+  CHECK(start(cfg));
+  ControlCore& c = core();
+  VirtualPlant plant(30.0);
+  CHECK(!(c.on_measurement(0, 0.0, true, plant.q(), fake_clock()).flags & kCmdSafe));
+  const std::uint32_t rejected = c.counters().rejected_measurements;
+  for (int k = 1; k <= 3; ++k) {  // three in-workspace samples with r = 0.01 once forced a resync
+    const CommandOut cmd = c.on_measurement(static_cast<std::uint32_t>(k), k / 30.0, true, configs(0, 0.99, 0, 0.01), fake_clock());
+    CHECK(command_safe(cmd, cfg.limits));
+  }
+  CHECK(c.counters().rejected_measurements == rejected + 3);
+  const CommandOut cmd = c.on_measurement(4, 4 / 30.0, true, plant.q(), fake_clock());
+  CHECK(c.finish_tick().measurement == MeasurementResult::Fused && !(cmd.flags & kCmdSafe));
+}
+
+TEST(no_usable_measurement_for_the_watchdog_time_stops_the_run_with_a_reason) {
+  ControllerConfig cfg = default_config(ControllerKind::Lqr, 10.0);
+  cfg.watchdog_s = 0.5;  // 5 ticks
+  CHECK(start(cfg));
+  ControlCore& c = core();
+  VirtualPlant plant(10.0);
+  c.on_measurement(0, 0.0, true, plant.q(), fake_clock());
+  int k = 1;
+  for (; k <= 5; ++k) {
+    const CommandOut cmd = c.on_measurement(static_cast<std::uint32_t>(k), k * 0.1, true, configs(0, 0, 9, 1), fake_clock());
+    CHECK(command_safe(cmd, cfg.limits) && cmd.mode == Mode::Run);
+  }
+  const CommandOut last = c.on_measurement(static_cast<std::uint32_t>(k), k * 0.1, true, configs(0, 0, 9, 1), fake_clock());
+  CHECK(last.mode == Mode::Stop && (last.flags & kCmdFault) && last.velocity.isZero());
+  CHECK(c.mode() == Mode::Stop && c.stop_reason() == StopReason::NoMeasurement);
+}
+
+TEST(lost_prediction_reinitializes_from_the_next_plausible_measurement) {
+  ControllerConfig cfg = default_config(ControllerKind::Lqr, 30.0);
+  cfg.limits.r_min = 0.005;  // so that a 1 cm string is plausible and reaches the filter
+  CHECK(start(cfg));
+  ControlCore& c = core();
+  VirtualPlant plant(30.0);
+  c.on_measurement(0, 0.0, true, plant.q(), fake_clock());
+  // Three samples of a 1 cm string force a resync; the VI has no step from there, so the
+  // prediction is lost (before the fix every later measurement was rejected for ever).
+  for (int k = 1; k <= 3; ++k)
+    c.on_measurement(static_cast<std::uint32_t>(k), k / 30.0, true, configs(0, 0.99, 0, 0.01), fake_clock());
+  CHECK(c.counters().vi_failures + c.counters().nonfinite_faults >= 1);
+  const CommandOut lost = c.on_measurement(4, 4 / 30.0, false, plant.q(), fake_clock());
+  CHECK(command_safe(lost, cfg.limits) && (lost.flags & kCmdSafe));
+  const std::uint32_t resets = c.counters().estimator_resets;
+  const CommandOut back = c.on_measurement(5, 5 / 30.0, true, plant.q(), fake_clock());
+  CHECK(c.finish_tick().measurement == MeasurementResult::Resynced);
+  CHECK(c.counters().estimator_resets == resets + 1 && !(back.flags & kCmdSafe));
+  CHECK((c.finish_tick().estimate.head<kNq>() - plant.q()).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK(c.mode() == Mode::Run);
+}
+
+TEST(commands_never_drive_further_out_of_a_limit_by_estimate_or_measurement) {
+  ControllerConfig cfg = default_config(ControllerKind::Ik, 10.0);
+  CHECK(start(cfg));
+  ControlCore& c = core();
+  VirtualPlant plant(10.0);
+  c.on_measurement(0, 0.0, true, plant.q(), fake_clock());
+  c.finish_tick();
+  // The sensor now says the robot is past its rail (1.2 m > 1 m) while the estimate
+  // lags: nothing may push it further out, and the target stays on the rail.
+  for (int k = 1; k < 6; ++k) {
+    const CommandOut cmd = c.on_measurement(static_cast<std::uint32_t>(k), 2.5, true, configs(1.2, 0.0, 1.2, 1.0), fake_clock());
+    c.finish_tick();
+    CHECK(command_safe(cmd, cfg.limits));
+    CHECK(cmd.velocity[0] <= 0.0);
+  }
+}
+
+// D4: streamed points outlived their run; a second run from t = 0 was refused.
+TEST(a_new_configuration_or_reset_forgets_the_streamed_points) {
+  ControlCore& c = core();
+  ConfigError err;
+  ControllerConfig cfg = default_config(ControllerKind::Ik, 10.0);
+  cfg.streamed_reference = true;
+  for (int run = 0; run < 2; ++run) {
+    CHECK(c.configure(cfg, &err));
+    for (int i = 0; i < 20; ++i) CHECK(c.push_reference(0.1 * i, 0.01 * i, 0.0));
+    c.stop();
+  }
+  c.reset();
+  CHECK(c.push_reference(0.0, 0.0, 0.0));
+}
+
+// D5: refilling the ring in a long run is its normal use, not an overflow.
+TEST(reusing_the_reference_ring_is_not_an_overflow) {
+  ControllerConfig cfg = default_config(ControllerKind::Ik, 10.0);
+  cfg.streamed_reference = true;
+  cfg.duration_s = 3600.0;
+  CHECK(start(cfg));
+  ControlCore& c = core();
+  VirtualPlant plant(10.0);
+  const std::uint32_t before = c.counters().reference_overflow;
+  int pushed = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const double t = k * 0.1;
+    for (; pushed * 0.05 <= t + 2.0; ++pushed) CHECK(c.push_reference(pushed * 0.05, 0.0, 0.0));
+    c.on_measurement(static_cast<std::uint32_t>(k), t, true, plant.q(), fake_clock());
+    c.finish_tick();
+  }
+  CHECK(pushed > 2 * kMaxStreamPoints);
+  CHECK(c.counters().reference_overflow == before);
+  // Points the reference still needs, pushed too far ahead, are an overflow.
+  for (int i = 0; i < kMaxStreamPoints + 10; ++i) c.push_reference(1000.0 + i, 0.0, 0.0);
+  CHECK(c.counters().reference_overflow > before);
+}
+
+// D6: values accepted although they cannot work.
+TEST(meaningless_values_are_refused_naming_the_field) {
+  ControlCore& c = core();
+  c.reset();
+  ConfigError err;
+  ControllerConfig cfg = default_config(ControllerKind::Ik, 10.0);
+  cfg.watchdog_s = 1e300;
+  CHECK(!c.configure(cfg, &err) && err.field == kFieldWatchdog);
+  cfg.watchdog_s = 20.0;  // longer than the 10 s run
+  CHECK(!c.configure(cfg, &err) && err.field == kFieldWatchdog);
+  cfg.watchdog_s = 0.05;  // shorter than a period
+  CHECK(!c.configure(cfg, &err) && err.field == kFieldWatchdog);
+  cfg = default_config(ControllerKind::Ik, 10.0);
+  cfg.limits.xr_min = 2.0;  // inverted
+  CHECK(!c.configure(cfg, &err) && err.field == kFieldLimits);
+  cfg = default_config(ControllerKind::Ik, 10.0);
+  cfg.ellipse.r0 = 3.0;  // outside the string limits
+  CHECK(!c.configure(cfg, &err) && err.field == kFieldReference);
+  // RHC at 1 Hz: no window has a VI solution, so START is refused and names the rate.
+  cfg = default_config(ControllerKind::Rhc, 1.0);
+  cfg.watchdog_s = 2.0;
+  CHECK(c.configure(cfg, &err));
+  const StartReport sr = c.start();
+  CHECK(!sr.ok && sr.field == kFieldRate && c.mode() != Mode::Run);
+  CHECK(!c.push_reference(0.0, 1e300, 0.0));
+  CHECK(!c.push_reference(NAN, 0.0, 0.0));
+  CHECK(!c.push_reference(-1.0, 0.0, 0.0));
+}
+
+TEST(outside_run_every_command_is_zero_velocity_and_within_the_limits) {
+  ControlCore& c = core();
+  c.reset();
+  ConfigError err;
+  ControllerConfig cfg = default_config(ControllerKind::Lqr, 10.0);
+  CHECK(c.configure(cfg, &err));
+  for (const Config& q : {configs(0, 0, 1e308, -1e308), configs(NAN, 0, INFINITY, 1), configs(0, 0, 0.5, 1.0)}) {
+    const CommandOut cmd = c.on_measurement(7, 0.0, true, q, fake_clock());
+    CHECK(command_safe(cmd, cfg.limits) && cmd.velocity.isZero() && cmd.mode == Mode::Idle);
+  }
+}
+
+TEST(estop_preempts_a_capacity_size_plan_at_start) {
+  ControlCore& c = core();
+  c.reset();
+  ConfigError err;
+  ControllerConfig cfg = default_config(ControllerKind::FullFb, 32.0);
+  cfg.duration_s = 10.0;  // 320 steps: the whole capacity
+  CHECK(c.configure(cfg, &err));
+  c.set_preempt(&preempt_always);
+  const StartReport sr = c.start();
+  c.set_preempt(nullptr);
+  CHECK(!sr.ok && sr.preempted && sr.iterations <= 1);
+  CHECK(c.mode() != Mode::Run);
+}
+
+TEST(estop_preempts_an_rhc_solve_and_the_iterate_stays_valid) {
+  ControllerConfig cfg = default_config(ControllerKind::Rhc, 10.0, 40);
+  CHECK(start(cfg));
+  ControlCore& c = core();
+  VirtualPlant plant(10.0);
+  c.on_measurement(0, 0.0, true, plant.q(), fake_clock());
+  c.set_preempt(&preempt_always);
+  const TelemetryOut tel = c.finish_tick();
+  c.set_preempt(nullptr);
+  CHECK(tel.solve.status == SolveStatus::Budget || tel.solve.status == SolveStatus::Failed);
+  CHECK(tel.solve.iterations <= 1);
+  const CommandOut cmd = c.on_measurement(1, 0.1, true, plant.q(), fake_clock());
+  CHECK(command_safe(cmd, cfg.limits));
+}
+
+VIRHC_TEST_MAIN
