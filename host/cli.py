@@ -29,7 +29,10 @@ def _positive_int(text: str) -> int:
 
 
 def _probability(text: str) -> float:
-    v = float(text)
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
     if not 0 <= v < 1:
         raise argparse.ArgumentTypeError(f"must be in [0, 1), got {text}")
     return v
@@ -56,8 +59,17 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-iterations", type=int, default=0, help="RHC iteration cap per tick (0 = none)")
     p.add_argument("--budget-us", type=int, default=0, help="optimizer budget per tick (0 = 80%% of the period)")
     p.add_argument("--tolerance", type=_positive_float, default=1e-6, help="RHC |dcost| tolerance (default 1e-6)")
-    p.add_argument("--corrupt-prob", type=_probability, default=0.0, help="inject: flip a bit of this share of sent bytes")
-    p.add_argument("--drop-prob", type=_probability, default=0.0, help="inject: drop this share of sent bytes")
+    p.add_argument("--corrupt-prob", type=_probability, default=0.0, metavar="P",
+                   help="inject: flip one bit in this share of the MEASUREMENT frames sent (the firmware drops "
+                        "them: a lost tick, the plant keeps the previous command)")
+    p.add_argument("--drop-prob", type=_probability, default=0.0, metavar="P",
+                   help="inject: leave out this share of the MEASUREMENT frames")
+    p.add_argument("--setup-corrupt-prob", type=_probability, default=0.0, metavar="P",
+                   help="inject: flip one bit in this share of the other frames (HELLO, CONFIGURE, START, "
+                        "REFERENCE_POINT, STOP; requests are sent again)")
+    p.add_argument("--setup-drop-prob", type=_probability, default=0.0, metavar="P",
+                   help="inject: leave out this share of the other frames")
+    p.add_argument("--fault-seed", type=int, default=1, metavar="K", help="seed of the injected faults (default 1)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -76,7 +88,9 @@ def cmd_run(args) -> int:
     settings = _settings(args)
     settings.validate()
     res, paths = run_one(settings, args.target, Path(args.out), progress=not args.no_progress,
-                         corrupt_prob=args.corrupt_prob, drop_prob=args.drop_prob)
+                         corrupt_prob=args.corrupt_prob, drop_prob=args.drop_prob,
+                         setup_corrupt_prob=args.setup_corrupt_prob, setup_drop_prob=args.setup_drop_prob,
+                         seed_faults=args.fault_seed)
     from .report import format_summary
 
     print(format_summary(res["summary"], paths))
@@ -114,7 +128,8 @@ def parser() -> argparse.ArgumentParser:
                "  python -m host run --controller rhc --rate 10 --horizon 15 --out out/rhc10\n"
                "  python -m host run --target qemu --rate 30 --out out/board30\n"
                "  python -m host table1 --out out/table1\n"
-               "  python -m host fig1 --out out/fig1")
+               "  python -m host fig1 --out out/fig1\n"
+               "  python -m host soak --ticks 100000 --out out/soak")
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="one closed-loop run: summary.json, trace.csv, tracking.png")
     _add_run_options(p)
@@ -135,6 +150,14 @@ def parser() -> argparse.ArgumentParser:
                            help="horizon lengths in seconds (default 0.1 .. 3.0)")
             q.add_argument("--jobs", type=int, default=2, help="parallel runs (default 2, the cores here)")
         q.set_defaults(func=func)
+    from .soak import add_arguments as add_soak_arguments, cmd_soak
+
+    k = sub.add_parser("soak", help="long RHC run with a streamed reference: firmware and host memory over time",
+                       description="Run RHC for --ticks ticks in lockstep with one streamed reference point per "
+                                   "tick, sampling the RSS of crane_fw and of the host; writes soak.json and "
+                                   "soak.png (RSS against tick).")
+    add_soak_arguments(k)
+    k.set_defaults(func=cmd_soak)
     b = sub.add_parser("bench", help="benchmark: C++ solver, board, Python reference, CasADi/IPOPT")
     b.add_argument("--out", default="out/bench", metavar="DIR")
     b.add_argument("--quick", action="store_true", help="a smoke run: small N, few steps")

@@ -13,8 +13,15 @@ from .targets import open_target
 
 
 def run_one(settings: RunSettings, target_spec: str, out: Path | None, progress=True, corrupt_prob=0.0,
-            drop_prob=0.0, seed_faults=1):
-    """Start the target, run, stop it; write the files when ``out`` is given."""
+            drop_prob=0.0, seed_faults=1, setup_corrupt_prob=0.0, setup_drop_prob=0.0, on_tick=None):
+    """Start the target, run, stop it; write the files when ``out`` is given.
+
+    ``corrupt_prob`` / ``drop_prob``: share of MEASUREMENT frames damaged / left out;
+    ``setup_*``: the same for the other frames (HELLO, CONFIGURE, START, REFERENCE_POINT, STOP).
+    trace.csv is written while the run goes (``out / "trace.csv"``).
+    """
+    from .report import TraceWriter
+
     points, live = None, None
     if settings.reference == "mouse":
         from .mouse import MouseReference
@@ -22,11 +29,16 @@ def run_one(settings: RunSettings, target_spec: str, out: Path | None, progress=
         live = MouseReference(settings)
     elif settings.reference is not None:
         points = load_reference_csv(settings.reference)
-    faults = FaultInjection(corrupt_prob, drop_prob, seed_faults) if (corrupt_prob or drop_prob) else None
+    faults = FaultInjection(corrupt_prob, drop_prob, setup_corrupt_prob, setup_drop_prob, seed_faults)
+    faults = faults if faults.active else None
+    trace_path = out / "trace.csv" if out is not None else None
     with open_target(target_spec, faults) as target:
-        res = run_closed_loop(settings, target, progress=progress, points=points, live_reference=live)
+        writer = TraceWriter(trace_path) if trace_path is not None else None
+        res = run_closed_loop(settings, target, progress=progress, points=points, live_reference=live,
+                              trace_writer=writer, on_tick=on_tick)
+    res["trace_path"] = trace_path
     if faults is not None:
-        res["summary"]["host_link"]["injected"] = {"corrupted_bytes": faults.corrupted, "dropped_bytes": faults.dropped}
+        res["summary"]["host_link"]["injected"] = faults.report()
     paths = write_results(res, out) if out is not None else None
     return res, paths
 

@@ -19,7 +19,7 @@ def tracking_plot(res: dict, path: Path, title: str) -> None:
     plt = _plt()
     s = res["summary"]
     t, q, qr, err = res["t"], res["q_true"], res["q_ref"], res["error"]
-    tels = res["trace"].telemetry
+    tr = res["trace"]
     fig, axes = plt.subplots(2, 2, figsize=(12, 7))
     ax = axes[0, 0]
     ax.plot(qr[:, 0], qr[:, 1], "k--", lw=1, label="reference")
@@ -38,9 +38,10 @@ def tracking_plot(res: dict, path: Path, title: str) -> None:
     ax.plot(t, q[:, 1], label="y payload")
     ax.set_xlabel("t [s]"); ax.set_ylabel("[m]"); ax.legend(ncol=2, fontsize=8)
     ax = axes[1, 1]
-    tt = [t[k] for k, tel in enumerate(tels) if tel is not None]
-    ax.plot(tt, [tel.tick_us / 1e3 for tel in tels if tel is not None], ".", ms=3, label="tick (handling)")
-    ax.plot(tt, [tel.compute_us / 1e3 for tel in tels if tel is not None], ".", ms=3, label="optimizer")
+    ok = tr.tel_ok[: tr.n]
+    tt = t[: tr.n][ok]
+    ax.plot(tt, tr.tick_us[: tr.n][ok] / 1e3, ".", ms=3, label="tick (handling)")
+    ax.plot(tt, tr.compute_us[: tr.n][ok] / 1e3, ".", ms=3, label="optimizer")
     ax.axhline(1e3 / s["rate_hz"], color="gray", ls="--", lw=1, label="period dt")
     ax.set_yscale("log"); ax.set_xlabel("t [s]"); ax.set_ylabel("firmware time per tick [ms]")
     ax.legend(fontsize=8)

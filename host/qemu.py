@@ -92,6 +92,11 @@ class QemuBoard:
         return self._proc.pid if self._proc is not None else None
 
     @property
+    def process(self) -> subprocess.Popen | None:
+        """The QEMU process (the link watches it to name QEMU's exit), or None when not started."""
+        return self._proc
+
+    @property
     def running(self) -> bool:
         return self._proc is not None and self._proc.poll() is None
 

@@ -5,6 +5,7 @@ import csv
 import json
 from pathlib import Path
 
+import numpy as np
 
 from .plots import tracking_plot
 from .settings import CONTROLLER_LABELS
@@ -17,29 +18,62 @@ TRACE_COLUMNS = (["t", "ref_xm", "ref_ym", "ref_xr", "ref_r", "xm", "ym", "xr", 
                     "measurement_status"])
 
 
+def trace_row(trace, k: int, q_ref_k) -> list:
+    """One trace.csv row: tick k's state, and (before the last tick) what was measured,
+    estimated and commanded; empty cells where a tick had no COMMAND / TELEMETRY."""
+    row = [f"{trace.t[k]:.6f}", *np.asarray(q_ref_k).tolist(), *trace.q_true[k].tolist()]
+    if k < trace.n:
+        row += [int(trace.meas_valid[k]), *trace.measured[k].tolist()]
+        tel = bool(trace.tel_ok[k])
+        row += trace.estimate[k].tolist() if tel else [""] * 8
+        row += ([*trace.cmd_velocity[k].tolist(), *trace.cmd_target[k].tolist(), int(trace.cmd_flags[k])]
+                if trace.cmd_ok[k] else [""] * 5)
+        row += [int(not trace.cmd_ok[k])]
+        row += ([int(trace.solver_status[k]), int(trace.iterations[k]), float(trace.cost[k]), float(trace.dcost[k]),
+                 int(trace.compute_us[k]), int(trace.tick_us[k]), int(trace.deadline_missed[k]),
+                 int(trace.measurement_status[k])] if tel else [""] * 8)
+    return row
+
+
+class TraceWriter:
+    """trace.csv written while the loop runs: nothing of the trace piles up in memory,
+    and a run that dies midway still leaves the ticks it made.
+
+    The reference columns are the reference the host knew at that tick (for a streamed
+    file, the points sent so far bracket it; summary.json uses all points sent)."""
+
+    def __init__(self, path: Path):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self._fh = path.open("w", newline="")
+        self._csv = csv.writer(self._fh)
+        self._csv.writerow(TRACE_COLUMNS)
+
+    def write_tick(self, trace, k: int, q_ref_k) -> None:
+        self._csv.writerow(trace_row(trace, k, q_ref_k))
+
+    def close(self) -> None:
+        if not self._fh.closed:
+            self._fh.close()
+
+
 def write_trace(res: dict, path: Path) -> None:
-    tr = res["trace"]
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(TRACE_COLUMNS)
-        for k, t in enumerate(res["t"]):
-            row = [f"{t:.6f}", *res["q_ref"][k], *res["q_true"][k]]
-            if k < len(tr.commands):
-                cmd, tel = tr.commands[k], tr.telemetry[k]
-                row += [int(tr.meas_valid[k]), *tr.measured[k]]
-                row += list(tel.estimate) if tel is not None else [""] * 8
-                row += [*cmd.velocity, *cmd.target, cmd.flags] if cmd is not None else [""] * 5
-                row += [int(tr.late[k])]
-                row += ([tel.solver_status, tel.iterations, tel.cost, tel.dcost, tel.compute_us, tel.tick_us,
-                         tel.deadline_missed, tel.measurement_status] if tel is not None else [""] * 8)
-            w.writerow(row)
+    """trace.csv from a finished run's arrays (when it was not streamed during the run)."""
+    writer = TraceWriter(path)
+    try:
+        for k in range(len(res["t"])):
+            writer.write_tick(res["trace"], k, res["q_ref"][k])
+    finally:
+        writer.close()
 
 
 def write_results(res: dict, out: Path) -> dict:
+    """summary.json and tracking.png; trace.csv too unless the run streamed it there."""
     out.mkdir(parents=True, exist_ok=True)
     s = res["summary"]
     (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
-    write_trace(res, out / "trace.csv")
+    if res.get("trace_path") != out / "trace.csv":
+        write_trace(res, out / "trace.csv")
     title = (f"{CONTROLLER_LABELS[s['controller']]}"
              + (f" (N={s['horizon']})" if s["controller"] == "rhc" else "")
              + f", {s['rate_hz']:g} Hz, {s['scenario']} scenario, target {s['target']}")
@@ -69,6 +103,15 @@ def format_summary(s: dict, paths: dict | None = None) -> str:
         f"rejected {f['rejected_measurements']} missing {f['missing_measurements']}   vi failures "
         f"{f['vi_failures']}   solver failures {f['solver_failures']}   watchdog {f['watchdog_trips']}",
     ]
+    hl = s.get("host_link", {})
+    injected = hl.get("injected")
+    if injected or hl.get("lost_ticks") or hl.get("late_commands"):
+        line = (f"  link         lost ticks {hl.get('lost_ticks', 0)}   late commands {hl.get('late_commands', 0)}   "
+                f"request retries {hl.get('retries', 0)}")
+        if injected:
+            line += (f"   injected: {injected['corrupted_frames']} frames corrupted, {injected['dropped_frames']} "
+                     f"dropped")
+        lines.append(line)
     if s["controller"].startswith("full"):
         st = s["start"]
         lines.append(f"  plan         {st['iterations']} iterations, cost {st['cost']:.4f}, |dcost| "

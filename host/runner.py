@@ -5,12 +5,22 @@ firmware's own budget (it reports ``tick_us`` against the period, in its own
 clock: host time, or instruction-counted board time under QEMU). Realtime
 (``--realtime``): ticks are paced by the wall clock and a command that arrives
 after its tick is a deadline miss; the plant then keeps the previous command.
+
+A measurement that gets no COMMAND in time (lockstep: ``command_timeout``;
+realtime: the end of its tick) is a lost tick: the plant keeps the previous
+command and the loop goes on. It is never sent again. A COMMAND that turns up
+later is counted as late; when STOP is acknowledged every earlier reply is in
+(the firmware answers in order), so "lost" then means the firmware never saw
+the measurement. Silence longer than the firmware's watchdog ends the run with
+an error that says what became of the target's process.
+
+Long runs: the trace is streamed to trace.csv tick by tick and kept in memory
+only as preallocated numpy arrays (see :class:`Trace`), so memory does not grow.
 """
 from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -18,33 +28,125 @@ from . import protocol as proto
 from .link import LinkError
 from .metrics import normed_cost, reference_configs, stats, tracking_errors
 from .plant import SCENARIOS, CranePlant
+from .reference import Superellipse
 from .settings import RunSettings
 
 H0 = 1.0
-REPLY_RETRIES = 5
 
 
-@dataclass
+class _Records:
+    """A read-only sequence of per-tick protocol messages rebuilt from the arrays (None where missing)."""
+
+    def __init__(self, trace: "Trace", make):
+        self._trace, self._make = trace, make
+
+    def __len__(self) -> int:
+        return self._trace.n
+
+    def __getitem__(self, k: int):
+        if not -len(self) <= k < len(self):
+            raise IndexError(k)
+        return self._make(k % len(self))
+
+    def __iter__(self):
+        return (self._make(k) for k in range(len(self)))
+
+
 class Trace:
-    """Everything recorded per tick (arrays are stacked at the end)."""
+    """Everything recorded per tick, in numpy arrays allocated (and touched) once at the
+    start: a long run's memory does not grow tick by tick (tick k's state has index k;
+    ticks 0 .. steps - 1 have a measurement, COMMAND and TELEMETRY or a gap).
 
-    t: list = field(default_factory=list)
-    q_true: list = field(default_factory=list)
-    x_true: list = field(default_factory=list)
-    measured: list = field(default_factory=list)
-    meas_valid: list = field(default_factory=list)
-    commands: list = field(default_factory=list)  # proto.Command per tick
-    telemetry: list = field(default_factory=list)  # proto.Telemetry or None per tick
-    late: list = field(default_factory=list)
+    ``commands`` and ``telemetry`` rebuild the messages on demand (the benchmark and the
+    board tests read them as before).
+    """
+
+    def __init__(self, steps: int):
+        n = steps
+
+        def arr(*shape, dtype=float, fill=np.nan):
+            return np.full(shape, fill, dtype=dtype)  # np.full writes every page now
+
+        self.n = 0  # ticks with a measurement recorded
+        self.n_states = 0
+        self._t, self._q_true, self._x_true = arr(n + 1), arr(n + 1, 4), arr(n + 1, 8)
+        self.measured, self.meas_valid = arr(n, 4), arr(n, dtype=bool, fill=False)
+        self.cmd_ok = arr(n, dtype=bool, fill=False)
+        self.cmd_mode, self.cmd_flags = arr(n, dtype=np.uint8, fill=0), arr(n, dtype=np.uint8, fill=0)
+        self.cmd_velocity, self.cmd_target = arr(n, 2), arr(n, 2)
+        self.tel_ok = arr(n, dtype=bool, fill=False)
+        self.estimate = arr(n, 8)
+        self.iterations = arr(n, dtype=np.uint16, fill=0)
+        self.cost, self.dcost = arr(n), arr(n)
+        self.solver_status = arr(n, dtype=np.uint8, fill=0)
+        self.measurement_status = arr(n, dtype=np.uint8, fill=0)
+        self.compute_us, self.tick_us, self.budget_us = (arr(n, dtype=np.uint32, fill=0) for _ in range(3))
+        self.deadline_missed = arr(n, dtype=np.uint8, fill=0)
+        self.commands = _Records(self, self._command)
+        self.telemetry = _Records(self, self._telemetry)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._t[: self.n_states]
+
+    @property
+    def q_true(self) -> np.ndarray:
+        return self._q_true[: self.n_states]
+
+    @property
+    def x_true(self) -> np.ndarray:
+        return self._x_true[: self.n_states]
+
+    @property
+    def late(self) -> np.ndarray:
+        """True where no COMMAND was in force from that tick (lost or late)."""
+        return ~self.cmd_ok[: self.n]
+
+    def record_state(self, k: int, t: float, q: np.ndarray, x: np.ndarray) -> None:
+        self._t[k], self._q_true[k], self._x_true[k] = t, q, x
+        self.n_states = k + 1
+
+    def record_tick(self, k: int, valid: bool, q, cmd, tel) -> None:
+        self.measured[k], self.meas_valid[k] = q, valid
+        if cmd is not None:
+            self.cmd_ok[k] = True
+            self.cmd_mode[k], self.cmd_flags[k] = cmd.mode, cmd.flags
+            self.cmd_velocity[k], self.cmd_target[k] = cmd.velocity, cmd.target
+        if tel is not None:
+            self.tel_ok[k] = True
+            self.estimate[k] = tel.estimate
+            self.iterations[k], self.cost[k], self.dcost[k] = tel.iterations, tel.cost, tel.dcost
+            self.solver_status[k], self.measurement_status[k] = tel.solver_status, tel.measurement_status
+            self.compute_us[k], self.tick_us[k], self.budget_us[k] = tel.compute_us, tel.tick_us, tel.budget_us
+            self.deadline_missed[k] = tel.deadline_missed
+        self.n = k + 1
+
+    def _command(self, k: int):
+        if not self.cmd_ok[k]:
+            return None
+        return proto.Command(tick=k, mode=int(self.cmd_mode[k]), flags=int(self.cmd_flags[k]),
+                             velocity=tuple(self.cmd_velocity[k].tolist()), target=tuple(self.cmd_target[k].tolist()))
+
+    def _telemetry(self, k: int):
+        if not self.tel_ok[k]:
+            return None
+        return proto.Telemetry(tick=k, estimate=tuple(self.estimate[k].tolist()), iterations=int(self.iterations[k]),
+                               cost=float(self.cost[k]), dcost=float(self.dcost[k]),
+                               solver_status=int(self.solver_status[k]),
+                               measurement_status=int(self.measurement_status[k]),
+                               compute_us=int(self.compute_us[k]), tick_us=int(self.tick_us[k]),
+                               budget_us=int(self.budget_us[k]), deadline_missed=int(self.deadline_missed[k]))
 
 
 class ReferenceStreamer:
     """Sends streamed reference points ahead of time (a file) or as they come (the mouse)."""
 
     def __init__(self, link, points: np.ndarray | None, lookahead_s: float):
-        self.link, self.points, self.lookahead = link, points, lookahead_s
+        self.link, self.lookahead = link, lookahead_s
+        self.points = None if points is None else np.ascontiguousarray(points, dtype=float)
         self.sent = 0
-        self.extra: list[np.ndarray] = []  # live points (mouse)
+        self._extra = np.empty((0, 3))  # live points (mouse), grown by doubling
+        self._n_extra = 0
 
     def pump(self, t_now: float) -> None:
         if self.points is None:
@@ -56,39 +158,168 @@ class ReferenceStreamer:
 
     def push_live(self, t: float, xm: float, ym: float) -> None:
         self.link.send(proto.ReferencePoint(time=float(t), xm=float(xm), ym=float(ym)))
-        self.extra.append(np.array([t, xm, ym]))
+        if self._n_extra == len(self._extra):
+            self._extra = np.vstack([self._extra, np.empty((max(64, len(self._extra)), 3))])
+        self._extra[self._n_extra] = (t, xm, ym)
+        self._n_extra += 1
 
     def all_points(self) -> np.ndarray | None:
-        if self.points is None and not self.extra:
+        if self.points is None and not self._n_extra:
             return None
-        parts = ([self.points[: self.sent]] if self.points is not None else []) + ([np.array(self.extra)] if self.extra else [])
-        return np.vstack(parts)
+        if self.points is None:
+            return self._extra[: self._n_extra]
+        if not self._n_extra:
+            return self.points[: self.sent]
+        return np.vstack([self.points[: self.sent], self._extra[: self._n_extra]])
+
+
+class ReferenceAt:
+    """The reference configurations at one time, from what the host knows at that tick.
+
+    Interpolates between the two streamed points around ``t`` only, so a long streamed
+    run costs the same per tick at its end as at its start.
+    """
+
+    def __init__(self, settings: RunSettings, streamer: ReferenceStreamer):
+        self.settings, self.streamer = settings, streamer
+        self.shape = Superellipse(*settings.superellipse)
+
+    def __call__(self, t: float) -> np.ndarray:
+        s = self.streamer
+        if s.points is not None and not s._n_extra and s.sent:
+            times = s.points[: s.sent, 0]
+            i = int(np.searchsorted(times, t))
+            pts = s.points[max(0, i - 1): i + 1]
+        else:
+            pts = s.all_points()
+        if pts is None:
+            return self.shape.configs(np.array([t]))[0]
+        return reference_configs(self.settings, np.array([t]), pts)[0]
 
 
 def _initial_configs(settings: RunSettings, points) -> np.ndarray:
     return reference_configs(settings, np.array([0.0]), points)[0]
 
 
-def _exchange(link, msg, timeout: float, trace_retries: list):
-    """Send a measurement and collect its COMMAND (and TELEMETRY), resending on silence."""
-    for attempt in range(REPLY_RETRIES):
-        seq = link.send(msg)
-        cmd = link.wait([proto.Command], seq, timeout)
-        if cmd is None:
-            trace_retries.append(msg.tick)
-            continue
-        if isinstance(cmd, proto.Error):
-            raise LinkError(f"MEASUREMENT refused: {cmd.message}")
-        tel = link.wait([proto.Telemetry], seq, timeout)
-        return cmd, (None if isinstance(tel, proto.Error) else tel)
-    raise LinkError(f"no COMMAND for tick {msg.tick} after {REPLY_RETRIES} attempts")
+@dataclasses.dataclass
+class ReplyTimes:
+    """How long the loop waits for replies, and how much silence ends a run."""
+
+    command_s: float  # lockstep: a measurement without a COMMAND within this is a lost tick
+    telemetry_s: float  # lockstep: the optimizer's report after the COMMAND
+    silence_s: float  # no COMMAND at all for this long: the run is over
+    watchdog_s: float  # the firmware's own limit (it stops the loop after this much silence)
+
+    @classmethod
+    def for_target(cls, target_name: str, settings: RunSettings, lossy: bool) -> "ReplyTimes":
+        """``lossy``: MEASUREMENT frames are being damaged on purpose, so lost ticks are expected.
+
+        The host firmware answers a MEASUREMENT within a millisecond: with injected losses
+        0.1 s tells a lost tick from a slow one and keeps lockstep runs fast. Otherwise a
+        missing COMMAND is rare and a slow firmware (sanitized, a loaded machine, the board
+        under QEMU) must not be taken for a lossy one: wait most of the watchdog, beyond which
+        the firmware stops the loop by itself anyway.
+        """
+        if lossy:
+            command = 0.1 if target_name == "host" else 0.5 * settings.watchdog_s
+        else:
+            command = 0.8 * settings.watchdog_s
+        return cls(command, command + settings.dt, settings.watchdog_s + 0.2, settings.watchdog_s)
 
 
-def run_closed_loop(settings: RunSettings, target, progress: bool = True, points=None, live_reference=None) -> dict:
-    """Run one experiment on an open target; returns the results (see write_results)."""
+class LoopBook:
+    """Bookkeeping of replies across ticks: lost ticks, late COMMANDs, silence, the watchdog."""
+
+    def __init__(self, link, times: ReplyTimes):
+        self.link, self.times = link, times
+        self.unanswered: set[int] = set()  # ticks without a COMMAND so far
+        self.late = 0  # ticks whose COMMAND came after the loop moved on
+        self.stray_errors = 0
+        self.last_command_wall = time.monotonic()
+        self.silent_since_tick: int | None = None
+
+    def answered(self) -> None:
+        self.last_command_wall = time.monotonic()
+        self.silent_since_tick = None
+
+    def missed(self, tick: int) -> None:
+        self.unanswered.add(tick)
+        if self.silent_since_tick is None:
+            self.silent_since_tick = tick
+        silent = time.monotonic() - self.last_command_wall
+        if silent > self.times.silence_s:
+            state = self.link.peer_state()
+            raise LinkError(f"no COMMAND from the target for {silent:.1f} s (ticks {self.silent_since_tick} to "
+                            f"{tick} unanswered)" + (f": {state}" if state else ""))
+
+    def sort_out(self, keep_seq: int | None) -> None:
+        """Classify packets that are not the current tick's: late COMMANDs, the firmware's own stop."""
+        for p in self.link.take_others(keep_seq):
+            m = p.message
+            if isinstance(m, proto.Command):
+                if p.seq == 0:  # unsolicited: the firmware left RUN by itself (watchdog or a fault)
+                    raise self.stopped(m)
+                if m.tick in self.unanswered:
+                    self.unanswered.discard(m.tick)
+                    self.late += 1
+                    self.answered()
+            elif isinstance(m, proto.Error):
+                self.stray_errors += 1
+
+    def stopped(self, cmd) -> LinkError:
+        """The error for a firmware that left RUN during the loop, naming FAULTS.stop_reason."""
+        why = "the watchdog (no measurement for more than %g s)" % self.times.watchdog_s \
+            if cmd.flags & proto.CMD_WATCHDOG else "a fault"
+        try:
+            reason = proto.StopReason(self.link.request(proto.GetFaults(), [proto.Faults], timeout=1.0).stop_reason)
+            why += f"; FAULTS.stop_reason {reason.name.lower()}"
+        except (LinkError, ValueError):
+            pass
+        return LinkError(f"the firmware stopped the loop after tick {cmd.tick} (mode "
+                         f"{['idle', 'run', 'stop', 'estop'][cmd.mode] if cmd.mode < 4 else cmd.mode}): {why}")
+
+    @property
+    def lost(self) -> int:
+        return len(self.unanswered)
+
+
+def _lockstep_exchange(link, msg, times: ReplyTimes):
+    seq = link.send(msg)
+    cmd = link.wait([proto.Command], seq, times.command_s)
+    if cmd is None:
+        return seq, None, None
+    if isinstance(cmd, proto.Error):
+        raise LinkError(f"MEASUREMENT refused: {cmd.message}")
+    tel = link.wait([proto.Telemetry], seq, times.telemetry_s)
+    return seq, cmd, (None if isinstance(tel, proto.Error) else tel)
+
+
+def _realtime_exchange(link, msg, deadline: float, tick_start: float):
+    """Pace by the wall clock; no COMMAND by ``deadline`` (the tick's end) and the tick is missed."""
+    pause = tick_start - time.monotonic()
+    if pause > 0:
+        time.sleep(pause)
+    seq = link.send(msg)
+    cmd = link.wait([proto.Command], seq, max(0.0, deadline - time.monotonic()))
+    if cmd is None:
+        return seq, None, None
+    if isinstance(cmd, proto.Error):
+        raise LinkError(f"MEASUREMENT refused: {cmd.message}")
+    tel = link.wait([proto.Telemetry], seq, max(0.0, deadline - time.monotonic()))
+    return seq, cmd, (None if isinstance(tel, proto.Error) else tel)
+
+
+def run_closed_loop(settings: RunSettings, target, progress: bool = True, points=None, live_reference=None,
+                    trace_writer=None, on_tick=None) -> dict:
+    """Run one experiment on an open target; returns the results (see write_results).
+
+    ``trace_writer`` (report.TraceWriter) receives every tick as it happens;
+    ``on_tick(k, target)`` is called after each tick (the soak samples memory there).
+    """
     settings.validate(target.info.horizon_capacity)
     link = target.link
-    reply_timeout = 0.1 if target.name == "host" else 5.0  # per attempt; a lost frame is resent
+    lossy = link.faults is not None and bool(link.faults.corrupt_prob or link.faults.drop_prob)
+    times = ReplyTimes.for_target(target.name, settings, lossy)
     link.request(settings.configure_message(), [proto.Ack])
     # A full-horizon plan is made at START from what has arrived: give it all of it.
     lookahead = settings.duration_s + 1.0 if settings.controller.startswith("full") else (settings.horizon + 3) * settings.dt
@@ -98,84 +329,81 @@ def run_closed_loop(settings: RunSettings, target, progress: bool = True, points
     started = link.request(proto.Start(), [proto.Started], timeout=10.0 if target.name == "host" else 600.0)
 
     plant = CranePlant(SCENARIOS[settings.scenario], _initial_configs(settings, points), seed=settings.seed, h0=H0)
-    trace = Trace()
-    retries: list = []
+    ref_at = ReferenceAt(settings, streamer)
+    trace = Trace(settings.steps)
+    book = LoopBook(link, times)
     dt, steps = settings.dt, settings.steps
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=steps, unit="tick", desc=f"{settings.controller} {settings.rate_hz:g} Hz", leave=False)
     wall0 = time.monotonic()
+    book.answered()
     velocity = np.zeros(2)
     try:
         for k in range(steps + 1):
             t = k * dt
-            trace.t.append(t)
-            trace.q_true.append(plant.configs())
-            trace.x_true.append(plant.discrete_state())
+            q_now, x_now = plant.configs(), plant.discrete_state()
+            trace.record_state(k, t, q_now, x_now)
             if k == steps:
+                if trace_writer is not None:
+                    trace_writer.write_tick(trace, k, ref_at(t))
                 break
             if live_reference is not None:
                 live_reference(streamer, t)
             streamer.pump(t)
             valid, q = plant.measure()
-            trace.measured.append(q)
-            trace.meas_valid.append(valid)
             msg = proto.Measurement(tick=k, time=t, flags=proto.MEAS_VALID if valid else 0, q=tuple(q))
             if settings.realtime:
-                cmd, tel, late = _realtime_exchange(link, msg, wall0 + (k + 1) * dt, wall0 + k * dt)
+                seq, cmd, tel = _realtime_exchange(link, msg, wall0 + (k + 1) * dt, wall0 + k * dt)
             else:
-                cmd, tel = _exchange(link, msg, reply_timeout, retries)
-                late = False
-            trace.late.append(late)
-            trace.commands.append(cmd)
-            trace.telemetry.append(tel)
-            if cmd is not None and not late:
+                seq, cmd, tel = _lockstep_exchange(link, msg, times)
+            book.sort_out(seq)  # first: a late COMMAND of an earlier tick is a sign of life too
+            if cmd is None:
+                book.missed(k)
+            elif cmd.mode != 1:  # STOP / ESTOP: the firmware is no longer running the loop
+                raise book.stopped(cmd)
+            else:
+                book.answered()
                 velocity = np.array(cmd.velocity)
-            plant.advance(velocity, dt)
+            trace.record_tick(k, valid, q, cmd, tel)
+            if trace_writer is not None:
+                trace_writer.write_tick(trace, k, ref_at(t))
+            plant.advance(velocity, dt)  # a lost tick: the previous command stays in force
             if bar is not None:
                 bar.update(1)
+            if on_tick is not None:
+                on_tick(k, target)
     finally:
         if bar is not None:
             bar.close()
+        if trace_writer is not None:
+            trace_writer.close()
     link.request(proto.Stop(), [proto.Ack])
+    book.sort_out(None)  # every reply sent before the ACK is in now
     faults = link.request(proto.GetFaults(), [proto.Faults])
-    return _results(settings, target, started, trace, plant, faults, retries, streamer.all_points())
+    return _results(settings, target, started, trace, plant, faults, book, streamer.all_points())
 
 
-def _realtime_exchange(link, msg, deadline: float, tick_start: float):
-    """Pace by the wall clock; a command after ``deadline`` is late (a miss)."""
-    pause = tick_start - time.monotonic()
-    if pause > 0:
-        time.sleep(pause)
-    seq = link.send(msg)
-    cmd = link.wait([proto.Command], seq, max(0.0, deadline - time.monotonic()))
-    late = cmd is None
-    tel = link.wait([proto.Telemetry], seq, 0.0)
-    # Stale replies of earlier ticks must not be mistaken for later ones.
-    link.pending = type(link.pending)(p for p in link.pending if p.seq == seq)
-    return (None if late else cmd), tel, late
-
-
-def _results(settings, target, started, trace: Trace, plant, faults, retries, points) -> dict:
-    t = np.array(trace.t)
-    q_true = np.array(trace.q_true)
-    x_true = np.array(trace.x_true)
+def _results(settings, target, started, trace: Trace, plant, faults, book: LoopBook, points) -> dict:
+    t = trace.t
+    q_true = trace.q_true
+    x_true = trace.x_true
     q_ref = reference_configs(settings, t, points)
-    n = len(trace.commands)
-    u_cmd = np.array([c.target if c is not None else (np.nan, np.nan) for c in trace.commands]).reshape(n, 2)
+    n = trace.n
+    u_cmd = trace.cmd_target[:n].copy()
     # A missed command leaves the previous one in force.
-    for k in range(n):
-        if not np.all(np.isfinite(u_cmd[k])):
-            u_cmd[k] = u_cmd[k - 1] if k else q_ref[0, 2:]
+    for k in np.flatnonzero(~trace.cmd_ok[:n]):
+        u_cmd[k] = u_cmd[k - 1] if k else q_ref[0, 2:]
     err = tracking_errors(q_true[:, :2], q_ref)
-    tels = [tel for tel in trace.telemetry if tel is not None]
-    fw_misses = sum(tel.deadline_missed for tel in tels)
-    host_misses = int(sum(trace.late))
+    tel_ok = trace.tel_ok[:n]
+    fw_misses = int(trace.deadline_missed[:n][tel_ok].sum())
+    host_misses = book.late if settings.realtime else 0
     status_names = {int(s): s.name.lower() for s in proto.SolverStatus}
     statuses = {name: 0 for name in status_names.values()}
-    for tel in tels:
-        statuses[status_names.get(tel.solver_status, "none")] += 1
+    for code, count in zip(*np.unique(trace.solver_status[:n][tel_ok], return_counts=True)):
+        statuses[status_names.get(int(code), "none")] += int(count)
+    meas = trace.measurement_status[:n][tel_ok]
     summary = {
         "controller": settings.controller,
         "rate_hz": settings.rate_hz,
@@ -191,18 +419,18 @@ def _results(settings, target, started, trace: Trace, plant, faults, retries, po
         "deadline_misses": fw_misses + host_misses,
         "deadline_misses_firmware": fw_misses,
         "deadline_misses_host": host_misses,
-        "solve_us": stats(tel.compute_us for tel in tels),
-        "tick_us": stats(tel.tick_us for tel in tels),
-        "budget_us": tels[0].budget_us if tels else None,
-        "iterations": {k: v for k, v in stats(tel.iterations for tel in tels).items() if k in ("median", "max", "mean")},
+        "solve_us": stats(trace.compute_us[:n][tel_ok]),
+        "tick_us": stats(trace.tick_us[:n][tel_ok]),
+        "budget_us": int(trace.budget_us[:n][tel_ok][0]) if tel_ok.any() else None,
+        "iterations": {k: v for k, v in stats(trace.iterations[:n][tel_ok]).items() if k in ("median", "max", "mean")},
         "solver_status": statuses,
-        "measurements": {m.name.lower(): sum(tel.measurement_status == m for tel in tels)
-                         for m in proto.MeasurementStatus},
+        "measurements": {m.name.lower(): int(np.sum(meas == m)) for m in proto.MeasurementStatus},
         "start": {"status": started.status, "iterations": started.iterations, "cost": started.cost,
                   "dcost": started.dcost, "compute_us": started.compute_us},
         "faults": {f.name: getattr(faults, f.name) for f in dataclasses.fields(faults)},
-        "host_link": {"retries": len(retries) + target.link.retries, "bad_packets": target.link.bad_packets,
-                      "logs": list(target.link.logs)},
+        "host_link": {"retries": target.link.retries, "bad_packets": target.link.bad_packets,
+                      "lost_ticks": book.lost, "late_commands": book.late,
+                      "stray_errors": book.stray_errors, "logs": list(target.link.logs)},
         "plant": {"slack_events": plant.slack_events, "slack_impulses": getattr(plant, "slack_impulses", 0),
                   "min_tension_n": plant.min_tension},
         "target": target.name,
@@ -213,6 +441,7 @@ def _results(settings, target, started, trace: Trace, plant, faults, retries, po
         from .board_figures import board_summary
         from .targets import board_elf_path
 
-        summary["board"] = board_summary(tels, faults, board_elf_path())
+        summary["board"] = board_summary([tel for tel in trace.telemetry if tel is not None], faults,
+                                         board_elf_path())
     return {"summary": summary, "trace": trace, "t": t, "q_true": q_true, "x_true": x_true, "q_ref": q_ref,
             "u_cmd": u_cmd, "error": err, "points": points}

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import protocol as proto
-from .link import FaultInjection, Link, LinkError, open_port
+from .link import FaultInjection, Link, LinkError, ProcessWatch, open_port
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -39,12 +39,16 @@ def board_elf_path() -> Path:
 def _stop_process(proc: subprocess.Popen, timeout: float = 3.0) -> None:
     if proc.poll() is not None:
         return
-    os.kill(proc.pid, signal.SIGTERM)
     try:
-        proc.wait(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=timeout)
+        os.kill(proc.pid, signal.SIGTERM)
+        os.kill(proc.pid, signal.SIGCONT)  # a stopped process acts on SIGTERM only once continued
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=timeout)
+    except ProcessLookupError:
+        pass
 
 
 @dataclass
@@ -88,13 +92,15 @@ def start_host_firmware(faults: FaultInjection | None = None, timeout: float = 1
     exe = firmware_path()
     if not exe.is_file():
         raise FileNotFoundError(f"host firmware {exe} not found: build it with `make build`")
+    # --pty makes crane_fw exit when this process is gone (even if it is SIGKILLed and
+    # cannot clean up): nobody else knows the pty's path.
     proc = subprocess.Popen([str(exe), "--pty"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         ready, _, _ = select.select([proc.stdout], [], [], timeout)
         line = proc.stdout.readline() if ready else ""
         if not line.startswith("PTY "):
             raise LinkError(f"{exe} did not announce its pty (got {line!r}, stderr {proc.stderr.read() if proc.poll() is not None else ''!r})")
-        link = Link(open_port(line.split()[1]), faults)
+        link = Link(open_port(line.split()[1]), faults, ProcessWatch(exe.name, proc))
         return Target("host", link, _hello(link, timeout), process=proc)
     except BaseException:
         _stop_process(proc)
@@ -107,7 +113,7 @@ def start_qemu_board(faults: FaultInjection | None = None, timeout: float = 30.0
     board = QemuBoard(board_elf_path())
     try:
         board.start()
-        link = Link(board.open_serial(timeout=0.05), faults)
+        link = Link(board.open_serial(timeout=0.05), faults, ProcessWatch("QEMU", board.process))
         return Target("qemu", link, _hello(link, timeout), board=board)
     except BaseException:
         board.stop()

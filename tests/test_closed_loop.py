@@ -114,14 +114,15 @@ def test_streamed_reference_from_a_file(built, tmp_path):
 def test_link_faults_are_survived_and_counted(built, tmp_path):
     os.environ["VIRHC_FIRMWARE"] = str(built / "bin" / "crane_fw")
     s = RunSettings(controller="rhc", rate_hz=10.0, duration_s=5.0)
-    res, _ = run_one(s, "host", tmp_path, progress=False, corrupt_prob=0.003, drop_prob=0.003)
+    # Per MEASUREMENT frame: a corrupted frame is one CRC error at the firmware, a lost
+    # tick keeps the previous command in force (seed 1: 1 corrupted, 2 dropped).
+    res, _ = run_one(s, "host", tmp_path, progress=False, corrupt_prob=0.05, drop_prob=0.05)
     sm = res["summary"]
     f = sm["faults"]
-    injected = sm["host_link"]["injected"]
-    assert injected["corrupted_bytes"] > 0 and injected["dropped_bytes"] > 0
-    assert sm["steps"] == 50
-    assert f["crc_errors"] + f["cobs_errors"] + f["short_frames"] > 0
-    assert sm["host_link"]["retries"] > 0  # lost measurements were sent again
+    inj = sm["host_link"]["injected"]
+    assert sm["steps"] == 50 and inj["corrupted_frames"] > 0 and inj["dropped_frames"] > 0
+    assert f["crc_errors"] == inj["corrupted_frames"]
+    assert sm["host_link"]["lost_ticks"] == inj["corrupted_frames"] + inj["dropped_frames"]
     assert sm["rms_error_m"] < 0.03
 
 

@@ -119,6 +119,9 @@ StartReport ControlCore::start() {
   have_estimate_ = false;
   initialized_once_ = false;
   ticks_unobserved_ = 0;
+  have_tick_ = false;
+  skipped_ = 0;
+  last_velocity_.setZero();
   rhc_next_valid_ = false;
   time_ = 0.0;
   stop_reason_ = StopReason::None;
@@ -214,7 +217,11 @@ Input ControlCore::controller_input(std::uint32_t tick, double time, const State
       return plan_u_[i] - plan_k_[i] * (xhat - plan_x_[i]);
     }
     case ControllerKind::Rhc:
-      return rhc_next_valid_ ? rhc_next_ : Input::Constant(NAN);
+      // After lost ticks the last plan is further along: its input for this tick.
+      if (!rhc_next_valid_) return Input::Constant(NAN);
+      if (skipped_ == 0) return rhc_next_;
+      return skipped_ < static_cast<std::uint32_t>(rhc_.horizon()) ? rhc_.input_at(static_cast<int>(skipped_))
+                                                                  : Input::Constant(NAN);
   }
   return Input::Constant(NAN);
 }
@@ -273,6 +280,31 @@ bool ControlCore::plausible(const Config& q) const {
          r >= l.r_min - kPlausibleMarginM && r <= l.r_max + kPlausibleMarginM && r > 0.0;
 }
 
+void ControlCore::catch_up(std::uint32_t skipped) {
+  counters_.missing_measurements += skipped;
+  ticks_unobserved_ += static_cast<int>(skipped < 0x7fffffffu ? skipped : 0x7fffffffu);
+  if (!have_estimate_) return;
+  if (static_cast<int>(skipped) > unobserved_limit_) {
+    have_estimate_ = false;  // too stale to carry: start again from this measurement
+    return;
+  }
+  // Without a new command the actuators kept the last velocity.
+  for (std::uint32_t i = 0; i < skipped; ++i) {
+    const Input u = ekf_.x().segment<kNu>(kNd) + last_velocity_ * dt_;
+    State next;
+    StepSolution w;
+    MatA a;
+    MatB b;
+    if (vi_.step(ekf_.x(), u, &next, &w) != Status::Ok || vi_.linearize(ekf_.x(), u, w, &a, &b) != Status::Ok ||
+        !next.allFinite()) {
+      have_estimate_ = false;
+      ++counters_.vi_failures;
+      return;
+    }
+    ekf_.predict(next, a);
+  }
+}
+
 bool ControlCore::estimate(bool valid, const Config& q, bool time_ok) {
   const bool usable = valid && time_ok && plausible(q);
   if (!have_estimate_) {
@@ -313,6 +345,9 @@ void ControlCore::reset() {
 CommandOut ControlCore::on_measurement(std::uint32_t tick, double time, bool valid, const Config& q,
                                        std::uint64_t received_us) {
   last_measurement_us_ = received_us;
+  // Ticks between the last measurement and this one never arrived (lost on the line).
+  skipped_ = mode_ == Mode::Run && have_tick_ && tick > tick_ ? tick - tick_ - 1 : 0;
+  have_tick_ = have_tick_ || mode_ == Mode::Run;
   tick_ = tick;
   // The reference runs on this clock: a time it cannot use keeps the expected one.
   const bool time_ok = std::isfinite(time) && time >= 0.0 && time <= kMaxTimeS;
@@ -322,6 +357,7 @@ CommandOut ControlCore::on_measurement(std::uint32_t tick, double time, bool val
   const Input measured = q.segment<kNu>(kNd);
   if (mode_ != Mode::Run) return hold_command(tick, measured_ok ? measured : hold_, 0);
 
+  if (skipped_ > 0) catch_up(skipped_);
   const bool observed = estimate(valid, q, time_ok);
   ticks_unobserved_ = observed ? 0 : ticks_unobserved_ + 1;
   if (ticks_unobserved_ > unobserved_limit_) {
@@ -335,6 +371,7 @@ CommandOut ControlCore::on_measurement(std::uint32_t tick, double time, bool val
   const CommandOut cmd =
       make_command(tick, controller_input(tick, time_, xhat_), here, measured_ok ? &measured : nullptr, 0);
   if (cmd.flags & kCmdSafe) ++counters_.solver_failures;
+  last_velocity_ = cmd.velocity;
 
   // Look one tick ahead with the input actually sent: the EKF's next prediction and
   // the start of the next RHC window are the same VI step.

@@ -122,6 +122,8 @@ class ControlCore {
   /** @brief Zero velocity, holding @p at (clamped to the limits). */
   CommandOut hold_command(std::uint32_t tick, const Input& at, std::uint8_t flags);
   bool plausible(const Config& q) const;
+  /** @brief Carry the estimate over @p skipped ticks the host never sent (the plant kept moving). */
+  void catch_up(std::uint32_t skipped);
   /** @brief Update the estimate from this measurement; returns whether it was usable. */
   bool estimate(bool valid, const Config& q, bool time_ok);
   void leave_run(Mode mode, StopReason why);
@@ -149,6 +151,9 @@ class ControlCore {
   int ticks_unobserved_ = 0;       ///< consecutive ticks without a usable measurement
   int unobserved_limit_ = 1;       ///< ticks of watchdog_s: more and the run stops
   Input hold_ = Input::Zero();     ///< the last target commanded (finite, within the limits)
+  Input last_velocity_ = Input::Zero();  ///< the last velocity commanded
+  bool have_tick_ = false;         ///< a measurement of this run has arrived (tick_ is its tick)
+  std::uint32_t skipped_ = 0;      ///< ticks missing before this measurement
   std::uint32_t tick_ = 0;
   double time_ = 0.0;
   std::uint64_t received_us_ = 0;

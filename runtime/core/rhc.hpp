@@ -76,6 +76,10 @@ class RecedingHorizon {
   /** @brief First input of the last solution (valid unless the last status was Failed). */
   const Input& first_input() const { return opt_->u(0); }
 
+  /** @brief Input @p i steps into the last solution (the window's horizon bounds @p i). */
+  const Input& input_at(int i) const { return opt_->u(i); }
+  int horizon() const { return settings_.horizon; }
+
  private:
   /** @brief False if preempted. */
   bool fill_reference(double t_start);

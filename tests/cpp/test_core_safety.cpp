@@ -281,4 +281,35 @@ TEST(estop_preempts_an_rhc_solve_and_the_iterate_stays_valid) {
   CHECK(command_safe(cmd, cfg.limits));
 }
 
+// Lost MEASUREMENT frames: the prediction is carried over the ticks that never came
+// (before, measurement k+1 was fused into the prediction made for tick k).
+TEST(lost_ticks_are_missing_measurements_and_the_prediction_catches_up) {
+  for (ControllerKind kind : {ControllerKind::Lqr, ControllerKind::Rhc}) {
+    ControllerConfig cfg = default_config(kind, 30.0);
+    CHECK(start(cfg));
+    ControlCore& c = core();
+    VirtualPlant plant(30.0);
+    Input velocity = Input::Zero();
+    double worst = 0.0;
+    for (int k = 0; k < 150; ++k) {
+      const bool lost = k % 5 == 2 || k % 7 == 3;  // about a third of the frames
+      if (!lost) {
+        const std::uint32_t missing = c.counters().missing_measurements;
+        const CommandOut cmd = c.on_measurement(static_cast<std::uint32_t>(k), k / 30.0, true, plant.q(), fake_clock());
+        const TelemetryOut tel = c.finish_tick();
+        CHECK(command_safe(cmd, cfg.limits) && !(cmd.flags & kCmdSafe));
+        if (k > 0) CHECK(tel.measurement == MeasurementResult::Fused);
+        // Every tick is accounted for: lost ones are missing measurements.
+        const int gap = k >= 1 && (((k - 1) % 5 == 2 || (k - 1) % 7 == 3)) ? 1 + (((k - 2) % 5 == 2 || (k - 2) % 7 == 3) ? 1 : 0) : 0;
+        CHECK(c.counters().missing_measurements == missing + static_cast<std::uint32_t>(gap));
+        worst = std::fmax(worst, (tel.estimate.head<kNq>() - plant.q()).cwiseAbs().maxCoeff());
+        velocity = cmd.velocity;
+      }
+      // The plant keeps the last velocity when no command came.
+      CHECK(plant.step(plant.q().segment<kNu>(kNd) + velocity / 30.0));
+    }
+    CHECK(worst < 1e-6);  // the VI plant is the model: the estimate follows it exactly
+  }
+}
+
 VIRHC_TEST_MAIN

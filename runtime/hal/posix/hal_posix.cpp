@@ -78,16 +78,24 @@ std::size_t read(std::uint8_t* buf, std::size_t max) {
 }
 
 void write(const std::uint8_t* buf, std::size_t n) {
-  while (n > 0) {
+  // A reader that stopped reading (a host that died while the firmware outlives it) must
+  // not stall the loop forever: the watchdog and the parent check run between polls. After
+  // kWriteStallMs without progress the rest of the frame is dropped; the receiver sees a
+  // broken frame or silence, both of which it handles.
+  constexpr int kWriteStallMs = 100;
+  int stalled_ms = 0;
+  while (n > 0 && stalled_ms < kWriteStallMs) {
     const ssize_t w = ::write(posix::g_fd, buf, n);
     if (w > 0) {
       buf += w;
       n -= static_cast<std::size_t>(w);
+      stalled_ms = 0;
     } else if (w < 0 && errno != EAGAIN && errno != EINTR) {
       return;  // the link is gone; the host will notice the silence
     } else {
       pollfd p{posix::g_fd, POLLOUT, 0};
       ::poll(&p, 1, 10);
+      stalled_ms += 10;
     }
   }
 }
