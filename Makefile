@@ -12,7 +12,10 @@ EIGEN_PREFIX = $(shell $(VPY) -c "import sysconfig; print(sysconfig.get_paths()[
 GENERATOR := $(if $(shell command -v ninja),Ninja,Unix Makefiles)
 CMAKE_FLAGS = -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$(EIGEN_PREFIX)"
 
-.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-deps bench table1 fig1 clean
+.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-deps fuzz-deps fuzz soak bench table1 fig1 clean
+# Seconds per libFuzzer harness: `make fuzz` campaigns (the short run inside `make test` is 30 s).
+FUZZ_SECONDS ?= 600
+FUZZ_FRAMES ?= 1000000
 
 setup: $(VENV)/.installed
 
@@ -55,13 +58,32 @@ board-deps:
 board: setup
 	BOARD_BUILD=$(BOARD_BUILD) tools/build-board.sh
 
+# Everything the tests need, then pytest: the sanitized firmware (build-asan/bin/crane_fw) is
+# what the stream fuzzer, the semantic table and one closed loop per controller run against.
+PYTEST_ENV = VIRHC_BUILD_DIR=$(abspath $(BUILD)) VIRHC_BOARD_BUILD_DIR=$(abspath $(BOARD_BUILD)) \
+	VIRHC_ASAN_BUILD_DIR=$(abspath $(ASAN_BUILD))
+
 test: build check-codegen ctest sanitize
 	@if tools/ensure-board-deps.sh && BOARD_BUILD=$(BOARD_BUILD) tools/build-board.sh; then \
 	  echo "board toolchain and QEMU present: the board tests run"; \
 	else \
 	  echo "BOARD TESTS SKIPPED: arm-none-eabi toolchain or qemu-system-arm missing (tools/ensure-board-deps.sh as root installs them)"; \
 	fi
-	VIRHC_BUILD_DIR=$(abspath $(BUILD)) VIRHC_BOARD_BUILD_DIR=$(abspath $(BOARD_BUILD)) $(VPY) -m pytest -q -rs
+	@tools/ensure-fuzz-deps.sh || echo "FUZZ HARNESSES SKIPPED: clang with libFuzzer missing (tools/ensure-fuzz-deps.sh as root installs it)"
+	$(PYTEST_ENV) $(VPY) -m pytest -q -rs
+
+fuzz-deps:
+	tools/ensure-fuzz-deps.sh
+
+# Long fuzz campaigns: each libFuzzer harness for FUZZ_SECONDS, then FUZZ_FRAMES random and
+# mutated frames over the pty into the sanitized firmware.
+fuzz: sanitize
+	FUZZ_SECONDS=$(FUZZ_SECONDS) PYTHON=$(VPY) JOBS=$(JOBS) tools/fuzz.sh
+	$(PYTEST_ENV) $(VPY) tests/stream_fuzz.py --frames $(FUZZ_FRAMES) --target asan
+
+# An hour of 30 Hz (1e5 ticks, lockstep) with a streamed reference: RSS, heap, misses, counters.
+soak: build
+	VIRHC_BUILD_DIR=$(abspath $(BUILD)) $(VPY) -m host soak --ticks 100000 --out out/soak
 
 bench: build
 	$(VPY) -m codegen bench

@@ -4,14 +4,16 @@ A corrupted frame has one bit of one COBS data byte flipped (never into 0x00): t
 must count exactly one link error for it, and a corrupted or dropped MEASUREMENT must be
 exactly one lost tick (no COMMAND ever), never an aborted run.
 
-Measured (RHC N = 15, 30 Hz, realtime, 10 s, nominal, fault seed 1, this 2-core machine):
+Measured (RHC N = 15, 30 Hz, realtime, 10 s, nominal, fault seed 1, this 2-core machine).
+The firmware carries its prediction over the ticks that never arrived, so on the nominal
+plant tracking does not suffer from the losses at all (before that: 1.38 cm at 20 % dropped):
 
-| MEASUREMENT frames | RMS     | max     | lost ticks = injected | firmware crc_errors |
-|--------------------|---------|---------|-----------------------|---------------------|
-| none               | 0.77 cm | 6.59 cm | 0                     | 0                   |
-| 5 % dropped        | 0.81 cm | 6.59 cm | 16                    | 0                   |
-| 5 % corrupted      | 0.79 cm | 6.59 cm | 16                    | 16                  |
-| 20 % dropped       | 1.38 cm | 6.59 cm | 63                    | 0                   |
+| MEASUREMENT frames | RMS     | max     | lost ticks = injected | firmware crc_errors | firmware missing |
+|--------------------|---------|---------|-----------------------|---------------------|------------------|
+| none               | 0.77 cm | 6.59 cm | 0                     | 0                   | 0                |
+| 5 % dropped        | 0.76 cm | 6.59 cm | 16                    | 0                   | 16               |
+| 5 % corrupted      | 0.76 cm | 6.59 cm | 16                    | 16                  | 16               |
+| 20 % dropped       | 0.76 cm | 6.59 cm | 63                    | 0                   | 63               |
 """
 from __future__ import annotations
 
@@ -119,7 +121,9 @@ def test_rhc_at_30hz_realtime_with_5_percent_of_measurements_dropped(built):
     assert sm["steps"] == 300
     inj = _assert_nothing_lost(sm)
     assert 5 <= inj["dropped_frames"] <= 30  # 5 % of 300
-    assert sm["rms_error_m"] <= 1.5 * 0.0081  # measured 0.81 cm (0.77 cm without drops)
+    assert sm["rms_error_m"] <= 0.010  # measured 0.76 cm (0.77 cm without drops)
+    # The firmware sees a lost tick when the next one arrives: only trailing losses go unseen.
+    assert 0 <= inj["dropped_frames"] - sm["faults"]["missing_measurements"] <= 2
 
 
 def test_run_help_explains_the_fault_options():

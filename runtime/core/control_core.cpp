@@ -10,6 +10,8 @@ namespace {
 constexpr int kFullMaxIterations = 100;
 constexpr double kFullTolerance = 1e-6;
 constexpr int kFullFirstIterations = 2;  // trep's schedule: quasi-Newton first, then Newton
+// Lost ticks the estimate is predicted over; a longer gap starts it again from the sample.
+constexpr int kMaxCatchUpTicks = 32;
 
 double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 }  // namespace
@@ -282,14 +284,18 @@ bool ControlCore::plausible(const Config& q) const {
 
 void ControlCore::catch_up(std::uint32_t skipped) {
   counters_.missing_measurements += skipped;
-  ticks_unobserved_ += static_cast<int>(skipped < 0x7fffffffu ? skipped : 0x7fffffffu);
+  // Saturated just past the limit: a tick jump of 2^31 must not wrap the count.
+  const int left = unobserved_limit_ + 1 - ticks_unobserved_;
+  const std::uint32_t room = left > 0 ? static_cast<std::uint32_t>(left) : 0u;
+  ticks_unobserved_ += static_cast<int>(skipped < room ? skipped : room);
   if (!have_estimate_) return;
-  if (static_cast<int>(skipped) > unobserved_limit_) {
+  if (skipped > static_cast<std::uint32_t>(kMaxCatchUpTicks)) {
     have_estimate_ = false;  // too stale to carry: start again from this measurement
     return;
   }
   // Without a new command the actuators kept the last velocity.
   for (std::uint32_t i = 0; i < skipped; ++i) {
+    if (preempt_due(opt_.preempt(), static_cast<int>(i))) return;  // ESTOP: the estimate no longer matters
     const Input u = ekf_.x().segment<kNu>(kNd) + last_velocity_ * dt_;
     State next;
     StepSolution w;
@@ -359,7 +365,7 @@ CommandOut ControlCore::on_measurement(std::uint32_t tick, double time, bool val
 
   if (skipped_ > 0) catch_up(skipped_);
   const bool observed = estimate(valid, q, time_ok);
-  ticks_unobserved_ = observed ? 0 : ticks_unobserved_ + 1;
+  ticks_unobserved_ = observed ? 0 : ticks_unobserved_ + 1;  // at most unobserved_limit_ + 2
   if (ticks_unobserved_ > unobserved_limit_) {
     leave_run(Mode::Stop, StopReason::NoMeasurement);
     return hold_command(tick, hold_, kCmdSafe | kCmdFault);

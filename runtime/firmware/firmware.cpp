@@ -38,6 +38,9 @@ std::uint8_t g_pending[kPendingSize];
 std::uint32_t g_pending_head = 0, g_pending_tail = 0;  // free-running indices
 proto::FrameDecoder g_lookahead;
 std::uint64_t g_last_look_us = 0;
+// ESTOPs the look-ahead has acted on that the main decoder has not reached yet: requests
+// queued before such an ESTOP (a RESET, a START) must not undo it when their turn comes.
+std::uint32_t g_estops_ahead = 0;
 
 bool is_estop(const proto::Packet& p) {
   return p.version == proto::kVersion && p.type == MsgType::Estop && p.len == proto::Estop::kSize;
@@ -53,7 +56,10 @@ void ingest(std::uint64_t now) {
     if (n == 0) return;
     for (std::size_t i = 0; i < n; ++i) {
       g_pending[g_pending_head++ % kPendingSize] = chunk[i];
-      if (g_lookahead.push(chunk[i]) && is_estop(g_lookahead.packet())) g_core.estop();
+      if (g_lookahead.push(chunk[i]) && is_estop(g_lookahead.packet())) {
+        g_core.estop();
+        ++g_estops_ahead;
+      }
     }
   }
 }
@@ -145,7 +151,7 @@ void mode_change(const proto::Packet& p, Mode refused_in, const char* why, Actio
 }
 
 void on_configure(const proto::Packet& p, const proto::Configure& m) {
-  if (g_core.mode() == Mode::Run || g_core.mode() == Mode::Estop) {
+  if (g_core.mode() == Mode::Run || g_core.mode() == Mode::Estop || g_estops_ahead > 0) {
     refuse_mode(p, "CONFIGURE not allowed in RUN or ESTOP");
     return;
   }
@@ -166,7 +172,7 @@ void on_configure(const proto::Packet& p, const proto::Configure& m) {
 
 void on_start(const proto::Packet& p) {
   const Mode mode = g_core.mode();
-  if (mode == Mode::Run || mode == Mode::Estop) {
+  if (mode == Mode::Run || mode == Mode::Estop || g_estops_ahead > 0) {
     refuse_mode(p, "START not allowed in RUN or ESTOP");
     return;
   }
@@ -254,11 +260,18 @@ void handle(const proto::Packet& p, std::uint64_t received_us) {
       break;
     case MsgType::Estop:
       length_ok = p.len == proto::Estop::kSize;
-      if (length_ok) mode_change(p, Mode::Estop, nullptr, [] { g_core.estop(); });
+      if (length_ok) {
+        if (g_estops_ahead > 0) --g_estops_ahead;  // the look-ahead acted on this one already
+        mode_change(p, Mode::Estop, nullptr, [] { g_core.estop(); });
+      }
       break;
     case MsgType::Reset:
       length_ok = p.len == proto::Reset::kSize;
-      if (length_ok) mode_change(p, Mode::Run, "RESET not allowed in RUN", [] { g_core.reset(); });
+      if (length_ok && g_estops_ahead > 0) {
+        refuse_mode(p, "RESET not allowed with an ESTOP pending");
+      } else if (length_ok) {
+        mode_change(p, Mode::Run, "RESET not allowed in RUN", [] { g_core.reset(); });
+      }
       break;
     case MsgType::GetFaults: {
       proto::GetFaults m;

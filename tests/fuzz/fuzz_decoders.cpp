@@ -1,0 +1,262 @@
+// fuzz_decoders: arbitrary bytes through proto::FrameDecoder and every message decoder.
+//
+// Invariants (runtime/protocol.md sections 3, 4, 7):
+//  * the streaming decoder agrees with an independent model of section 4 written here
+//    (COBS canonical form, the rules 0..7 and their counters): each byte increments at
+//    most one counter, every discarded run of bytes is counted exactly once, and each
+//    returned packet has the bytes the model decoded (length <= kMaxPayload);
+//  * every message decoder accepts exactly its lengths, and decode -> encode gives the
+//    payload back (text fields: up to the first NUL, then zero padding), and a second
+//    decode gives the same message; encode_message -> FrameDecoder gives the packet back;
+//  * COBS: decode(encode(x)) == x for the input itself;
+//  * nothing reads out of bounds: every decoder sees a heap copy of exactly len bytes (ASan).
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#include "check.hpp"
+#include "protocol/cobs.hpp"
+#include "protocol/crc16.hpp"
+#include "protocol/frame.hpp"
+#include "protocol/messages.hpp"
+
+using namespace virhc::proto;
+
+namespace {
+
+// --- an independent model of section 4 ----------------------------------------------------
+enum class Outcome { None, Ok, Cobs, Short, Oversize, Crc };
+
+struct ModelDecoder {
+  std::vector<std::uint8_t> frame;
+  bool discarding = false;
+  std::vector<std::uint8_t> packet;  // last returned
+
+  // Canonical COBS decode (section 3), straight from the text of the spec.
+  static bool cobs(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>* out) {
+    out->clear();
+    std::size_t i = 0;
+    while (i < in.size()) {
+      const std::uint8_t code = in[i++];
+      if (code == 0) return false;
+      const std::size_t data = code - 1u;
+      if (i + data > in.size()) return false;  // a code runs past the end
+      out->insert(out->end(), in.begin() + static_cast<std::ptrdiff_t>(i),
+                  in.begin() + static_cast<std::ptrdiff_t>(i + data));
+      i += data;
+      const bool last = i == in.size();
+      if (code < 0xFF && !last) out->push_back(0);
+      if (code == 0xFF && i + 1 == in.size() && in[i] == 0x01) return false;  // FF <254> 01
+    }
+    return true;
+  }
+
+  Outcome push(std::uint8_t b) {
+    if (b != 0) {
+      if (discarding) return Outcome::None;
+      if (frame.size() == kMaxEncoded) {
+        discarding = true;
+        frame.clear();
+        return Outcome::Oversize;
+      }
+      frame.push_back(b);
+      return Outcome::None;
+    }
+    if (discarding) {
+      discarding = false;
+      return Outcome::None;
+    }
+    if (frame.empty()) return Outcome::None;
+    std::vector<std::uint8_t> dec;
+    const bool ok = cobs(frame, &dec);
+    frame.clear();
+    if (!ok) return Outcome::Cobs;
+    if (dec.size() < kMinPacket) return Outcome::Short;
+    if (dec.size() > kMaxPacket) return Outcome::Oversize;
+    std::uint16_t crc = 0xFFFF;  // CRC-16/CCITT-FALSE, bitwise
+    for (std::size_t i = 0; i + 2 < dec.size(); ++i) {
+      crc = static_cast<std::uint16_t>(crc ^ (dec[i] << 8));
+      for (int k = 0; k < 8; ++k)
+        crc = static_cast<std::uint16_t>(crc & 0x8000 ? (crc << 1) ^ 0x1021 : crc << 1);
+    }
+    const std::uint16_t wire = static_cast<std::uint16_t>(dec[dec.size() - 2] | (dec[dec.size() - 1] << 8));
+    if (crc != wire) return Outcome::Crc;
+    packet = dec;
+    return Outcome::Ok;
+  }
+};
+
+std::uint32_t total(const LinkCounters& c) {
+  return c.frames_ok + c.cobs_errors + c.crc_errors + c.short_frames + c.oversize_frames;
+}
+
+Outcome changed(const LinkCounters& a, const LinkCounters& b) {
+  if (b.frames_ok != a.frames_ok) return Outcome::Ok;
+  if (b.cobs_errors != a.cobs_errors) return Outcome::Cobs;
+  if (b.crc_errors != a.crc_errors) return Outcome::Crc;
+  if (b.short_frames != a.short_frames) return Outcome::Short;
+  if (b.oversize_frames != a.oversize_frames) return Outcome::Oversize;
+  return Outcome::None;
+}
+
+// --- message decoders ----------------------------------------------------------------------
+// Canonical form of a text field for the round trip: bytes after the first NUL become 0.
+void canon_text(std::uint8_t* p, std::size_t n) {
+  bool nul = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p[i] == 0) nul = true;
+    if (nul) p[i] = 0;
+  }
+}
+
+struct TextSpan {
+  std::size_t offset, len;
+};
+
+// Decode `len` bytes (a heap copy of exactly that size) as T; on success re-encode and
+// compare. `text` names the char fields (offset, size) whose bytes after a NUL do not come back.
+template <class T>
+bool roundtrip(const std::uint8_t* data, std::size_t len, std::size_t min_len, std::size_t max_len,
+               const TextSpan* text = nullptr, bool log_text = false) {
+  std::vector<std::uint8_t> copy(data, data + len);  // exact size: ASan sees any overread
+  T msg;
+  std::memset(static_cast<void*>(&msg), 0xA5, sizeof msg);
+  const bool ok = decode(copy.empty() ? nullptr : copy.data(), copy.size(), &msg);
+  const bool expect = len >= min_len && len <= max_len;
+  FUZZ_CHECK(ok == expect, "decode of %zu bytes as type 0x%02x returned %d", len, static_cast<int>(T::kType), ok);
+  if (!ok) return false;
+  std::uint8_t payload[kMaxPayload];
+  std::memset(payload, 0xEE, sizeof payload);
+  const std::size_t n = encode(msg, payload);
+  std::vector<std::uint8_t> want(data, data + len);
+  if (text) canon_text(want.data() + text->offset, text->len);
+  if (log_text) {
+    // LOG: the text ends at the first NUL, so the re-encoded payload is cut there.
+    std::size_t end = 1;
+    while (end < want.size() && want[end] != 0) ++end;
+    want.resize(end);
+  }
+  FUZZ_CHECK(n == want.size(), "type 0x%02x: re-encoded %zu bytes, want %zu", static_cast<int>(T::kType), n, want.size());
+  FUZZ_CHECK(n == 0 || std::memcmp(payload, want.data(), n) == 0, "type 0x%02x: re-encoded payload differs",
+             static_cast<int>(T::kType));
+  // The frame of the message comes back through a fresh decoder as the same packet.
+  std::uint8_t frame[kMaxFrame];
+  const std::size_t fn = encode_message(msg, 0x5A, frame, sizeof frame);
+  FUZZ_CHECK(fn > 0 && fn <= kMaxFrame, "type 0x%02x: encode_message gave %zu", static_cast<int>(T::kType), fn);
+  FrameDecoder d;
+  bool got = false;
+  for (std::size_t i = 0; i < fn; ++i) got = d.push(frame[i]);
+  FUZZ_CHECK(got && d.packet().type == T::kType && d.packet().seq == 0x5A && d.packet().version == kVersion &&
+                 d.packet().len == n && (n == 0 || std::memcmp(d.packet().payload, payload, n) == 0),
+             "type 0x%02x: encode_message did not decode back", static_cast<int>(T::kType));
+  // Decoding the re-encoded payload gives the same bytes again (idempotent).
+  T again;
+  FUZZ_CHECK(decode(n ? payload : nullptr, n, &again), "type 0x%02x: re-encoded payload refused", static_cast<int>(T::kType));
+  std::uint8_t payload2[kMaxPayload];
+  FUZZ_CHECK(encode(again, payload2) == n && (n == 0 || std::memcmp(payload, payload2, n) == 0),
+             "type 0x%02x: second round trip differs", static_cast<int>(T::kType));
+  return true;
+}
+
+template <class T>
+bool fixed(const std::uint8_t* d, std::size_t n, const TextSpan* text = nullptr) {
+  return roundtrip<T>(d, n, T::kSize, T::kSize, text);
+}
+
+// Every decoder on one payload; returns how many accepted it.
+int decode_all(const std::uint8_t* d, std::size_t n) {
+  static const TextSpan info_name{3, Info::kModelNameLen};
+  static const TextSpan error_msg{4, Error::kMessageLen};
+  int accepted = 0;
+  accepted += fixed<Hello>(d, n);
+  accepted += fixed<Start>(d, n);
+  accepted += fixed<Stop>(d, n);
+  accepted += fixed<Estop>(d, n);
+  accepted += fixed<GetFaults>(d, n);
+  accepted += fixed<Reset>(d, n);
+  accepted += fixed<Info>(d, n, &info_name);
+  accepted += fixed<Configure>(d, n);
+  accepted += fixed<Started>(d, n);
+  accepted += fixed<Ack>(d, n);
+  accepted += fixed<Measurement>(d, n);
+  accepted += fixed<ReferencePoint>(d, n);
+  accepted += fixed<Command>(d, n);
+  accepted += fixed<Telemetry>(d, n);
+  accepted += fixed<Faults>(d, n);
+  accepted += fixed<Error>(d, n, &error_msg);
+  accepted += roundtrip<Log>(d, n, Log::kMinSize, Log::kMaxSize, nullptr, true);
+  return accepted;
+}
+
+void check_cobs(const std::uint8_t* data, std::size_t size) {
+  const std::size_t len = size > kMaxPacket ? kMaxPacket : size;
+  std::uint8_t enc[kMaxEncoded + 1];
+  const std::size_t n = cobs_encode(data, len, enc, sizeof enc);
+  FUZZ_CHECK(n > 0 && n <= cobs_max_encoded(len), "cobs_encode(%zu bytes) gave %zu", len, n);
+  for (std::size_t i = 0; i < n; ++i) FUZZ_CHECK(enc[i] != 0, "cobs_encode wrote a 0x00 at %zu", i);
+  std::vector<std::uint8_t> in(enc, enc + n), model;
+  FUZZ_CHECK(ModelDecoder::cobs(in, &model) && model.size() == len &&
+                 (len == 0 || std::memcmp(model.data(), data, len) == 0),
+             "cobs_encode output is not the canonical encoding");
+  std::vector<std::uint8_t> out(kMaxEncoded);
+  std::size_t out_len = 0;
+  FUZZ_CHECK(cobs_decode(in.data(), in.size(), out.data(), out.size(), &out_len) && out_len == len &&
+                 (len == 0 || std::memcmp(out.data(), data, len) == 0),
+             "cobs_decode(cobs_encode(x)) != x for %zu bytes", len);
+  // The raw input as a COBS frame (no 0x00 inside): agrees with the model.
+  std::size_t raw = 0;
+  while (raw < size && raw < kMaxEncoded && data[raw] != 0) ++raw;
+  std::vector<std::uint8_t> frame(data, data + raw);
+  const bool want = ModelDecoder::cobs(frame, &model);
+  std::vector<std::uint8_t> dec(kMaxEncoded);
+  const bool got = cobs_decode(frame.empty() ? nullptr : frame.data(), frame.size(), dec.data(), dec.size(), &out_len);
+  if (raw > 0) {
+    FUZZ_CHECK(got == want, "cobs_decode of %zu raw bytes returned %d, the spec says %d", raw, got, want);
+    if (got) FUZZ_CHECK(out_len == model.size() && std::memcmp(dec.data(), model.data(), out_len) == 0,
+                        "cobs_decode of raw bytes differs from the spec");
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  FrameDecoder dec;
+  ModelDecoder model;
+  for (std::size_t i = 0; i < size; ++i) {
+    const LinkCounters before = dec.counters();
+    const bool got = dec.push(data[i]);
+    const LinkCounters after = dec.counters();
+    const Outcome want = model.push(data[i]);
+    FUZZ_CHECK(total(after) - total(before) <= 1, "byte %zu incremented %u counters", i, total(after) - total(before));
+    const Outcome seen = changed(before, after);
+    FUZZ_CHECK(seen == want, "byte %zu: decoder counted outcome %d, the spec says %d", i, static_cast<int>(seen),
+               static_cast<int>(want));
+    FUZZ_CHECK(got == (want == Outcome::Ok), "byte %zu: push returned %d", i, got);
+    if (!got) continue;
+    const Packet& p = dec.packet();
+    FUZZ_CHECK(p.len <= kMaxPayload, "packet of %zu payload bytes", p.len);
+    FUZZ_CHECK(model.packet.size() == p.len + kMinPacket && p.version == model.packet[0] &&
+                   static_cast<std::uint8_t>(p.type) == model.packet[1] && p.seq == model.packet[2] &&
+                   (p.len == 0 || std::memcmp(p.payload, model.packet.data() + kHeaderSize, p.len) == 0),
+               "returned packet differs from the spec's decoding");
+    const int accepted = decode_all(p.payload, p.len);
+    (void)accepted;
+    // The packet's own frame: the same bytes come back with the same header.
+    std::uint8_t frame[kMaxFrame];
+    const std::size_t fn = encode_frame_version(p.version, p.type, p.seq, p.payload, p.len, frame, sizeof frame);
+    FUZZ_CHECK(fn > 0, "encode_frame_version refused a decoded packet");
+    FrameDecoder again;
+    bool ok = false;
+    for (std::size_t k = 0; k < fn; ++k) ok = again.push(frame[k]);
+    FUZZ_CHECK(ok && again.packet().len == p.len && again.packet().version == p.version &&
+                   again.packet().type == p.type && again.packet().seq == p.seq &&
+                   (p.len == 0 || std::memcmp(again.packet().payload, p.payload, p.len) == 0),
+               "re-framed packet did not decode back");
+  }
+  // Counters account for every frame: the model's outcomes are the decoder's (checked per
+  // byte above); and every decoder on the raw input as one payload (any length).
+  decode_all(data, size);
+  check_cobs(data, size);
+  return 0;
+}
