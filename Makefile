@@ -12,7 +12,7 @@ EIGEN_PREFIX = $(shell $(VPY) -c "import sysconfig; print(sysconfig.get_paths()[
 GENERATOR := $(if $(shell command -v ninja),Ninja,Unix Makefiles)
 CMAKE_FLAGS = -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$(EIGEN_PREFIX)"
 
-.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-deps fuzz-deps fuzz soak bench table1 fig1 clean
+.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
 # Seconds per libFuzzer harness: `make fuzz` campaigns (the short run inside `make test` is 30 s).
 FUZZ_SECONDS ?= 600
 FUZZ_FRAMES ?= 1000000
@@ -81,6 +81,10 @@ fuzz: sanitize
 	FUZZ_SECONDS=$(FUZZ_SECONDS) PYTHON=$(VPY) JOBS=$(JOBS) tools/fuzz.sh
 	$(PYTEST_ENV) $(VPY) tests/stream_fuzz.py --frames $(FUZZ_FRAMES) --target asan
 
+# Line coverage of runtime/protocol, runtime/core and runtime/firmware by the fuzz corpus.
+fuzz-coverage: setup
+	PYTHON=$(VPY) tools/fuzz-coverage.sh
+
 # An hour of 30 Hz (1e5 ticks, lockstep) with a streamed reference: RSS, heap, misses, counters.
 soak: build
 	VIRHC_BUILD_DIR=$(abspath $(BUILD)) $(VPY) -m host soak --ticks 100000 --out out/soak
@@ -96,4 +100,4 @@ fig1: build
 	$(VPY) -m host fig1 --out out/fig1
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) $(BOARD_BUILD) out
+	rm -rf $(BUILD) $(ASAN_BUILD) $(BOARD_BUILD) build-fuzz build-fuzz-cov out

@@ -159,6 +159,10 @@ StartReport ControlCore::start() {
     }
   }
   rep.compute_us = static_cast<std::uint32_t>(clock_() - t0);
+  if (mode_ == Mode::Estop) {  // an ESTOP arrived while preparing: it stands
+    rep.ok = false;
+    rep.preempted = true;
+  }
   if (rep.ok) {
     mode_ = Mode::Run;
     last_measurement_us_ = clock_();
@@ -189,8 +193,9 @@ StartReport ControlCore::start_rhc(const State& x0) {
   rep.dcost = first.dcost;
   rhc_next_ = rhc_.first_input();
   rhc_next_valid_ = first.status != SolveStatus::Failed && rhc_next_.allFinite();
-  rep.ok = rhc_next_valid_;
-  if (!rep.ok) {
+  rep.preempted = first.preempted;
+  rep.ok = rhc_next_valid_ && !rep.preempted;
+  if (!rep.ok && !rep.preempted) {
     rep.field = kFieldRate;
     rep.message = "RHC: the first window has no VI solution at this rate";
   }

@@ -34,6 +34,7 @@ SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn
   Status started = fill_reference(t_start) ? Status::Ok : Status::Preempted;
   if (started == Status::Ok) started = warm ? opt_->start_shifted(x_start) : opt_->start_cold(x_start);
   if (started != Status::Ok) {
+    rep.preempted = started == Status::Preempted;
     have_solution_ = false;
     rep.status = SolveStatus::Failed;
     rep.compute_us = static_cast<std::uint32_t>(clock() - solve_start);
@@ -60,7 +61,8 @@ SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn
       break;
     }
     // Out of time, or an ESTOP: the iterate in place is still a valid rollout.
-    if (it.status == Status::BudgetExhausted || it.status == Status::Preempted) break;
+    rep.preempted = it.status == Status::Preempted;
+    if (it.status == Status::BudgetExhausted || rep.preempted) break;
     if (it.status != Status::Ok) {  // no progress possible: keep the feasible iterate
       rep.status = SolveStatus::Fallback;
       break;

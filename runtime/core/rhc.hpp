@@ -38,6 +38,7 @@ struct SolveReport {
   double cost = 0.0;
   double dcost = 0.0;
   std::uint32_t compute_us = 0;
+  bool preempted = false;  ///< an ESTOP cut the solve short
 };
 
 /** @brief Weighted average of the last three iteration times (newest weighs most). */

@@ -266,6 +266,17 @@ TEST(estop_preempts_a_capacity_size_plan_at_start) {
   CHECK(c.mode() != Mode::Run);
 }
 
+TEST(estop_preempts_the_first_rhc_window_at_start) {
+  ControlCore& c = core();
+  c.reset();
+  ConfigError err;
+  CHECK(c.configure(default_config(ControllerKind::Rhc, 10.0, 40), &err));
+  c.set_preempt(&preempt_always);
+  const StartReport sr = c.start();
+  c.set_preempt(nullptr);
+  CHECK(!sr.ok && sr.preempted && c.mode() != Mode::Run);
+}
+
 TEST(estop_preempts_an_rhc_solve_and_the_iterate_stays_valid) {
   ControllerConfig cfg = default_config(ControllerKind::Rhc, 10.0, 40);
   CHECK(start(cfg));
