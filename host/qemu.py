@@ -24,12 +24,13 @@ from __future__ import annotations
 
 import os
 import shutil
-import signal
 import socket
 import subprocess
 import tempfile
 import time
 from pathlib import Path
+
+from .processes import stop_process
 
 #: ``-icount shift=N``: one instruction advances board time by 2**N ns (2 -> 250 MIPS).
 ICOUNT_SHIFT = 2
@@ -174,15 +175,8 @@ class QemuBoard:
     def stop(self, timeout: float = 3.0) -> None:
         """End QEMU by its PID: SIGTERM, then SIGKILL if it has not exited after ``timeout``."""
         proc, self._proc = self._proc, None
-        if proc is not None and proc.poll() is None:
-            try:
-                os.kill(proc.pid, signal.SIGTERM)
-                proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                os.kill(proc.pid, signal.SIGKILL)
-                proc.wait(timeout=timeout)
-            except ProcessLookupError:
-                pass
+        if proc is not None:
+            stop_process(proc, timeout)
         if self._stderr is not None:
             self._stderr.close()
             self._stderr = None

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import os
 import select
-import signal
 import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
 from . import protocol as proto
 from .link import FaultInjection, Link, LinkError, ProcessWatch, open_port
+from .processes import stop_process
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -36,21 +36,6 @@ def board_elf_path() -> Path:
     return build / "runtime" / "hal" / "board" / "crane_fw.elf"
 
 
-def _stop_process(proc: subprocess.Popen, timeout: float = 3.0) -> None:
-    if proc.poll() is not None:
-        return
-    try:
-        os.kill(proc.pid, signal.SIGTERM)
-        os.kill(proc.pid, signal.SIGCONT)  # a stopped process acts on SIGTERM only once continued
-        try:
-            proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            os.kill(proc.pid, signal.SIGKILL)
-            proc.wait(timeout=timeout)
-    except ProcessLookupError:
-        pass
-
-
 @dataclass
 class Target:
     """An open link to a running target, and whatever process backs it."""
@@ -66,7 +51,7 @@ class Target:
             self.link.close()
         finally:
             if self.process is not None:
-                _stop_process(self.process)
+                stop_process(self.process)
             if self.board is not None:
                 self.board.stop()
 
@@ -103,7 +88,7 @@ def start_host_firmware(faults: FaultInjection | None = None, timeout: float = 1
         link = Link(open_port(line.split()[1]), faults, ProcessWatch(exe.name, proc))
         return Target("host", link, _hello(link, timeout), process=proc)
     except BaseException:
-        _stop_process(proc)
+        stop_process(proc)
         raise
 
 

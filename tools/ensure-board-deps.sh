@@ -5,10 +5,6 @@
 set -eu
 PKGS="gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm"
 
-installed() {
-  dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'
-}
-
 if ! command -v dpkg-query >/dev/null 2>&1; then
   # Not Debian: check the tools themselves and leave the installing to the user.
   missing=""
@@ -22,21 +18,5 @@ if ! command -v dpkg-query >/dev/null 2>&1; then
   exit 0
 fi
 
-missing=""
-for p in $PKGS; do
-  installed "$p" || missing="$missing $p"
-done
-[ -z "$missing" ] && exit 0
-
-if [ "$(id -u)" -ne 0 ]; then
-  echo "ensure-board-deps.sh: missing Debian packages:$missing" >&2
-  echo "  install them as root: apt-get install -y --no-install-recommends$missing" >&2
-  exit 3
-fi
-
-export DEBIAN_FRONTEND=noninteractive
 # shellcheck disable=SC2086 # word splitting of the package list is intended
-if ! apt-get install -y --no-install-recommends $missing; then
-  apt-get update
-  apt-get install -y --no-install-recommends $missing
-fi
+exec "$(dirname "$0")/install-debian-packages.sh" $PKGS

@@ -18,10 +18,6 @@ have_fuzzer() {
   return $ok
 }
 
-installed() {
-  dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'
-}
-
 have_fuzzer && exit 0
 
 if ! command -v dpkg-query >/dev/null 2>&1; then
@@ -29,28 +25,12 @@ if ! command -v dpkg-query >/dev/null 2>&1; then
   exit 3
 fi
 
-missing=""
-for p in $PKGS; do
-  installed "$p" || missing="$missing $p"
-done
-if [ -z "$missing" ]; then
-  echo "FUZZ SKIPPED: $PKGS are installed but clang++ -fsanitize=fuzzer does not link" >&2
-  exit 3
-fi
-
-if [ "$(id -u)" -ne 0 ]; then
-  echo "FUZZ SKIPPED: missing Debian packages:$missing" >&2
-  echo "  install them as root: apt-get install -y --no-install-recommends$missing" >&2
-  exit 3
-fi
-
-export DEBIAN_FRONTEND=noninteractive
 # shellcheck disable=SC2086 # word splitting of the package list is intended
-if ! apt-get install -y --no-install-recommends $missing; then
-  apt-get update
-  apt-get install -y --no-install-recommends $missing
+if ! "$(dirname "$0")/install-debian-packages.sh" $PKGS; then
+  echo "FUZZ SKIPPED: clang++ with libFuzzer missing" >&2
+  exit 3
 fi
 if ! have_fuzzer; then
-  echo "FUZZ SKIPPED: installed$missing, but clang++ -fsanitize=fuzzer still does not link" >&2
+  echo "FUZZ SKIPPED: $PKGS are installed, but clang++ -fsanitize=fuzzer does not link" >&2
   exit 3
 fi
