@@ -377,7 +377,8 @@ class Configure:
         _f("horizon", "u16", "RHC window N (steps)"),
         _f("max_iterations", "u16", "optimizer iteration cap per tick, 0 = no cap"),
         _f("rate_hz", "f64", "control rate (Hz)"),
-        _f("budget_us", "u32", "optimizer time budget per tick (us), 0 = the whole period"),
+        _f("budget_us", "u32", "optimizer time budget per tick, counted from the MEASUREMENT's arrival (us); "
+           "0 = 80 % of the period"),
         _f("tolerance", "f64", "RHC stops when abs(dcost) < tolerance"),
         _f("duration_s", "f64", "length of the run / of the full-horizon trajectory (s)"),
         _a("q_diag", NX, "state cost weights, diagonal (state order xm, ym, xr, r, p_xm, "
@@ -387,7 +388,8 @@ class Configure:
         _a("limits", NUM_LIMITS, "xr_min, xr_max, r_min, r_max (m), v_xr_max, v_r_max (m/s)"),
         _a("reference", NUM_REFERENCE, "superellipse rx, ry (m), n, tper (s), r0 (m)"),
         _a("meas_std", NQ, "EKF measurement noise std of xm, ym, xr, r (m)"),
-        _a("proc_std", NX, "EKF process noise std per state"),
+        _a("proc_std", NX, "EKF process noise std per state and step, in the state's units (m for "
+           "xm, ym, xr, r; kg m/s for p_xm, p_ym; m/s for v_xr, v_r)"),
         _f("watchdog_s", "f64", "measurement silence that trips the watchdog (s)"),
     )
     controller: int = 0
