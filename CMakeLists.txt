@@ -9,7 +9,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# Host and board must not differ by FMA contraction (see shared/board.md).
+# Host and board must not differ by FMA contraction (see docs/board.md).
 add_compile_options(-ffp-contract=off)
 if(VIRHC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)

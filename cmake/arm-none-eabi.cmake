@@ -1,5 +1,5 @@
 # Toolchain file for the board: bare-metal Cortex-M7 with a double-precision FPU
-# (QEMU mps2-an500, see shared/board.md). Use with
+# (QEMU mps2-an500, see docs/board.md). Use with
 #   cmake -S . -B build-board -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
 #         -DCMAKE_PREFIX_PATH=<cmeel prefix with Eigen>
 # or `cmake --preset board`. tools/build-board.sh does the former.

@@ -5,7 +5,7 @@ trep's discrete projection-based optimal control (``discopt.DOptimizer``) on the
 solver (``runtime/core/optimizer.*``: same algorithm, same branch decisions) and the
 "paper-style Python implementation" baseline of the benchmarks.
 
-One iteration from a feasible trajectory ``(X, U)`` (all of it in design.md):
+One iteration from a feasible trajectory ``(X, U)`` (the README's firmware section describes the same steps):
 linearize; projection gains by time-varying LQR (``Qproj = I``, ``Rproj = I``);
 a descent direction from a time-varying LQ with the steepest, quasi-Newton or
 Newton model; ``dcost = DJ . (dX, dU)`` with fallback Newton -> quasi -> steepest

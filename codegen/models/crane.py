@@ -2,7 +2,8 @@
 
 Configurations ``q = [xm, ym, xr, r]``: the payload position (dynamic) and the
 robot position on the line ``y = h0`` and the string length (kinematic).
-Parameters are the paper's experimental values (see ../shared/design.md).
+Parameters are the values of the paper's experiment: payload mass 0.1244 kg, damping
+0.05 N s/m, rail height h0 = 1 m.
 """
 import casadi as ca
 

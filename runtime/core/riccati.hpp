@@ -3,7 +3,7 @@
  * @brief Backward Riccati steps shared by the projection, the descent direction and the LQR.
  *
  * Solves with the 2x2 stage Hessian go column by column: a matrix right-hand side
- * makes Eigen link a (dead) heap fallback on the board (shared/board.md).
+ * makes Eigen link a (dead) heap fallback on the board (docs/board.md).
  */
 #pragma once
 

@@ -1,5 +1,5 @@
 # Board HAL for the MPS2 AN500 (QEMU -M mps2-an500). Only added when cross-compiling
-# (runtime/CMakeLists.txt); see shared/board.md for the facts behind it.
+# (runtime/CMakeLists.txt); see docs/board.md for the facts behind it.
 enable_language(ASM)
 
 # The HAL implementation (hal.hpp) plus startup code, vector table and fault handlers.

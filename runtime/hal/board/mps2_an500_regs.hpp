@@ -2,7 +2,7 @@
  * @file mps2_an500_regs.hpp
  * @brief Register addresses of the MPS2 AN500 peripherals the HAL uses (internal).
  *
- * Addresses and bits as modelled by QEMU 7.2 `-M mps2-an500` (shared/board.md) and the
+ * Addresses and bits as modelled by QEMU 7.2 `-M mps2-an500` (docs/board.md) and the
  * CMSDK / ARMv7-M documentation.
  */
 #pragma once
