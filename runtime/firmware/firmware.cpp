@@ -1,6 +1,7 @@
 #include "firmware.hpp"
 
 #include <cstring>
+#include <new>
 
 #include "configure_message.hpp"
 #include "control_core.hpp"
@@ -305,8 +306,18 @@ void handle(const proto::Packet& p, std::uint64_t received_us) {
 }  // namespace
 
 void init(Target target) {
-  g_target = target;
+  // Every global back to its power-up state, so that init() is also a full reset (the
+  // fuzz harness runs each input from here).
+  g_core.~ControlCore();
+  new (&g_core) ControlCore(&hal_clock);
   g_core.set_preempt(&preempt_now);
+  new (&g_decoder) proto::FrameDecoder();  // rebuilt in place: a packet points into its decoder
+  new (&g_lookahead) proto::FrameDecoder();
+  g_faults = LinkFaults{};
+  g_pending_head = g_pending_tail = 0;
+  g_last_look_us = 0;
+  g_estops_ahead = 0;
+  g_target = target;
 }
 
 void poll(std::uint32_t wait_us) {

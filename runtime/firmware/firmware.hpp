@@ -14,7 +14,7 @@ namespace virhc::firmware {
 /** @brief Which build this is, reported in INFO. */
 enum class Target : std::uint8_t { Host = 0, Board = 1 };
 
-/** @brief Set up the control core (call once, before poll()). */
+/** @brief Set up the control core (before poll()); called again, it resets everything to power-up. */
 void init(Target target);
 
 /** @brief Handle every byte received so far and the watchdog; waits at most @p wait_us for input. */

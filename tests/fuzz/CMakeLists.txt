@@ -87,9 +87,8 @@ endfunction()
 virhc_fuzzer(fuzz_decoders fuzz_decoders.cpp)
 target_link_libraries(fuzz_decoders PRIVATE virhc_protocol)
 
-# The firmware loop is compiled into the harness from its own source (firmware_under_test.cpp
-# includes runtime/firmware/firmware.cpp) so that the harness can put its globals back into
-# their power-up state before every input; the rest of virhc_firmware links as it is.
-virhc_fuzzer(fuzz_firmware fuzz_firmware.cpp fake_hal.cpp firmware_under_test.cpp)
+# firmware::init() puts every global of the loop back into its power-up state: each input
+# starts from there.
+virhc_fuzzer(fuzz_firmware fuzz_firmware.cpp fake_hal.cpp)
 target_include_directories(fuzz_firmware PRIVATE ${VIRHC_ROOT}/runtime ${VIRHC_ROOT}/runtime/firmware)
 target_link_libraries(fuzz_firmware PRIVATE virhc_firmware)

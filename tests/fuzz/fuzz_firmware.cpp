@@ -32,10 +32,6 @@
 #include "protocol/frame.hpp"
 #include "protocol/messages.hpp"
 
-namespace virhc::firmware::fuzz {
-void reset_globals();  // firmware_under_test.cpp
-}
-
 using namespace virhc;
 using namespace fuzz_program;
 using proto::MsgType;
@@ -609,7 +605,6 @@ void run_program(Reader& r) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  firmware::fuzz::reset_globals();
   fake_hal::reset(1000000, fake_hal::Settings{});
   g_checker = new (g_checker_storage) Checker();
   fake_hal::set_input_observer(&input_observer, nullptr);
