@@ -11,6 +11,7 @@ the kill; a SIGSTOPped firmware after 1.2 s of silence (the watchdog's 1 s + 0.2
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -109,50 +110,46 @@ class HostRun:
             self.proc.communicate()
 
 
-@pytest.mark.parametrize("sig,needle", [
-    (signal.SIGKILL, "crane_fw exited with signal SIGKILL (-9)"),
-    (signal.SIGTERM, "crane_fw exited with status 0"),  # it ends cleanly on SIGTERM, but it ended
-], ids=["SIGKILL", "SIGTERM"])
-def test_host_names_the_firmwares_death_and_exits_within_a_second(built, tmp_path, sig, needle):
+@contextlib.contextmanager
+def _running_host(built, tmp_path):
+    """A 30 s ``host run`` past its first ticks, and its firmware's PID; both ended afterwards."""
     run = HostRun(built, tmp_path, "--duration", "30")
     fw = None
     try:
         fw = run.firmware_pid()
         run.wait_for_ticks()
+        yield run, fw
+    finally:
+        run.kill()
+        _kill(fw)
+
+
+@pytest.mark.parametrize("sig,needle", [
+    (signal.SIGKILL, "crane_fw exited with signal SIGKILL (-9)"),
+    (signal.SIGTERM, "crane_fw exited with status 0"),  # it ends cleanly on SIGTERM, but it ended
+], ids=["SIGKILL", "SIGTERM"])
+def test_host_names_the_firmwares_death_and_exits_within_a_second(built, tmp_path, sig, needle):
+    with _running_host(built, tmp_path) as (run, fw):
         os.kill(fw, sig)
         rc, err, took = run.finish(timeout=10.0)
         assert rc != 0
         assert needle in err, err
         assert "Traceback" not in err and "termios" not in err
         assert took < 1.0, took
-    finally:
-        run.kill()
-        _kill(fw)
 
 
 def test_host_names_a_firmware_killed_while_stopped(built, tmp_path):
-    run = HostRun(built, tmp_path, "--duration", "30")
-    fw = None
-    try:
-        fw = run.firmware_pid()
-        run.wait_for_ticks()
+    with _running_host(built, tmp_path) as (run, fw):
         os.kill(fw, signal.SIGSTOP)
         time.sleep(0.3)
         os.kill(fw, signal.SIGKILL)
         rc, err, took = run.finish(timeout=10.0)
         assert rc != 0 and "crane_fw exited with signal SIGKILL (-9)" in err, err
         assert took < 1.0, took
-    finally:
-        run.kill()
-        _kill(fw)
 
 
 def test_host_notices_a_stopped_firmware_by_its_silence(built, tmp_path):
-    run = HostRun(built, tmp_path, "--duration", "30")
-    fw = None
-    try:
-        fw = run.firmware_pid()
-        run.wait_for_ticks()
+    with _running_host(built, tmp_path) as (run, fw):
         os.kill(fw, signal.SIGSTOP)
         t_stop = time.monotonic()
         rc, err, _ = run.finish(timeout=10.0)
@@ -162,26 +159,16 @@ def test_host_notices_a_stopped_firmware_by_its_silence(built, tmp_path):
         # Silence of the watchdog (1 s) plus 0.2 s, then the host ends the stopped firmware and exits.
         assert WATCHDOG_S <= took < WATCHDOG_S + 1.0, took
         assert _wait_for(lambda: _state(fw) in (None, "Z"), 5.0), "the host left its stopped firmware behind"
-    finally:
-        run.kill()
-        _kill(fw)
 
 
 def test_firmware_exits_when_the_host_that_started_it_is_killed(built, tmp_path):
-    run = HostRun(built, tmp_path, "--duration", "30")
-    fw = None
-    try:
-        fw = run.firmware_pid()
-        run.wait_for_ticks()
+    with _running_host(built, tmp_path) as (run, fw):
         os.kill(run.proc.pid, signal.SIGKILL)  # no clean-up in the host
         t_kill = time.monotonic()
         run.proc.communicate()
         gone = _wait_for(lambda: _state(fw) in (None, "Z"), 3.0)
         assert gone, f"crane_fw {fw} still {_state(fw)} after its host was SIGKILLed"
         assert time.monotonic() - t_kill < 1.0
-    finally:
-        run.kill()
-        _kill(fw)
 
 
 _SPAWN_AND_LEAVE = """

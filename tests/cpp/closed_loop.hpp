@@ -18,6 +18,12 @@ inline std::uint64_t& fake_now() {
 }
 inline std::uint64_t fake_clock() { return fake_now() += 1; }  // every read costs 1 us
 
+/** @brief The one control core of a test binary (static storage: it holds the optimizer's arrays). */
+inline virhc::ControlCore& core() {
+  static virhc::ControlCore c(&fake_clock);
+  return c;
+}
+
 inline virhc::ControllerConfig default_config(virhc::ControllerKind kind, double rate, int horizon = 15) {
   virhc::ControllerConfig c;
   c.controller = kind;

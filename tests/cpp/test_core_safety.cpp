@@ -7,16 +7,12 @@
 #include "closed_loop.hpp"
 
 using namespace virhc;
+using virhc_test::core;
 using virhc_test::default_config;
 using virhc_test::fake_clock;
 using virhc_test::VirtualPlant;
 
 namespace {
-
-ControlCore& core() {
-  static ControlCore c(&fake_clock);
-  return c;
-}
 
 bool preempt_always() { return true; }
 
