@@ -15,7 +15,9 @@ def _parser() -> argparse.ArgumentParser:
         description=(
             "Build every shipped model's midpoint variational integrator and its exact first "
             "and second derivatives in CasADi, and write them as malloc-free C99 into "
-            "generated_c/. Output is byte-identical on every run (CasADi is pinned)."),
+            "generated_c/; and write everything the protocol schema (codegen/protocol/catalog.py) "
+            "generates: the firmware's C++ codec (runtime/protocol/generated/), the shared test "
+            "vectors and protocol.md's tables. Output is byte-identical on every run (CasADi is pinned)."),
         epilog=(
             "examples:\n"
             "  python -m codegen            regenerate generated_c/\n"
@@ -59,18 +61,28 @@ def main(argv: list[str] | None = None) -> int:
 
     files = emit_all(models)
     out: Path = args.out
+    from .protocol.generate import ROOT, protocol_files
+    proto_files = protocol_files()
     if args.check:
         stale = _stale(out, files, full_set=not args.model)
-        if not stale:
-            print(f"generated code in {out} is up to date ({len(files)} files)")
+        stale_proto = [p for p, text in proto_files.items() if not p.is_file() or p.read_text() != text]
+        if not stale and not stale_proto:
+            print(f"generated code in {out} is up to date ({len(files)} files); "
+                  f"protocol files up to date ({len(proto_files)})")
             return 0
-        print(f"stale generated code in {out}: run `python -m codegen` to regenerate", file=sys.stderr)
+        print("stale generated code: run `python -m codegen` to regenerate", file=sys.stderr)
         for name in stale:
-            print(f"  {name}", file=sys.stderr)
+            print(f"  {out / name}", file=sys.stderr)
             if args.diff and name in files:
                 old = (out / name).read_text().splitlines(True) if (out / name).is_file() else []
                 sys.stderr.writelines(difflib.unified_diff(old, files[name].splitlines(True),
                                                            f"{out / name}", "(generator)"))
+        for path in stale_proto:
+            print(f"  {path.relative_to(ROOT)}", file=sys.stderr)
+            if args.diff:
+                old = path.read_text().splitlines(True) if path.is_file() else []
+                sys.stderr.writelines(difflib.unified_diff(old, proto_files[path].splitlines(True),
+                                                           str(path), "(generator)"))
         return 1
     out.mkdir(parents=True, exist_ok=True)
     changed = 0
@@ -80,8 +92,14 @@ def main(argv: list[str] | None = None) -> int:
             path.write_text(text)
             changed += 1
     print(f"wrote {len(files)} files to {out} ({changed} changed)")
+    changed = 0
+    for path, text in proto_files.items():
+        if not path.is_file() or path.read_text() != text:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text)
+            changed += 1
+    print(f"wrote {len(proto_files)} protocol files ({changed} changed)")
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

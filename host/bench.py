@@ -22,6 +22,7 @@ import numpy as np
 import codegen
 
 from .experiment import run_one
+from . import protocol as proto
 from .metrics import stats
 from .reference import Superellipse
 from .settings import RunSettings
@@ -141,7 +142,7 @@ def bench_point(rate, n, duration, subset, board: bool, progress) -> list[dict]:
     gs = [guesses[i] for i in pick]
     cpp = solver_bench(settings, n, win, gs)
     rows.append(_row("host", rate, n, [r["us"] for r in cpp], [r["cost"] for r in cpp], [r["iterations"] for r in cpp],
-                     extra={"converged": sum(r["status"] == 1 for r in cpp)}))
+                     extra={"converged": sum(r["status"] == proto.SolverStatus.CONVERGED for r in cpp)}))
     py = python_bench(settings, n, win, gs)
     rows.append(_row("python", rate, n, [r["us"] for r in py], [r["cost"] for r in py], [r["iterations"] for r in py]))
     ip = ipopt_bench(settings, n, win, gs)

@@ -324,7 +324,8 @@ class Link:
             raise LinkError(f"no reply to {type(msg).__name__} within {attempts} attempts of {per_try:g} s"
                             + (f"; {state}" if state else ""))
         if isinstance(reply, proto.Error):
-            code = proto.ErrorCode(reply.code).name.lower()
-            field = "" if reply.field == proto.NO_FIELD else f", field {proto.ConfigureField(reply.field).name.lower()}"
+            code = proto.ErrorCode(reply.code).name.lower() if reply.code in set(proto.ErrorCode) else str(reply.code)
+            name = proto.CODEC.field_name(reply.request_type, reply.field)
+            field = f", field {name}" if name else ""
             raise LinkError(f"{type(msg).__name__} refused: {code}{field}: {reply.message}")
         return reply

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from codegen.protocol import emit_doc
 from host import protocol as p
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -54,9 +55,10 @@ def good_messages() -> list[tuple[str, int, Any]]:
         proc_std=(0.73, 0.79, 0.83, 0.89, 0.97, 0.05, 0.15, 0.35), watchdog_s=0.45)
     return [
         ("hello", 1, p.Hello()),
-        ("info", 1, p.Info(protocol_version=1, generator_version=1, model_name="crane",
+        ("info", 1, p.Info(protocol_version=p.VERSION, generator_version=1, model_name="crane",
                            model_hash=0xB94BB8712EC8D863, nq=4, nx=8, nu=2,
-                           horizon_capacity=64, target=1)),
+                           horizon_capacity=64, reference_capacity=1024, target=1,
+                           workspace_m=5.0, plausible_margin_m=0.25)),
         ("configure", 2, p.Configure(
             controller=2, flags=1, horizon=20, max_iterations=10, rate_hz=10.0,
             budget_us=80000, tolerance=1e-6, duration_s=30.0,
@@ -105,10 +107,20 @@ def good_messages() -> list[tuple[str, int, Any]]:
 
 
 def _reject(name: str, version: int, type_: int, seq: int, payload: bytes, expect: str,
-            note: str) -> Vector:
+            note: str, device: str | None = None) -> Vector:
+    """``expect``: the counter of a receiver that accepts the type (the host for device ->
+    host types); ``device``: the firmware's, where it differs (it accepts only requests)."""
     meta = {"name": name, "version": version, "type": type_, "seq": seq,
-            "payload": payload.hex(), "expect": expect, "note": note}
+            "payload": payload.hex(), "expect": expect, "device": device or expect, "note": note}
     return Vector(name, meta, p.encode_frame_raw(type_, seq, payload, version))
+
+
+def _refuse(name: str, seq: int, msg: Any, note: str) -> Vector:
+    """A request that decodes but whose own field values a receiver refuses (bad_value)."""
+    index, field = p.refusal(msg)
+    meta = {"name": name, "message": type(msg).TYPE.name, "seq": seq, "fields": p.message_to_dict(msg),
+            "refuse": {"field": index, "field_name": field}, "note": note}
+    return Vector(name, meta, p.encode_frame(msg, seq))
 
 
 def _bad(name: str, frame: bytes, expect: str, note: str) -> Vector:
@@ -124,14 +136,26 @@ def build_vectors() -> list[Vector]:
     assert 0 not in packet[:255] and split.frame[0] == 0xFF, "configure_cobs_split has a zero"
 
     vectors += [
-        _reject("reject_version", 2, int(p.MsgType.HELLO), 1, b"", "version_errors",
-                "good CRC, version 2: returned to the caller, which replies ERROR bad_version"),
-        _reject("reject_unknown_type", 1, 0x3E, 1, b"\x01\x02", "unknown_type",
+        _reject("reject_version", p.VERSION + 1, int(p.MsgType.HELLO), 1, b"", "version_errors",
+                f"good CRC, version {p.VERSION + 1}: returned to the caller, which replies ERROR bad_version"),
+        _reject("reject_unknown_type", p.VERSION, 0x3E, 1, b"\x01\x02", "unknown_type",
                 "good CRC, type 0x3E is not in the catalog: ERROR unknown_type"),
-        _reject("reject_bad_length", 1, int(p.MsgType.ACK), 8, b"\x04\x08\x00", "bad_length",
-                "good CRC, ACK with 3 payload bytes instead of 2: ERROR bad_length"),
-        _reject("reject_log_empty", 1, int(p.MsgType.LOG), 0, b"", "bad_length",
-                "good CRC, LOG without its level byte: bad_length"),
+        _reject("reject_bad_length", p.VERSION, int(p.MsgType.STOP), 8, b"\x00", "bad_length",
+                "good CRC, STOP with 1 payload byte instead of 0: ERROR bad_length"),
+        _reject("reject_bad_length_reply", p.VERSION, int(p.MsgType.ACK), 8, b"\x04\x08\x00",
+                "bad_length", "good CRC, ACK with 3 payload bytes instead of 2: the host counts "
+                "bad_length; the firmware accepts no ACK at any length: ERROR unknown_type",
+                device="unknown_type"),
+        _reject("reject_log_empty", p.VERSION, int(p.MsgType.LOG), 0, b"", "bad_length",
+                "good CRC, LOG without its level byte: bad_length at the host, unknown_type at the firmware",
+                device="unknown_type"),
+        _refuse("refuse_measurement_flags", 12, p.Measurement(tick=7, time=0.7, flags=0x81,
+                                                              q=(0.0, 0.5, 0.0, 0.5)),
+                "reserved MEASUREMENT flag bit 7 set: ERROR bad_value, field 2 (flags)"),
+        _refuse("refuse_configure_rate", 13, p.Configure(rate_hz=0.5),
+                "CONFIGURE rate_hz 0.5 below [1, 200]: ERROR bad_value, field 4 (rate_hz)"),
+        _refuse("refuse_reference_point_far", 14, p.ReferencePoint(time=1.0, xm=5.5, ym=0.0),
+                "REFERENCE_POINT xm 5.5 outside [-5, 5]: ERROR bad_value, field 1 (xm)"),
     ]
 
     ack = p.encode_packet(p.Ack(acked_type=int(p.MsgType.STOP), acked_seq=4), 4)
@@ -176,6 +200,9 @@ def _self_check(v: Vector) -> None:
     else:
         assert len(packets) == 1 and counts["frames_ok"] == 1, (v.name, counts)
         assert packets[0].error == expect, (v.name, packets[0].error)
+    if "fields" in v.meta:
+        assert p.message_from_dict(v.meta["message"], v.meta["fields"]) == packets[0].message, v.name
+        assert (p.refusal(packets[0].message) is None) == ("refuse" not in v.meta), v.name
 
 
 def render_example() -> str:
@@ -185,7 +212,7 @@ def render_example() -> str:
     packet = p.encode_packet(msg, seq)
     frame = p.encode_frame(msg, seq)
     crc = p.crc16(packet[:-2])
-    meaning = ["version = 1", f"type = 0x{int(msg.TYPE):02X} {msg.TYPE.name}", f"seq = {seq}"]
+    meaning = [f"version = {p.VERSION}", f"type = 0x{int(msg.TYPE):02X} {msg.TYPE.name}", f"seq = {seq}"]
     for offset, spec in p.iter_layout(type(msg)):
         for k in range(spec.size):
             value = f" = {getattr(msg, spec.name)!r} as f64 LE" if k == 0 else ""
@@ -218,15 +245,21 @@ def render_example() -> str:
 
 def render_vectors() -> str:
     lines = [
-        "# virhc protocol v1 test vectors. GENERATED by `python -m host.protocol_vectors`",
-        "# from host/protocol.py; do not edit. Specification: runtime/protocol.md.",
+        f"# virhc protocol v{p.VERSION} test vectors. GENERATED by `python -m codegen` from",
+        "# codegen/protocol/catalog.py through host/protocol.py; do not edit.",
+        "# Specification: runtime/protocol.md.",
         "#",
         "# Each vector is one line `name <hex of the complete on-wire frame incl. the",
         "# trailing 00>`, preceded by a `# {json}` comment line describing it:",
         "#   good vectors:   {\"name\", \"message\" (catalog name), \"seq\", \"fields\"}: decode to",
-        "#                   exactly these values and re-encode to exactly these bytes;",
+        "#                   exactly these values and re-encode to exactly these bytes; the",
+        "#                   line `= name ...` after the frame is the decoded message in the",
+        "#                   text form both codecs write (name=value, %.17g, texts in hex);",
+        "#   refuse_*:       like good vectors, but the receiver's validation refuses the",
+        "#                   field \"refuse\" names (ERROR bad_value, field = its index);",
         "#   reject_*:       a CRC-good packet the frame decoder returns (frames_ok + 1) but",
-        "#                   the message layer refuses; \"expect\" is the FAULTS counter;",
+        "#                   the message layer refuses; \"expect\" is the FAULTS counter of a",
+        "#                   receiver that accepts the type, \"device\" the firmware's;",
         "#   bad_*:          no packet comes out; \"expect\" is the link counter that goes up",
         "#                   by exactly one (all other counters unchanged).",
         "# Floats in the JSON are shortest round-trip decimal (Python repr).",
@@ -235,52 +268,39 @@ def render_vectors() -> str:
         lines.append("#")
         lines.append("# " + json.dumps(v.meta, separators=(", ", ": ")))
         lines.append(f"{v.name} {v.frame.hex()}")
+        if "fields" in v.meta:
+            msg = p.message_from_dict(v.meta["message"], v.meta["fields"])
+            lines.append(f"= {v.name} {p.message_text(msg)}".rstrip())
     return "\n".join(lines) + "\n"
 
 
-def _summary(cls: type) -> str:
-    """First docstring line without its "NAME: " prefix, capitalised."""
-    text = (cls.__doc__ or "").strip().split("\n")[0].split(": ", 1)[-1]
-    return text[:1].upper() + text[1:]
-
-
 def render_layouts() -> str:
-    """Markdown: one byte table per message payload, from the layouts in host/protocol.py."""
-    out: list[str] = []
-    for cls in sorted(p.MESSAGE_CLASSES, key=lambda c: int(c.TYPE)):
-        name = cls.TYPE.name
-        size = p.payload_size(cls)
-        if cls is p.Log:
-            size_text = "1..121 bytes (variable)"
-        else:
-            size_text = f"{size} bytes" if size else "empty (0 bytes)"
-        out.append(f"#### 0x{int(cls.TYPE):02X} {name} (`{cls.__name__}`), payload {size_text}")
-        out.append("")
-        out.append(_summary(cls))
-        out.append("")
-        if not cls.LAYOUT:
-            continue
-        out.append("| offset | size | field | type | meaning |")
-        out.append("|---:|---:|---|---|---|")
-        for index, (offset, spec) in enumerate(p.iter_layout(cls)):
-            label = f"{spec.name}" if cls is not p.Configure else f"{spec.name} (field {index})"
-            size_cell = "0..120" if (cls is p.Log and spec.name == "text") else str(spec.size)
-            type_cell = "char[0..120]" if (cls is p.Log and spec.name == "text") else spec.type_name
-            out.append(f"| {offset} | {size_cell} | {label} | {type_cell} | {spec.doc} |")
-        out.append("")
-    return "\n".join(out).rstrip() + "\n"
+    """Markdown: one byte table per message payload, from the schema (codegen/protocol/emit_doc.py)."""
+    return emit_doc.render_layouts(p.SCHEMA, p.DIMS)
 
 
 def render_vectors_md() -> str:
     return "```\n" + render_vectors() + "```\n"
 
 
-_BLOCKS = {"example": render_example, "layouts": render_layouts, "vectors": render_vectors_md}
+def _schema_block(render: Any) -> Any:
+    return lambda: render(p.SCHEMA, p.DIMS)
+
+
+#: protocol.md's generated blocks, by marker key. Those that need only the schema come from
+#: codegen/protocol/emit_doc.py (for the crane's dims, p.DIMS = model_dims(CRANE)); the
+#: worked example and the vectors go through the codec.
+_BLOCKS = {
+    **{key: _schema_block(render) for key, render in emit_doc.BLOCKS.items()},
+    "layouts": render_layouts,
+    "example": render_example,
+    "vectors": render_vectors_md,
+}
 
 
 def render_spec(text: str) -> str:
     """protocol.md with every `<!-- BEGIN GENERATED: x -->..<!-- END GENERATED: x -->`
-    block replaced by its current content."""
+    block of ``_BLOCKS`` replaced by its current content (each marker pair must be present)."""
     for key, render in _BLOCKS.items():
         begin, end = f"<!-- BEGIN GENERATED: {key} -->", f"<!-- END GENERATED: {key} -->"
         i, j = text.find(begin), text.find(end)

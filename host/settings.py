@@ -1,9 +1,7 @@
 """What a closed-loop run is configured with, and its CONFIGURE message.
 
-The cost weights are the ones every experiment here uses (the paper used one
-Q, R, P for all its runs but does not print them): payload position weighs
-most, the robot and string follow it, momenta and velocities (whose reference,
-zero, is not feasible) weigh little.
+The defaults are the protocol schema's (codegen/protocol/catalog.py, where the cost
+weights are explained): protocol.md documents the same values.
 """
 from __future__ import annotations
 
@@ -15,40 +13,42 @@ import numpy as np
 
 from . import protocol as proto
 
-CONTROLLERS = {"ik": 0, "lqr": 1, "rhc": 2, "full-ff": 3, "full-fb": 4}
+CONTROLLERS = {m.name.lower().replace("_", "-"): int(m) for m in proto.Controller}
 CONTROLLER_LABELS = {"ik": "Inverse Kinematics", "lqr": "LQR", "rhc": "RHC", "full-ff": "Full Horizon no Feedback",
                      "full-fb": "Full Horizon w/ Feedback"}
 
-Q_DIAG = (100.0, 100.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1)
-R_DIAG = (0.1, 0.1)
-LIMITS = (-1.0, 1.0, 0.3, 1.5, 3.0, 2.0)  # xr_min, xr_max, r_min, r_max, v_xr_max, v_r_max
-SUPERELLIPSE = (0.5, 0.125, 2.5, 10.0, 1.0)  # rx, ry, n, tper, r0
-MEAS_STD = (3e-3, 3e-3, 1e-3, 1e-3)  # a camera tracker (what the EKF assumes)
-PROC_STD = (1e-3, 1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 1e-2, 1e-2)
+_DEFAULT = proto.Configure()  # every field at the schema's default
+Q_DIAG = _DEFAULT.q_diag
+R_DIAG = _DEFAULT.r_diag
+P_DIAG = _DEFAULT.p_diag
+LIMITS = _DEFAULT.limits  # xr_min, xr_max, r_min, r_max, v_xr_max, v_r_max
+SUPERELLIPSE = _DEFAULT.reference  # rx, ry, n, tper, r0
+MEAS_STD = _DEFAULT.meas_std  # a camera tracker (what the EKF assumes)
+PROC_STD = _DEFAULT.proc_std
 
 
 @dataclass
 class RunSettings:
     controller: str = "rhc"
-    rate_hz: float = 10.0
-    horizon: int = 15
-    duration_s: float = 10.0
+    rate_hz: float = _DEFAULT.rate_hz
+    horizon: int = _DEFAULT.horizon
+    duration_s: float = _DEFAULT.duration_s
     scenario: str = "nominal"
     seed: int = 0
     cold_start: bool = False
-    max_iterations: int = 0
-    budget_us: int = 0
-    tolerance: float = 1e-6
+    max_iterations: int = _DEFAULT.max_iterations
+    budget_us: int = _DEFAULT.budget_us
+    tolerance: float = _DEFAULT.tolerance
     realtime: bool = False
     reference: str | None = None  # None (superellipse), a CSV path, or "mouse"
     q_diag: tuple = Q_DIAG
     r_diag: tuple = R_DIAG
-    p_diag: tuple = Q_DIAG
+    p_diag: tuple = P_DIAG
     limits: tuple = LIMITS
     superellipse: tuple = SUPERELLIPSE
     meas_std: tuple = MEAS_STD
     proc_std: tuple = PROC_STD
-    watchdog_s: float = 1.0
+    watchdog_s: float = _DEFAULT.watchdog_s
     extra: dict = field(default_factory=dict)
 
     def validate(self, horizon_capacity: int | None = None) -> None:

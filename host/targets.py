@@ -66,6 +66,10 @@ def _hello(link: Link, timeout: float) -> proto.Info:
     import codegen
 
     info = link.request(proto.Hello(), [proto.Info], timeout=timeout)
+    dims = {"nq": info.nq, "nx": info.nx, "nu": info.nu}
+    if info.protocol_version != proto.VERSION or dims != proto.DIMS:
+        raise LinkError(f"target speaks protocol v{info.protocol_version} with model sizes {dims}; this host "
+                        f"speaks v{proto.VERSION} with {proto.DIMS}: rebuild the firmware (make build)")
     expected = int(codegen.get_model("crane").fingerprint(), 16)
     if info.model_hash != expected:
         raise LinkError(f"target runs model {info.model_name!r} hash {info.model_hash:016x}, but this host "

@@ -24,7 +24,10 @@ def built() -> Path:
     if not (out / "CMakeCache.txt").is_file():
         subprocess.run(["cmake", "-S", str(ROOT), "-B", str(out), "-G", "Ninja" if shutil.which("ninja") else "Unix Makefiles",
                         "-DCMAKE_BUILD_TYPE=Release"], check=True, capture_output=True)
-    proc = subprocess.run(["cmake", "--build", str(out)], capture_output=True, text=True)
+    # VIRHC_BUILD_TARGETS="crane_fw ..." builds only those (e.g. while another target is broken).
+    targets = os.environ.get("VIRHC_BUILD_TARGETS", "").split()
+    proc = subprocess.run(["cmake", "--build", str(out), *(["--target", *targets] if targets else [])],
+                          capture_output=True, text=True)
     if proc.returncode != 0:
         pytest.fail(f"build failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
     return out

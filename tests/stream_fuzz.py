@@ -31,8 +31,10 @@ on as soon as they are read, before the frames queued ahead of them (protocol.md
 9): where a reply shows the firmware already in ESTOP and an ESTOP lies at most
 ESTOP_LOOKAHEAD_BYTES further on, the replay takes that ESTOP as acted on (and a RESET
 before it is then refused). Streamed REFERENCE_POINTs are modelled exactly (finite, time in
-[0, 1e6] s, |position| <= 5 m, later than the last one kept; RESET and an accepted
-CONFIGURE forget them). The fuzzer never makes CONFIGUREs that could be accepted except
+[0, 1e6] s, |position| <= 5 m, later than the last one kept, else ERROR bad_value naming the
+first such field: time 0, xm 1, ym 2; RESET and an accepted CONFIGURE forget them). A
+MEASUREMENT with a reserved flag bit (anything but bit 0, valid) is refused in every mode
+with ERROR bad_value, field 2, and gets no COMMAND (protocol v2). The fuzzer never makes CONFIGUREs that could be accepted except
 its own (an IK one by default, ``--controller`` for another), so no garbage configuration
 can make the firmware compute for long.
 
@@ -396,22 +398,27 @@ class Client:
 
 
 # --- packets ---------------------------------------------------------------------------
-HOST_LEN = {0x01: 0, 0x02: 370, 0x03: 0, 0x04: 0, 0x05: 0, 0x06: 0, 0x07: 0, 0x10: 45, 0x11: 24}
+# Payload length of every request the firmware accepts (it refuses every other type, whatever
+# its length, with unknown_type): {0x01: 0, 0x02: 370, ..., 0x10: 45, 0x11: 24}.
+HOST_LEN = {int(c.TYPE): proto.payload_size(c) for c in proto.MESSAGE_CLASSES if c.SPEC.to_device}
+assert HOST_LEN == {0x01: 0, 0x02: 370, 0x03: 0, 0x04: 0, 0x05: 0, 0x06: 0, 0x07: 0, 0x10: 45, 0x11: 24}
 T = proto.MsgType
 PROBE_HELLO_SEQ, PROBE_FAULTS_SEQ = 0xFD, 0xFE
 MAX_FUZZ_SEQ = 0xFC  # generated frames never use the probes' seqs
-RESERVED_FLAGS = (0x04, 0x08, 0x10, 0x20, 0x40, 0x80)
+CONFIGURE_FLAGS = proto.CFG_COLD_START | proto.CFG_STREAMED_REFERENCE
+RESERVED_FLAGS = tuple(1 << b for b in range(8) if not (1 << b) & CONFIGURE_FLAGS)  # CONFIGURE: 0x04..0x80
+MEASUREMENT_FLAGS = proto.MEAS_VALID  # every other bit of MEASUREMENT flags is reserved: refused
 WORKSPACE = 5.0  # kWorkspaceM: the plausible workspace (m)
 MAX_TIME_S = 1e6  # kMaxTimeS
 assert binascii.crc_hqx(b"123456789", 0xFFFF) == proto.crc16(b"123456789") == 0x29B1
 
 
-def packet(type_: int, seq: int, payload: bytes = b"", version: int = 1) -> bytes:
+def packet(type_: int, seq: int, payload: bytes = b"", version: int = proto.VERSION) -> bytes:
     body = bytes((version, type_, seq)) + payload
     return body + binascii.crc_hqx(body, 0xFFFF).to_bytes(2, "little")
 
 
-def frame(type_: int, seq: int, payload: bytes = b"", version: int = 1) -> bytes:
+def frame(type_: int, seq: int, payload: bytes = b"", version: int = proto.VERSION) -> bytes:
     return proto.cobs_encode(packet(type_, seq, payload, version)) + b"\x00"
 
 
@@ -491,7 +498,10 @@ class FrameGenerator:
             n = lambda: rng.gauss(0.0, 1e-3)  # noqa: E731
             return proto.Measurement(tick=self.tick, time=0.1 * self.tick, flags=1,
                                      q=(n(), n(), n(), 1.0 + n()))
-        return proto.Measurement(tick=self.u32(), time=self.f64(), flags=rng.getrandbits(8),
+        # Mostly flags the firmware takes (valid / missing), so the extreme values reach the
+        # estimator; else any byte, mostly with reserved bits set: refused, no COMMAND.
+        flags = rng.choice((0, 1, 1, rng.getrandbits(8)))
+        return proto.Measurement(tick=self.u32(), time=self.f64(), flags=flags,
                                  q=(self.f64(), self.f64(), self.f64(), self.f64()))
 
     def reference_chunk(self) -> bytes:
@@ -544,9 +554,9 @@ class FrameGenerator:
 
     def garbage_packet_payload(self, version: int, type_: int, n: int) -> bytes:
         payload = bytearray(self.rng.randbytes(n))
-        if version == 1 and type_ == 0x02 and n == 370:
+        if version == proto.VERSION and type_ == 0x02 and n == HOST_LEN[0x02]:
             payload[1] |= self.rng.choice(RESERVED_FLAGS)
-        if version == 1 and type_ == 0x11 and n == 24 and self.rng.random() < 0.5:
+        if version == proto.VERSION and type_ == 0x11 and n == HOST_LEN[0x11] and self.rng.random() < 0.5:
             payload[0:8] = struct.pack("<d", self.rng.uniform(0.0, 100.0))  # a time that may be accepted
         return bytes(payload)
 
@@ -567,14 +577,16 @@ class FrameGenerator:
         if kind == "valid":
             return self.valid_frame()
         if kind == "crc_garbage":
-            version = 1 if rng.random() < 0.85 else rng.getrandbits(8)
+            version = proto.VERSION if rng.random() < 0.85 else rng.getrandbits(8)
             type_ = rng.choice(list(HOST_LEN)) if rng.random() < 0.6 else rng.getrandbits(8)
             n = HOST_LEN.get(type_, 0) if rng.random() < 0.3 else self.length()
-            if version == 1 and n == 0 and type_ in (0x03, 0x04, 0x05, 0x07) and not self.allow_mode_changes:
+            if version == proto.VERSION and n == 0 and type_ in (0x03, 0x04, 0x05, 0x07) and not self.allow_mode_changes:
                 type_ = 0x01
             return frame(type_, self.seq(), self.garbage_packet_payload(version, type_, n), version)
         if kind == "wrong_version":
-            version = rng.choice((0, 2, 3, 0x7F, 0x80, 0xFF, rng.getrandbits(8) | 2))
+            version = rng.choice((0, proto.VERSION - 1, proto.VERSION + 1, 0x7F, 0x80, 0xFF, rng.getrandbits(8)))
+            if version == proto.VERSION:
+                version ^= 0x80
             type_ = rng.choice(list(HOST_LEN))
             n = HOST_LEN[type_] if rng.random() < 0.7 else self.length()
             return frame(type_, self.seq(), rng.randbytes(n), version)
@@ -685,6 +697,7 @@ class FuzzReport:
     watchdog_commands: int = 0
     self_stops: int = 0
     early_estops: int = 0  # ESTOPs acted on before the frames ahead of them (seen in the replies)
+    refusals: dict = field(default_factory=dict)  # "MEASUREMENT.flags" -> bad_value refusals the model expected
     reply_link_errors: dict = field(default_factory=dict)
     mismatch: str | None = None
     exit_status: int | None = None
@@ -709,6 +722,7 @@ class FuzzReport:
                  f"  python vs firmware classification differences {self.python_vs_firmware}",
                  f"  watchdog commands {self.watchdog_commands}, self stops {self.self_stops}, "
                  f"ESTOPs acted on early {self.early_estops}, logs {self.logs[:5]}",
+                 f"  bad_value refusals by field {self.refusals}",
                  f"  exit status {self.exit_status}, sanitizer {'REPORT' if self.sanitizer else 'clean'}"]
         if self.mismatch:
             lines.append(f"  MISMATCH: {self.mismatch}")
@@ -782,6 +796,14 @@ class Replay:
         self.report.violation_count += 1
         if len(self.report.violations) < 50:
             self.report.violations.append(text)
+
+    def _refusal(self, p: SentPacket, field: int) -> None:
+        """A bad_value refusal naming ``field`` of the request (counted by field name)."""
+        cls = proto.MSG_TYPES[p.type]
+        key = f"{cls.TYPE.name}.{cls.LAYOUT[field].name}"
+        self.report.refusals[key] = self.report.refusals.get(key, 0) + 1
+        self.counts["bad_value"] += 1
+        self._expect_error(p, proto.ErrorCode.BAD_VALUE, field)
 
     def _expect_error(self, p: SentPacket, code: int, field: int | None = proto.NO_FIELD):
         r = self._next(p, f"ERROR {proto.ErrorCode(code).name}")
@@ -857,13 +879,13 @@ class Replay:
         r = self.report
         return (self.mode, self.configured, self.limits, Counter(self.counts), self.ref_last, self.pos,
                 r.violation_count, list(r.violations), dict(r.replies), list(r.logs), r.watchdog_commands,
-                r.self_stops, r.faults_compared, dict(r.final_faults))
+                r.self_stops, r.faults_compared, dict(r.final_faults), dict(r.refusals))
 
     def _restore(self, snap: tuple) -> None:
         r = self.report
         (self.mode, self.configured, self.limits, self.counts, self.ref_last, self.pos, r.violation_count,
          r.violations, r.replies, r.logs, r.watchdog_commands, r.self_stops, r.faults_compared,
-         r.final_faults) = snap
+         r.final_faults, r.refusals) = snap
 
     def _message_or_early_estop(self, p: SentPacket) -> None:
         """The rules in the current mode; if the reply says otherwise and an ESTOP is close ahead,
@@ -893,7 +915,7 @@ class Replay:
         M = proto.Mode
         t = p.type
         if t == T.HELLO:
-            self._expect(p, proto.Info, lambda m: m.model_name == "crane" and m.protocol_version == 1)
+            self._expect(p, proto.Info, lambda m: m.model_name == "crane" and m.protocol_version == proto.VERSION)
         elif t == T.GET_FAULTS:
             f = self._expect(p, proto.Faults)
             self._compare_faults(p, f)
@@ -901,9 +923,12 @@ class Replay:
             flags = p.payload[1]
             if self.mode in (M.RUN, M.ESTOP):
                 self._bad_mode(p)
-            elif flags & ~(proto.CFG_COLD_START | proto.CFG_STREAMED_REFERENCE):
-                self.counts["bad_value"] += 1
-                self._expect_error(p, proto.ErrorCode.BAD_VALUE, proto.ConfigureField.FLAGS)
+            elif flags & ~CONFIGURE_FLAGS:
+                # Refused for its own ranges, the first bad field in wire order named: flags (1),
+                # or controller (0) when a garbage payload has an unknown code there too.
+                field, _ = proto.refusal(proto.decode_payload(t, p.payload))
+                assert field in (proto.ConfigureField.CONTROLLER, proto.ConfigureField.FLAGS)
+                self._refusal(p, field)
             else:  # a CONFIGURE the generator meant to be valid (or an accident): ACK or a refusal naming a field
                 r = self._next(p, "ACK or ERROR")
                 m = r.message
@@ -914,7 +939,7 @@ class Replay:
                     self.limits = tuple(cfg.limits)
                 elif isinstance(m, proto.Error) and m.code in (proto.ErrorCode.BAD_VALUE,
                                                                proto.ErrorCode.OVER_CAPACITY) \
-                        and m.field < 16 and m.request_seq == p.seq:
+                        and m.field < len(proto.Configure.LAYOUT) and m.request_seq == p.seq:
                     self.counts["bad_value"] += 1
                 else:
                     raise Mismatch(f"CONFIGURE seq {p.seq} in {self.mode.name}: got {m!r}")
@@ -929,7 +954,7 @@ class Replay:
                 if isinstance(m, proto.Started) and r.seq == p.seq:
                     self.mode = M.RUN
                 elif isinstance(m, proto.Error) and m.code == proto.ErrorCode.BAD_VALUE and r.seq == p.seq \
-                        and m.field < 16:
+                        and m.field < len(proto.Configure.LAYOUT):
                     self.counts["bad_value"] += 1  # a configuration that cannot work, naming the field
                 elif not (isinstance(m, proto.Error) and m.code == proto.ErrorCode.SOLVER_FAILED and r.seq == p.seq):
                     raise Mismatch(f"START seq {p.seq} in {self.mode.name}: got {m!r}")
@@ -953,6 +978,11 @@ class Replay:
                 self.ref_last = None
         elif t == T.MEASUREMENT:
             meas = proto.decode_payload(t, p.payload)
+            if meas.flags & ~MEASUREMENT_FLAGS:
+                # Reserved flag bits (any mode): ERROR bad_value naming flags, no COMMAND; the
+                # tick counts as never sent.
+                self._refusal(p, int(proto.MeasurementField.FLAGS))
+                return None
             cmd = self._expect(p, proto.Command, lambda m: m.tick == meas.tick)
             if self.mode == M.RUN and cmd.mode == M.STOP and cmd.flags & proto.CMD_FAULT:
                 self.report.self_stops += 1  # no usable measurement for watchdog_s: the run stopped itself
@@ -972,14 +1002,24 @@ class Replay:
         elif t == T.REFERENCE_POINT:
             # protocol.md sections 5 and 10: refused when not finite, time outside [0, 1e6] s, a position
             # outside +-5 m, or not later than the last point kept; RESET and an accepted CONFIGURE forget them.
+            # ERROR.field: the first field out of its range in wire order (time 0, xm 1, ym 2), else
+            # time (0) for a point not later than the last.
             pt = proto.decode_payload(t, p.payload)
-            good = _finite(pt.time, pt.xm, pt.ym) and 0.0 <= pt.time <= MAX_TIME_S and abs(pt.xm) <= WORKSPACE \
-                and abs(pt.ym) <= WORKSPACE and (self.ref_last is None or pt.time > self.ref_last)
-            if good:
+            F = proto.ReferencePointField
+            if not 0.0 <= pt.time <= MAX_TIME_S:  # NaN included
+                field = F.TIME
+            elif not abs(pt.xm) <= WORKSPACE:
+                field = F.XM
+            elif not abs(pt.ym) <= WORKSPACE:
+                field = F.YM
+            elif self.ref_last is not None and not pt.time > self.ref_last:
+                field = F.TIME
+            else:
+                field = None
+            if field is None:
                 self.ref_last = pt.time
             else:
-                self.counts["bad_value"] += 1
-                self._expect_error(p, proto.ErrorCode.BAD_VALUE)
+                self._refusal(p, int(field))
         return None
 
     def _compare_faults(self, p: SentPacket, f: proto.Faults) -> None:

@@ -173,7 +173,7 @@ def send_case(fw, name: str):
     if name in msgs:
         fw.send(msgs[name], seq)
     elif name == "BAD_VERSION":
-        fw.send_raw(sf.frame(int(proto.MsgType.HELLO), seq, b"", version=2))
+        fw.send_raw(sf.frame(int(proto.MsgType.HELLO), seq, b"", version=proto.VERSION + 1))
     elif name == "UNKNOWN_TYPE":
         fw.send_raw(sf.frame(0x3E, seq, b"\x01\x02"))
     elif name == "DEVICE_TYPE":
@@ -211,7 +211,9 @@ def _check_case(fw, mode, name, expected):
             assert isinstance(reply, proto.Error) and reply.code == reply_kind, \
                 f"{where}: expected {reply_kind.name}, got {reply!r}"
             assert reply.request_seq == seq, where
-            if reply_kind != E.BAD_VALUE:
+            if reply_kind == E.BAD_VALUE:  # REFERENCE_POINT time NaN: field 0 (time)
+                assert reply.field == int(proto.ReferencePointField.TIME), where
+            else:
                 assert reply.field == proto.NO_FIELD, where
         else:
             assert isinstance(reply, reply_kind), f"{where}: expected {reply_kind.__name__}, got {reply!r}"
@@ -377,8 +379,20 @@ BAD_SAMPLES = [  # (what, q or None for "the plausible one", tick offset or fixe
     ("time 1e300", None, None, 1e300, 1),
     ("time inf", None, None, math.inf, 1),
     ("missing", None, None, None, 0),
-    ("flags 0xFF", None, None, None, 0xFF),
 ]
+# MEASUREMENT flags with a reserved bit (anything but bit 0): refused in every mode with ERROR
+# bad_value naming flags (field 2), no COMMAND; the tick counts as never sent.
+RESERVED_MEASUREMENT_FLAGS = (0xFF, 0x02, 0x80, 0x81)
+
+
+def refused_measurement(fw, tick, time_s, q, flags, where):
+    seq = fw.send(proto.Measurement(tick=tick, time=time_s, flags=flags, q=tuple(q)))
+    reply = fw.wait(seq, (proto.Command, proto.Telemetry), 30.0)
+    assert isinstance(reply, proto.Error), f"{where}: flags 0x{flags:02x}: expected ERROR bad_value, got {reply!r}"
+    assert (reply.code, reply.field) == (E.BAD_VALUE, int(proto.MeasurementField.FLAGS)), f"{where}: {reply!r}"
+    assert reply.request_seq == seq and reply.request_type == int(proto.MsgType.MEASUREMENT)
+    late = [m for m in fw.quiet(0.1) if isinstance(m, (proto.Command, proto.Telemetry))]
+    assert late == [], f"{where}: flags 0x{flags:02x}: a reply besides the ERROR: {late!r}"
 
 
 @pytest.mark.parametrize("controller", list(CONTROLLERS))
@@ -396,6 +410,14 @@ def test_bad_measurements_keep_every_command_safe(fw, controller):
             assert tel is not None and all(math.isfinite(v) for v in tel.estimate), f"{controller}: {what}: {tel!r}"
         for _ in range(2):  # and the plausible samples after it
             plant.tick(where=f"{controller}: after {what}")
+    for flags in RESERVED_MEASUREMENT_FLAGS:
+        before = fw.faults()
+        refused_measurement(fw, plant.k, plant.k * plant.dt, plant.q, flags, f"{controller} in RUN")
+        plant.k += 1  # the refused tick is lost: the next one shows the gap
+        plant.tick(where=f"{controller}: after flags 0x{flags:02x}")
+        after = fw.faults()
+        assert after.bad_value == before.bad_value + 1
+        assert after.missing_measurements == before.missing_measurements + 1, f"{controller}: 0x{flags:02x}"
     assert fw.alive()
     # Every bad sample was followed by plausible ones: the run goes on.
     assert mode_of(fw) == M.RUN
@@ -409,6 +431,9 @@ def test_bad_measurements_outside_run_give_zero_velocity_within_limits(fw, mode)
         cmd, tel = fw.measure(7 if tick is None else tick, 0.7 if time_s is None else time_s, q, flags)
         assert tel is None and cmd.mode == MODE_OF[mode], f"{mode}: {what}: {cmd!r}"
         check_command(cmd, where=f"{mode}: {what}")  # zero velocity, target within the limits
+    for flags in RESERVED_MEASUREMENT_FLAGS:
+        refused_measurement(fw, 8, 0.8, (0.0, 0.0, 0.0, 1.0), flags, mode)
+    assert mode_of(fw) == MODE_OF[mode]
     assert fw.alive() and fw.quiet(0.1) == []
 
 

@@ -4,7 +4,8 @@
   clean: every input that once crashed a harness is a regression test;
 * each harness fuzzes for VIRHC_FUZZ_SECONDS (default 30) without a crash or a failed
   invariant (the persistent corpus in build-fuzz/corpus/ grows from run to run);
-* the seeds are what tests/fuzz/make_seeds.py writes.
+* the seeds are what tests/fuzz/make_seeds.py writes, and their frames carry this
+  protocol's version (host.protocol.VERSION; the harnesses use proto::kVersion).
 
 Needs clang++ with libFuzzer (Debian: clang, libclang-rt-14-dev; tools/ensure-fuzz-deps.sh
 installs them as root), else skipped. Long campaigns: FUZZ_SECONDS=600 tools/fuzz.sh.
@@ -87,3 +88,18 @@ def test_seeds_are_current():
     proc = subprocess.run([sys.executable, str(ROOT / "tests" / "fuzz" / "make_seeds.py"), "--check"], cwd=ROOT,
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_seed_frames_carry_the_protocol_version():
+    """Every good frame of the decoder seeds is of host.protocol.VERSION (regenerate after a bump)."""
+    from host import protocol as p
+
+    seeds = ROOT / "tests" / "fuzz" / "corpus" / "fuzz_decoders" / "seeds"
+    checked = 0
+    for path in sorted(seeds.glob("vector_*")):
+        if path.name.startswith(("vector_bad_", "vector_reject_")):
+            continue
+        packet = p.cobs_decode(path.read_bytes()[:-1])
+        assert packet[0] == p.VERSION, path.name
+        checked += 1
+    assert checked >= len(p.MESSAGE_CLASSES)

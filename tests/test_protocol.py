@@ -26,21 +26,35 @@ LINK_COUNTERS = [f.name for f in dataclasses.fields(p.LinkCounters)]
 
 def load_vectors() -> list[tuple[str, dict[str, Any], bytes]]:
     """(name, JSON comment, frame bytes) for every vector line of the file."""
-    out = []
+    return [(name, meta, frame) for name, meta, frame, _ in _parse_vectors()]
+
+
+def _parse_vectors() -> list[tuple[str, dict[str, Any], bytes, str | None]]:
+    """(name, JSON comment, frame, text line) per vector; the text is what follows
+    ``= name`` on the line after the frame (None when there is no such line)."""
+    out: list[tuple[str, dict[str, Any], bytes, str | None]] = []
     meta: dict[str, Any] | None = None
     for line in VECTORS.read_text().splitlines():
         if line.startswith("# {"):
             meta = json.loads(line[2:])
+        elif line.startswith("="):
+            _, name, *text = line.split(" ", 2)
+            assert out and out[-1][0] == name and out[-1][3] is None, f"text line {line[:40]!r} without its vector"
+            out[-1] = (*out[-1][:3], text[0] if text else "")
         elif line and not line.startswith("#"):
             name, hexdata = line.split()
             assert meta is not None and meta["name"] == name, f"{name}: no JSON comment before it"
-            out.append((name, meta, bytes.fromhex(hexdata)))
+            out.append((name, meta, bytes.fromhex(hexdata), None))
             meta = None
     return out
 
 
+PARSED = _parse_vectors()
 ALL_VECTORS = load_vectors()
-GOOD = [v for v in ALL_VECTORS if "message" in v[1]]
+#: name -> the decoded message's text form (the `= name ...` line)
+TEXTS = {name: text for name, _, _, text in PARSED if text is not None}
+GOOD = [v for v in ALL_VECTORS if "message" in v[1] and "refuse" not in v[1]]
+REFUSE = [v for v in ALL_VECTORS if v[0].startswith("refuse_")]
 REJECT = [v for v in ALL_VECTORS if v[0].startswith("reject_")]
 BAD = [v for v in ALL_VECTORS if v[0].startswith("bad_")]
 
@@ -131,12 +145,29 @@ def test_vectors_cover_the_catalog() -> None:
     assert {meta["expect"] for _, meta, _ in BAD} == set(LINK_COUNTERS) - {"frames_ok"}
     assert {meta["expect"] for _, meta, _ in REJECT} == {"version_errors", "unknown_type",
                                                          "bad_length"}
+    assert {meta["device"] for _, meta, _ in REJECT} == {"version_errors", "unknown_type",
+                                                         "bad_length"}
+    # At least one vector where the generic decoder and the firmware disagree (a
+    # device -> host type sent to the firmware).
+    assert any(meta["expect"] != meta["device"] for _, meta, _ in REJECT)
+    # Every request with fields has a refusal vector.
+    assert {meta["message"] for _, meta, _ in REFUSE} == {
+        cls.TYPE.name for cls in p.MESSAGE_CLASSES if cls.SPEC.to_device and cls.LAYOUT}
     split = next(frame for name, _, frame in GOOD if name == "configure_cobs_split")
     assert split[0] == 0xFF  # the first COBS block is a full one
 
 
-@pytest.mark.parametrize("name, meta, frame", GOOD, ids=[v[0] for v in GOOD])
-def test_good_vector(name: str, meta: dict[str, Any], frame: bytes) -> None:
+def test_every_decodable_vector_has_its_text_line() -> None:
+    """Good and refuse_ vectors carry `= name text`; reject_ and bad_ ones do not."""
+    for name, meta, _, text in PARSED:
+        if "message" in meta:
+            assert text is not None, f"{name}: no `= {name} ...` line"
+        else:
+            assert text is None, f"{name}: a text line for a vector that does not decode"
+    assert TEXTS["hello"] == ""  # no fields: nothing after the name
+
+
+def _decode_one(frame: bytes, meta: dict[str, Any]) -> Any:
     expected = p.message_from_dict(meta["message"], meta["fields"])
     dec = p.FrameDecoder()
     packets = dec.feed(frame)
@@ -144,12 +175,50 @@ def test_good_vector(name: str, meta: dict[str, Any], frame: bytes) -> None:
     assert len(packets) == 1
     pkt = packets[0]
     assert pkt.ok and pkt.error is None
-    assert (pkt.version, pkt.type, pkt.seq) == (1, int(expected.TYPE), meta["seq"])
+    assert (pkt.version, pkt.type, pkt.seq) == (p.VERSION, int(expected.TYPE), meta["seq"])
     assert pkt.message == expected
     assert p.encode_frame(pkt.message, pkt.seq) == frame
     assert p.encode_frame(expected, meta["seq"]) == frame
     header, msg = p.decode_packet(p.cobs_decode(frame[:-1]))
-    assert header == p.Header(1, int(expected.TYPE), meta["seq"]) and msg == expected
+    assert header == p.Header(p.VERSION, int(expected.TYPE), meta["seq"]) and msg == expected
+    return pkt.message
+
+
+@pytest.mark.parametrize("name, meta, frame", GOOD, ids=[v[0] for v in GOOD])
+def test_good_vector(name: str, meta: dict[str, Any], frame: bytes) -> None:
+    msg = _decode_one(frame, meta)
+    # The text form the C++ to_text writes (tests/cpp/test_protocol.cpp reads the same line).
+    assert p.message_text(msg) == TEXTS[name]
+    # A good request is within its own ranges.
+    if type(msg).SPEC.to_device:
+        assert p.refusal(msg) is None, name
+
+
+@pytest.mark.parametrize("name, meta, frame", REFUSE, ids=[v[0] for v in REFUSE])
+def test_refuse_vector(name: str, meta: dict[str, Any], frame: bytes) -> None:
+    """Decodes like a good vector (the codec carries any value), but a receiver's validation
+    refuses the field the vector names: ERROR bad_value with that field's index."""
+    msg = _decode_one(frame, meta)
+    assert p.message_text(msg) == TEXTS[name]
+    cls = type(msg)
+    assert cls.SPEC.to_device
+    index, field_name = meta["refuse"]["field"], meta["refuse"]["field_name"]
+    assert cls.SPEC.index(field_name) == index
+    assert p.refusal(msg) == (index, field_name)
+    # Only that field is wrong: with its default value the message is accepted.
+    fixed = dataclasses.replace(msg, **{field_name: getattr(cls(), field_name)})
+    assert p.refusal(fixed) is None
+
+
+def _device_class(version: int, type_: int, payload: bytes) -> str:
+    """How the firmware classifies a CRC-good packet (protocol.md section 5): it accepts
+    only host -> device types, and answers any other type, at any length, unknown_type."""
+    if version != p.VERSION:
+        return "version_errors"
+    cls = p.MSG_TYPES.get(type_)
+    if cls is None or not cls.SPEC.to_device:
+        return "unknown_type"
+    return "ok" if len(payload) == p.payload_size(cls) else "bad_length"
 
 
 @pytest.mark.parametrize("name, meta, frame", REJECT, ids=[v[0] for v in REJECT])
@@ -161,11 +230,14 @@ def test_reject_vector(name: str, meta: dict[str, Any], frame: bytes) -> None:
     pkt = packets[0]
     assert (pkt.version, pkt.type, pkt.seq) == (meta["version"], meta["type"], meta["seq"])
     assert pkt.payload == bytes.fromhex(meta["payload"])
+    # "expect": the generic decoder (a receiver that accepts the type).
     assert pkt.message is None and pkt.error == meta["expect"] and pkt.detail
     assert pkt.error_code is not None
     with pytest.raises(p.ProtocolError) as info:
         p.decode_packet(p.cobs_decode(frame[:-1]))
     assert info.value.kind == meta["expect"]
+    # "device": the firmware's rule.
+    assert _device_class(pkt.version, pkt.type, pkt.payload) == meta["device"]
 
 
 @pytest.mark.parametrize("name, meta, frame", BAD, ids=[v[0] for v in BAD])
@@ -293,7 +365,7 @@ def test_max_payload_limits() -> None:
     with pytest.raises(ValueError, match="payload"):
         p.encode_packet_raw(0x3E, 0, bytes(508))
     dec = p.FrameDecoder()
-    body = bytes([1, 0x3E, 0]) + bytes(508)
+    body = bytes([p.VERSION, 0x3E, 0]) + bytes(508)
     assert dec.feed(p.cobs_encode(body + p.crc16(body).to_bytes(2, "little")) + b"\x00") == []
     assert dec.counters.oversize_frames == 1
 
@@ -377,12 +449,13 @@ def test_field_layout_bytes() -> None:
     """Spot-check the byte layout against a hand-built struct (offsets of protocol.md)."""
     msg = p.Command(tick=0x01020304, mode=3, flags=6, velocity=(1.5, -2.0), target=(0.25, 4.0))
     assert p.encode_payload(msg) == struct.pack("<IBB4d", 0x01020304, 3, 6, 1.5, -2.0, 0.25, 4.0)
-    info = p.Info(protocol_version=1, generator_version=0x0102, model_name="crane",
+    info = p.Info(protocol_version=2, generator_version=0x0102, model_name="crane",
                   model_hash=0x1122334455667788, nq=4, nx=8, nu=2, horizon_capacity=0x0304,
-                  target=1)
-    assert p.encode_payload(info) == (b"\x01\x02\x01" + b"crane" + bytes(11)
+                  reference_capacity=0x0506, target=1, workspace_m=5.0, plausible_margin_m=0.25)
+    assert p.encode_payload(info) == (b"\x02\x02\x01" + b"crane" + bytes(11)
                                       + bytes.fromhex("8877665544332211") + b"\x04\x08\x02"
-                                      + b"\x04\x03\x01")
+                                      + b"\x04\x03" + b"\x06\x05" + b"\x01"
+                                      + struct.pack("<dd", 5.0, 0.25))
 
 
 @pytest.mark.parametrize("msg, field_name", [
@@ -447,8 +520,82 @@ def test_catalog_matches_the_brief() -> None:
     sizes = {cls.__name__: p.payload_size(cls) for cls in p.MESSAGE_CLASSES}
     assert sizes == {"Hello": 0, "Configure": 370, "Start": 0, "Stop": 0, "Estop": 0,
                      "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
-                     "Ack": 2, "Info": 33, "Started": 24, "Command": 38, "Telemetry": 101,
+                     "Ack": 2, "Info": 51, "Started": 24, "Command": 38, "Telemetry": 101,
                      "Faults": 92, "Log": 121, "Error": 52}
     assert [f.name for f in dataclasses.fields(p.Faults)][:5] == LINK_COUNTERS
     assert list(p.ConfigureField.__members__) == [
         spec.name.upper() for spec in p.Configure.LAYOUT]
+
+
+# --- protocol version 2: what the schema says a receiver accepts ---------------------------
+def test_version_2_header_and_info() -> None:
+    assert p.VERSION == 2
+    assert p.encode_packet(p.Hello(), 1)[0] == 2
+    assert [s.name for s in p.Info.LAYOUT][-4:] == ["reference_capacity", "target", "workspace_m",
+                                                     "plausible_margin_m"]
+    assert p.Info().protocol_version == 2
+    assert p.FAULT_COUNTERS == tuple(f.name for f in dataclasses.fields(p.Faults))
+    assert all(isinstance(name, str) for name in p.FAULT_COUNTERS)
+
+
+def test_defaults_are_the_schemas_and_accepted() -> None:
+    # A MEASUREMENT is valid unless flagged otherwise.
+    assert p.Measurement().flags == p.MEAS_VALID == 1
+    for cls in (p.Configure, p.Measurement, p.ReferencePoint):
+        msg = cls()
+        for spec in cls.LAYOUT:
+            default = spec.field.default
+            if spec.array:  # a tuple per element, or one value for all
+                want = tuple(map(float, default)) if isinstance(default, tuple) else (float(default),) * spec.count
+            else:
+                want = default
+            assert getattr(msg, spec.name) == want, f"{cls.__name__}.{spec.name}"
+        assert p.refusal(msg) is None, cls.__name__
+    assert p.Error().field == p.NO_FIELD == 255
+
+
+@pytest.mark.parametrize("bit", range(8))
+def test_measurement_reserved_flag_bits_are_refused(bit: int) -> None:
+    msg = p.Measurement(tick=1, time=0.1, flags=1 << bit, q=(0.0, 0.0, 0.0, 1.0))
+    if (1 << bit) == p.MEAS_VALID:
+        assert p.refusal(msg) is None
+    else:
+        assert p.refusal(msg) == (2, "flags") == (int(p.MeasurementField.FLAGS), "flags")
+    assert p.refusal(p.Measurement(flags=0)) is None  # missing, not refused
+
+
+@pytest.mark.parametrize("field, value, refused", [
+    ("time", 0.0, False), ("time", 1e6, False), ("time", -1e-9, True), ("time", 1e6 * (1 + 1e-15), True),
+    ("time", math.nan, True), ("xm", 5.0, False), ("xm", -5.0, False), ("xm", 5.0000001, True),
+    ("xm", math.inf, True), ("ym", -5.0000001, True), ("ym", math.nan, True), ("ym", 5.0, False),
+])
+def test_reference_point_ranges(field: str, value: float, refused: bool) -> None:
+    msg = dataclasses.replace(p.ReferencePoint(time=1.0), **{field: value})
+    index = {"time": 0, "xm": 1, "ym": 2}[field]
+    assert int(getattr(p.ReferencePointField, field.upper())) == index
+    assert p.refusal(msg) == ((index, field) if refused else None)
+
+
+def test_configure_refusal_is_the_first_field_in_wire_order() -> None:
+    msg = p.Configure(rate_hz=0.5, watchdog_s=0.0, controller=9)
+    assert p.refusal(msg) == (0, "controller")
+    msg.controller = 2
+    assert p.refusal(msg) == (int(p.ConfigureField.RATE_HZ), "rate_hz")
+    msg.rate_hz = 10.0
+    assert p.refusal(msg) == (int(p.ConfigureField.WATCHDOG_S), "watchdog_s")
+
+
+def test_message_text_format() -> None:
+    """The text form the generated C++ to_text writes: name=value in wire order, integers
+    in decimal, doubles as %.17g, arrays comma-separated, texts as hex bytes."""
+    assert p.message_text(p.Hello()) == ""
+    assert p.message_text(p.Ack(acked_type=4, acked_seq=255)) == "acked_type=4 acked_seq=255"
+    assert p.message_text(p.ReferencePoint(time=0.1, xm=-0.0, ym=math.inf)) == \
+        "time=0.10000000000000001 xm=-0 ym=inf"
+    assert p.message_text(p.Log(level=2, text="ok")) == "level=2 text=6f6b"
+    text = p.message_text(p.Command(tick=7, mode=1, flags=5, velocity=(1e-300, 2.5), target=(1.0, -1.0)))
+    assert text == "tick=7 mode=1 flags=5 velocity=1e-300,2.5 target=1,-1"
+    # Every good vector's text lists every field once, in wire order.
+    for name, meta, _ in GOOD:
+        names = [part.split("=", 1)[0] for part in TEXTS[name].split(" ")] if TEXTS[name] else []
+        assert names == [s.name for s in p.MSG_NAMES[meta["message"]].LAYOUT], name

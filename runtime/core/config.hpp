@@ -11,11 +11,13 @@
 
 #include "cost.hpp"
 #include "ekf.hpp"
+#include "protocol_enums.hpp"
 #include "reference.hpp"
 
 namespace virhc {
 
-enum class ControllerKind : std::uint8_t { Ik = 0, Lqr = 1, Rhc = 2, FullFf = 3, FullFb = 4 };
+/** @brief The controllers, as CONFIGURE names them (generated from the protocol schema). */
+using ControllerKind = proto::Controller;
 
 /** @brief Command limits of the reference setup (robot x within [-1, 1] m). */
 struct Limits {
@@ -42,12 +44,10 @@ struct ControllerConfig {
   double watchdog_s = 1.0;
 };
 
-/** @brief CONFIGURE field numbers (protocol order; arrays count as one field). */
-enum ConfigField : std::uint8_t {
-  kFieldController = 0, kFieldFlags, kFieldHorizon, kFieldMaxIterations, kFieldRate, kFieldBudget,
-  kFieldTolerance, kFieldDuration, kFieldQ, kFieldR, kFieldP, kFieldLimits, kFieldReference,
-  kFieldMeasStd, kFieldProcStd, kFieldWatchdog, kFieldNone = 255
-};
+using proto::ConfigureField;
+/** @brief A CONFIGURE field's wire index, what ERROR.field carries. */
+constexpr std::uint8_t field_id(ConfigureField f) { return static_cast<std::uint8_t>(f); }
+constexpr std::uint8_t kFieldNone = proto::kNoField;
 
 /** @brief Why a configuration was refused. */
 struct ConfigError {
@@ -56,31 +56,21 @@ struct ConfigError {
   const char* message = "";
 };
 
-constexpr double kMinRateHz = 1.0;
-constexpr double kMaxRateHz = 200.0;
 /** @brief Every position the firmware accepts (measured or referenced) is within +-this [m]. */
-constexpr double kWorkspaceM = 5.0;
+constexpr double kWorkspaceM = proto::kReferencePointXmMax;
 /** @brief A measured robot position or string length this far outside its limits is implausible [m]. */
 constexpr double kPlausibleMarginM = 0.25;
 /** @brief Largest MEASUREMENT / REFERENCE_POINT time [s] (a run is at most an hour; this leaves room). */
-constexpr double kMaxTimeS = 1e6;
-/** @brief Ranges of the CONFIGURE values (protocol.md lists them). */
-constexpr double kMaxWeight = 1e6;
-constexpr double kMinRWeight = 1e-9;
-constexpr double kMinTolerance = 1e-12, kMaxTolerance = 1e3;
-constexpr double kMaxDurationS = 3600.0;
-constexpr double kMaxSpeed = 10.0;             ///< m/s
-constexpr double kMinMeasStd = 1e-9, kMaxMeasStd = 1.0;  ///< m
-constexpr double kMaxProcStd = 10.0;           ///< state units per step
-constexpr double kMinEllipsePower = 0.1, kMaxEllipsePower = 100.0;
-constexpr double kMinPeriodS = 0.1;
-constexpr double kMaxWatchdogS = 60.0;
+constexpr double kMaxTimeS = proto::kReferencePointTimeMax;
 /** @brief Share of the period the optimizer may use when budget_us is 0. */
 constexpr double kDefaultBudgetFraction = 0.8;
 
-/** @brief Check ranges and capacities; fills @p err and returns false when refused. */
+/**
+ * @brief Check what a configuration needs beyond each field's own range (which the
+ * generated proto::validate checks on the wire): relations between fields and the
+ * capacities of this build. Fills @p err and returns false when refused.
+ */
 bool validate(const ControllerConfig& c, ConfigError* err);
-
 /** @brief Steps of the full-horizon plan: round(duration * rate). */
 int plan_steps(const ControllerConfig& c);
 

@@ -75,7 +75,7 @@ StartReport ControlCore::plan_full_horizon() {
   const Status rolled = st == Status::Ok ? opt_.start_cold(x0) : st;
   if (rolled != Status::Ok) {
     rep.preempted = rolled == Status::Preempted;
-    rep.field = rep.preempted ? kFieldNone : kFieldDuration;
+    rep.field = rep.preempted ? kFieldNone : field_id(ConfigureField::DurationS);
     rep.message = rep.preempted ? "START preempted by ESTOP" : "full horizon: the plan's rollout has no VI solution";
     return rep;
   }
@@ -132,7 +132,7 @@ StartReport ControlCore::start() {
   State x0, x1;
   StepSolution w;
   if (vi_.rest_state(ref_.configs(0.0), &x0) != Status::Ok || vi_.step(x0, x0.segment<kNu>(kNd), &x1, &w) != Status::Ok) {
-    rep.field = kFieldRate;
+    rep.field = field_id(ConfigureField::RateHz);
     rep.message = "no VI step at this rate from the reference start";
   } else {
     switch (cfg_.controller) {
@@ -144,7 +144,7 @@ StartReport ControlCore::start() {
         rep.ok = st == Status::Ok;
         rep.preempted = st == Status::Preempted;
         if (!rep.ok && !rep.preempted) {
-          rep.field = kFieldQ;
+          rep.field = field_id(ConfigureField::QDiag);
           rep.message = "LQR: no DARE solution for these weights";
         }
         break;
@@ -181,7 +181,7 @@ StartReport ControlCore::start_rhc(const State& x0) {
   s.budget_us = budget_us_;
   s.cold_start = cfg_.cold_start;
   if (rhc_.configure(s, cfg_.weights, dt_) != Status::Ok) {
-    rep.field = kFieldHorizon;
+    rep.field = field_id(ConfigureField::Horizon);
     return rep;
   }
   // Solve the first window now, from rest where the reference starts, so that the
@@ -196,7 +196,7 @@ StartReport ControlCore::start_rhc(const State& x0) {
   rep.preempted = first.preempted;
   rep.ok = rhc_next_valid_ && !rep.preempted;
   if (!rep.ok && !rep.preempted) {
-    rep.field = kFieldRate;
+    rep.field = field_id(ConfigureField::RateHz);
     rep.message = "RHC: the first window has no VI solution at this rate";
   }
   return rep;

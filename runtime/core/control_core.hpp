@@ -31,13 +31,14 @@
 
 namespace virhc {
 
-enum class Mode : std::uint8_t { Idle = 0, Run = 1, Stop = 2, Estop = 3 };
-
-/** @brief Command flags (COMMAND.flags); kCmdFault: this command stopped the run (see StopReason). */
-enum CommandFlags : std::uint8_t { kCmdClamped = 1, kCmdWatchdog = 2, kCmdSafe = 4, kCmdFault = 8 };
-
-/** @brief Why the last run left RUN (FAULTS.stop_reason). */
-enum class StopReason : std::uint8_t { None = 0, Stop = 1, Estop = 2, Watchdog = 3, NoMeasurement = 4 };
+// The codes the core reports are the protocol's (generated from its schema), so a mode,
+// a flag or a stop reason means the same inside and on the wire.
+using proto::Mode;
+using proto::StopReason;
+using proto::kCmdClamped;
+using proto::kCmdFault;
+using proto::kCmdSafe;
+using proto::kCmdWatchdog;
 
 struct CommandOut {
   std::uint32_t tick = 0;

@@ -11,6 +11,7 @@
 #pragma once
 
 #include "crane_model.hpp"
+#include "protocol_enums.hpp"
 
 namespace virhc {
 
@@ -30,7 +31,8 @@ struct EkfGates {
   int resync_after = 3;
 };
 
-enum class MeasurementResult : unsigned char { Fused = 0, Missing = 1, Rejected = 2, Resynced = 3 };
+/** @brief What the filter did with a measurement: TELEMETRY measurement_status. */
+using MeasurementResult = proto::MeasurementStatus;
 
 class Ekf {
  public:

@@ -15,12 +15,13 @@
 #include <cstdint>
 
 #include "optimizer.hpp"
+#include "protocol_enums.hpp"
 #include "reference.hpp"
 
 namespace virhc {
 
-/** @brief How one receding-horizon solve ended (telemetry's solver_status). */
-enum class SolveStatus : std::uint8_t { None = 0, Converged = 1, Budget = 2, Fallback = 3, Failed = 4 };
+/** @brief How an optimization ended: TELEMETRY solver_status (generated from the protocol schema). */
+using SolveStatus = proto::SolverStatus;
 
 struct RhcSettings {
   int horizon = 15;

@@ -7,6 +7,7 @@
 #include "control_core.hpp"
 #include "hal/hal.hpp"
 #include "messages.hpp"
+#include "wire.hpp"
 
 namespace virhc::firmware {
 
@@ -88,10 +89,40 @@ void send(const T& msg, std::uint8_t seq) {
 }
 
 void send_error(const proto::Packet& p, ErrorCode code, std::uint8_t field, const char* text) {
-  send(proto::make_error(p.type, p.seq, code, field, text), p.seq);
+  proto::Error e{};
+  e.request_type = static_cast<std::uint8_t>(p.type);
+  e.request_seq = p.seq;
+  e.code = static_cast<std::uint8_t>(code);
+  e.field = field;
+  proto::copy_text(e.message, proto::Error::kMessageLen, text);
+  send(e, p.seq);
 }
 
-void send_ack(const proto::Packet& p) { send(proto::Ack{p.type, p.seq}, p.seq); }
+// A request whose own fields are out of range (proto::validate said why).
+void refuse_value(const proto::Packet& p, const proto::Refusal& why) {
+  ++g_faults.bad_value;
+  send_error(p, ErrorCode::BadValue, why.field, why.message);
+}
+
+void send_ack(const proto::Packet& p) { send(proto::Ack{static_cast<std::uint8_t>(p.type), p.seq}, p.seq); }
+
+// INFO: what a host needs to talk to this build (the message sizes follow from the dims).
+proto::Info info() {
+  proto::Info i{};
+  i.protocol_version = proto::kVersion;
+  i.generator_version = static_cast<std::uint16_t>(CRANE_GENERATOR_VERSION);
+  proto::copy_text(i.model_name, proto::Info::kModelNameLen, CRANE_MODEL_NAME);
+  i.model_hash = CRANE_MODEL_HASH_U64;
+  i.nq = static_cast<std::uint8_t>(proto::kNq);
+  i.nx = static_cast<std::uint8_t>(proto::kNx);
+  i.nu = static_cast<std::uint8_t>(proto::kNu);
+  i.horizon_capacity = static_cast<std::uint16_t>(kMaxHorizon);
+  i.reference_capacity = static_cast<std::uint16_t>(kMaxStreamPoints);
+  i.target = static_cast<std::uint8_t>(g_target);
+  i.workspace_m = kWorkspaceM;
+  i.plausible_margin_m = kPlausibleMarginM;
+  return i;
+}
 
 proto::Command to_message(const CommandOut& c) {
   proto::Command m{};
@@ -156,10 +187,9 @@ void on_configure(const proto::Packet& p, const proto::Configure& m) {
     refuse_mode(p, "CONFIGURE not allowed in RUN or ESTOP");
     return;
   }
-  if (m.flags & ~(proto::kCfgColdStart | proto::kCfgStreamedReference)) {
-    ++g_faults.bad_value;
-    send_error(p, ErrorCode::BadValue, static_cast<std::uint8_t>(proto::ConfigureField::Flags),
-               "reserved flag bits set");
+  proto::Refusal why;
+  if (!proto::validate(m, &why)) {
+    refuse_value(p, why);
     return;
   }
   ConfigError err;
@@ -206,6 +236,13 @@ void on_start(const proto::Packet& p) {
 }
 
 void on_measurement(const proto::Packet& p, const proto::Measurement& m, std::uint64_t received_us) {
+  // Refused (reserved flag bits): no command for this tick, as if it was never sent; the
+  // next measurement's tick tells the core it was lost.
+  proto::Refusal why;
+  if (!proto::validate(m, &why)) {
+    refuse_value(p, why);
+    return;
+  }
   const bool valid = (m.flags & proto::kMeasValid) != 0;
   const CommandOut cmd = g_core.on_measurement(m.tick, m.time, valid, Config(m.q), received_us);
   send(to_message(cmd), p.seq);
@@ -234,15 +271,14 @@ void on_measurement(const proto::Packet& p, const proto::Measurement& m, std::ui
 void handle(const proto::Packet& p, std::uint64_t received_us) {
   if (p.version != proto::kVersion) {
     ++g_faults.version_errors;
-    send_error(p, ErrorCode::BadVersion, proto::kNoField, "protocol version must be 1");
+    send_error(p, ErrorCode::BadVersion, proto::kNoField, "packet version differs (INFO has ours)");
     return;
   }
   bool length_ok = true;
   switch (p.type) {
     case MsgType::Hello: {
       proto::Hello m;
-      if ((length_ok = proto::decode(p.payload, p.len, &m)))
-        send(proto::make_info(static_cast<std::uint16_t>(kMaxHorizon), static_cast<std::uint8_t>(g_target)), p.seq);
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) send(info(), p.seq);
       break;
     }
     case MsgType::Configure: {
@@ -255,25 +291,30 @@ void handle(const proto::Packet& p, std::uint64_t received_us) {
       if ((length_ok = proto::decode(p.payload, p.len, &m))) on_start(p);
       break;
     }
-    case MsgType::Stop:
-      length_ok = p.len == proto::Stop::kSize;
-      if (length_ok) mode_change(p, Mode::Estop, "STOP not allowed in ESTOP", [] { g_core.stop(); });
+    case MsgType::Stop: {
+      proto::Stop m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m)))
+        mode_change(p, Mode::Estop, "STOP not allowed in ESTOP", [] { g_core.stop(); });
       break;
-    case MsgType::Estop:
-      length_ok = p.len == proto::Estop::kSize;
-      if (length_ok) {
+    }
+    case MsgType::Estop: {
+      proto::Estop m;
+      if ((length_ok = proto::decode(p.payload, p.len, &m))) {
         if (g_estops_ahead > 0) --g_estops_ahead;  // the look-ahead acted on this one already
         mode_change(p, Mode::Estop, nullptr, [] { g_core.estop(); });
       }
       break;
-    case MsgType::Reset:
-      length_ok = p.len == proto::Reset::kSize;
-      if (length_ok && g_estops_ahead > 0) {
+    }
+    case MsgType::Reset: {
+      proto::Reset m;
+      if (!(length_ok = proto::decode(p.payload, p.len, &m))) break;
+      if (g_estops_ahead > 0) {
         refuse_mode(p, "RESET not allowed with an ESTOP pending");
-      } else if (length_ok) {
+      } else {
         mode_change(p, Mode::Run, "RESET not allowed in RUN", [] { g_core.reset(); });
       }
       break;
+    }
     case MsgType::GetFaults: {
       proto::GetFaults m;
       if ((length_ok = proto::decode(p.payload, p.len, &m))) send(faults(), p.seq);
@@ -286,9 +327,12 @@ void handle(const proto::Packet& p, std::uint64_t received_us) {
     }
     case MsgType::ReferencePoint: {
       proto::ReferencePoint m;
-      if ((length_ok = proto::decode(p.payload, p.len, &m)) && !g_core.push_reference(m.time, m.xm, m.ym)) {
-        ++g_faults.bad_value;
-        send_error(p, ErrorCode::BadValue, proto::kNoField, "reference point not finite or not increasing");
+      if (!(length_ok = proto::decode(p.payload, p.len, &m))) break;
+      proto::Refusal why;
+      if (!proto::validate(m, &why)) {
+        refuse_value(p, why);
+      } else if (!g_core.push_reference(m.time, m.xm, m.ym)) {
+        refuse_value(p, {static_cast<std::uint8_t>(proto::ReferencePointField::Time), "time: not later than the last point"});
       }
       break;
     }
@@ -342,7 +386,10 @@ void poll(std::uint32_t wait_us) {
 }
 
 void send_log(std::uint8_t level, const char* text) {
-  send(proto::make_log(static_cast<proto::LogLevel>(level), text), 0);
+  proto::Log log{};
+  log.level = level;
+  proto::copy_text(log.text, proto::Log::kTextLen, text);
+  send(log, 0);
 }
 
 }  // namespace virhc::firmware

@@ -9,10 +9,12 @@
 
 #include <cstdint>
 
+#include "protocol_enums.hpp"
+
 namespace virhc::firmware {
 
 /** @brief Which build this is, reported in INFO. */
-enum class Target : std::uint8_t { Host = 0, Board = 1 };
+using Target = proto::Target;
 
 /** @brief Set up the control core (before poll()); called again, it resets everything to power-up. */
 void init(Target target);

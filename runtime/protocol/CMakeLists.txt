@@ -1,23 +1,34 @@
 # The host <-> firmware protocol codec (runtime/protocol.md). Freestanding C++17: no heap,
-# no exceptions, no RTTI, so the same sources build for the board.
+# no exceptions, no RTTI, so the same sources build for the board. generated/ is written by
+# `python -m codegen` from codegen/protocol/catalog.py; COBS, CRC and framing are by hand.
+
+# The codes alone (modes, statuses, flags, field ids): the control core uses them too.
+add_library(virhc_protocol_enums INTERFACE)
+target_include_directories(virhc_protocol_enums INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/generated)
+
 add_library(virhc_protocol STATIC
   crc16.cpp
   cobs.cpp
   frame.cpp
-  messages.cpp
-  names.cpp)
-# Users include "protocol/messages.hpp"; the sources include their siblings directly.
+  generated/messages.cpp)
+# Users include "protocol/messages.hpp" or "messages.hpp"; the sources include their siblings.
 target_include_directories(virhc_protocol PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/..
-  ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(virhc_protocol PUBLIC virhc_generated)
+  ${CMAKE_CURRENT_SOURCE_DIR}
+  ${CMAKE_CURRENT_SOURCE_DIR}/generated)
+target_link_libraries(virhc_protocol PUBLIC virhc_generated virhc_protocol_enums)
 target_compile_options(virhc_protocol PRIVATE ${VIRHC_CXX_WARNINGS} -fno-exceptions -fno-rtti)
 
 if(NOT CMAKE_CROSSCOMPILING)
+  # The text form of every message: only the tests compare it with the vectors.
+  add_library(virhc_protocol_text STATIC generated/message_text.cpp)
+  target_link_libraries(virhc_protocol_text PUBLIC virhc_protocol)
+  target_compile_options(virhc_protocol_text PRIVATE ${VIRHC_CXX_WARNINGS})
+
   # Reads runtime/protocol/protocol_vectors.txt relative to the source root.
   add_executable(test_protocol ${CMAKE_SOURCE_DIR}/tests/cpp/test_protocol.cpp)
   target_include_directories(test_protocol PRIVATE ${CMAKE_SOURCE_DIR}/tests/cpp)
-  target_link_libraries(test_protocol PRIVATE virhc_protocol)
+  target_link_libraries(test_protocol PRIVATE virhc_protocol_text)
   target_compile_options(test_protocol PRIVATE ${VIRHC_CXX_WARNINGS} -fno-exceptions -fno-rtti)
   set_target_properties(test_protocol PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_test(NAME test_protocol COMMAND test_protocol WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

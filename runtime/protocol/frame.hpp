@@ -13,7 +13,7 @@
 #include <cstdint>
 
 #include "cobs.hpp"
-#include "msg_types.hpp"
+#include "protocol_enums.hpp"
 
 namespace virhc::proto {
 
@@ -21,7 +21,7 @@ namespace virhc::proto {
 constexpr std::size_t kMaxEncoded = cobs_max_encoded(kMaxPacket);
 /** Largest frame on the wire: kMaxEncoded plus the 0x00 delimiter. */
 constexpr std::size_t kMaxFrame = kMaxEncoded + 1;
-static_assert(kMaxEncoded == 515, "protocol v1: 512 bytes need at most 3 COBS code bytes");
+static_assert(kMaxEncoded == 515, "512 bytes need at most 3 COBS code bytes");
 
 /** A received packet whose CRC was good; the payload points into the decoder. */
 struct Packet {

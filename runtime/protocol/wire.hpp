@@ -140,4 +140,15 @@ class Reader {
   bool ok_ = true;
 };
 
+/**
+ * @brief Copy the C string @p src (nullptr = empty) into the char[cap + 1] field @p dst:
+ * at most @p cap chars, the rest zero, so @p dst is always NUL-terminated.
+ */
+inline void copy_text(char* dst, std::size_t cap, const char* src) {
+  std::size_t n = 0;
+  while (src && n < cap && src[n] != '\0') ++n;
+  std::memset(dst, 0, cap + 1);
+  if (n > 0) std::memcpy(dst, src, n);
+}
+
 }  // namespace virhc::proto

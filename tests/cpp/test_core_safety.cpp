@@ -58,21 +58,9 @@ TEST(full_horizon_tick_past_2_to_the_31_holds_the_last_stage) {
   }
 }
 
-// D2: noise levels whose squares overflow made the EKF NaN and the command (nan, nan).
-TEST(noise_beyond_its_range_is_refused_and_names_the_field) {
-  ControlCore& c = core();
-  c.reset();
-  ConfigError err;
-  ControllerConfig cfg = default_config(ControllerKind::Lqr, 30.0);
-  cfg.noise.proc_std[2] = 1.35e154;
-  CHECK(!c.configure(cfg, &err) && err.field == kFieldProcStd);
-  cfg = default_config(ControllerKind::Lqr, 30.0);
-  cfg.noise.meas_std[0] = 1e200;
-  CHECK(!c.configure(cfg, &err) && err.field == kFieldMeasStd);
-  cfg = default_config(ControllerKind::Rhc, 10.0);
-  cfg.weights.q[0] = 1e300;
-  CHECK(!c.configure(cfg, &err) && err.field == kFieldQ);
-}
+// D2 (noise levels whose squares overflowed the EKF) is refused on the wire now: the
+// generated proto::validate checks every field's own range (tests/cpp/test_protocol.cpp,
+// tests/test_firmware_ranges.py); the core checks what relates fields.
 
 // D3: an implausible first measurement became the estimate; the VI then failed from it,
 // every later measurement was rejected, and limits were enforced against the frozen
@@ -214,23 +202,23 @@ TEST(meaningless_values_are_refused_naming_the_field) {
   ConfigError err;
   ControllerConfig cfg = default_config(ControllerKind::Ik, 10.0);
   cfg.watchdog_s = 1e300;
-  CHECK(!c.configure(cfg, &err) && err.field == kFieldWatchdog);
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::WatchdogS));
   cfg.watchdog_s = 20.0;  // longer than the 10 s run
-  CHECK(!c.configure(cfg, &err) && err.field == kFieldWatchdog);
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::WatchdogS));
   cfg.watchdog_s = 0.05;  // shorter than a period
-  CHECK(!c.configure(cfg, &err) && err.field == kFieldWatchdog);
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::WatchdogS));
   cfg = default_config(ControllerKind::Ik, 10.0);
   cfg.limits.xr_min = 2.0;  // inverted
-  CHECK(!c.configure(cfg, &err) && err.field == kFieldLimits);
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::Limits));
   cfg = default_config(ControllerKind::Ik, 10.0);
   cfg.ellipse.r0 = 3.0;  // outside the string limits
-  CHECK(!c.configure(cfg, &err) && err.field == kFieldReference);
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::Reference));
   // RHC at 1 Hz: no window has a VI solution, so START is refused and names the rate.
   cfg = default_config(ControllerKind::Rhc, 1.0);
   cfg.watchdog_s = 2.0;
   CHECK(c.configure(cfg, &err));
   const StartReport sr = c.start();
-  CHECK(!sr.ok && sr.field == kFieldRate && c.mode() != Mode::Run);
+  CHECK(!sr.ok && sr.field == field_id(ConfigureField::RateHz) && c.mode() != Mode::Run);
   CHECK(!c.push_reference(0.0, 1e300, 0.0));
   CHECK(!c.push_reference(NAN, 0.0, 0.0));
   CHECK(!c.push_reference(-1.0, 0.0, 0.0));

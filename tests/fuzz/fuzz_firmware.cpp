@@ -3,7 +3,8 @@
 // harness encodes into valid frames.
 //
 // Checked on every byte the firmware writes:
-//  * every frame decodes (COBS, CRC, length) as a device -> host message of protocol v1;
+//  * every frame decodes (COBS, CRC, length) as a device -> host message of protocol
+//    proto::kVersion; INFO reports this build (version, dims, capacities, workspace);
 //  * every COMMAND: velocity and target finite; target within [xr_min, xr_max] x
 //    [r_min, r_max] and |velocity| within v_xr_max, v_r_max of the CONFIGURE the firmware
 //    accepted last (the defaults before any); velocity zero unless the mode byte is RUN;
@@ -13,6 +14,12 @@
 //  * every CONFIGURE and GET_FAULTS the firmware received is answered exactly once (the
 //    harness decodes the bytes the firmware reads with its own FrameDecoder to know which
 //    CONFIGURE an ACK accepts), and FAULTS' link counters are that decoder's;
+//  * refusals (protocol.md section 9): a CONFIGURE that proto::validate() refuses is never
+//    ACKed; its ERROR is bad_mode, or bad_value naming validate()'s field (the first in wire
+//    order); other CONFIGURE refusals (relations, capacity) name a CONFIGURE field index. A
+//    MEASUREMENT or REFERENCE_POINT that validate() refuses (MEASUREMENT: reserved flag bits)
+//    gets ERROR bad_value with validate()'s field index within that message, in order, and
+//    a refused MEASUREMENT gets no COMMAND (the tick counts as never sent);
 //  * after an ESTOP has been read, no COMMAND in RUN and no STARTED until it is acknowledged
 //    (FUZZ_NO_ESTOP_ORDER=1 skips this; FUZZ_SMALL_TICKS=1 keeps tick jumps small and drops
 //    MEASUREMENTs of FRAME ops: both only to look past an open defect);
@@ -30,10 +37,11 @@
 #include "firmware.hpp"
 #include "program.hpp"
 #include "protocol/frame.hpp"
-#include "protocol/messages.hpp"
+#include "messages.hpp"
 
 using namespace virhc;
 using namespace fuzz_program;
+using proto::ErrorCode;
 using proto::MsgType;
 
 namespace {
@@ -150,8 +158,20 @@ struct Accepted {
 
 struct PendingConfigure {
   bool decodable;
+  bool valid;                 // proto::validate() accepted it
+  proto::Refusal why;         // ... or why not
   proto::Configure msg;
 };
+
+// A MEASUREMENT or REFERENCE_POINT the firmware read that validate() refuses.
+struct PendingRefusal {
+  MsgType type;
+  std::uint8_t seq;
+  std::uint8_t field;
+};
+
+constexpr std::uint8_t code(ErrorCode c) { return static_cast<std::uint8_t>(c); }
+constexpr std::uint8_t type_byte(MsgType t) { return static_cast<std::uint8_t>(t); }
 
 struct Checker {
   bool trace = std::getenv("FUZZ_TRACE") != nullptr;  // FUZZ_TRACE=1: print what the firmware says
@@ -180,6 +200,8 @@ struct Checker {
   SentCommand cmd_by_seq[256];        // RUN COMMANDs waiting for their TELEMETRY
   proto::LinkCounters faults_fifo[kFifo];  // the link counters when each GET_FAULTS was read
   int faults_head = 0, faults_size = 0;
+  PendingRefusal refusals[kFifo];     // validate() refusals not yet answered, in order
+  int refusals_head = 0, refusals_size = 0;
   std::uint32_t estops_read = 0;  // valid ESTOP frames the firmware has read
   std::uint32_t estops_acked = 0; // ... and acknowledged
   std::uint64_t frames_out = 0;
@@ -194,7 +216,17 @@ struct Checker {
         faults_fifo[(faults_head + faults_size++) % kFifo] = in.counters();
       }
       proto::Measurement m;
+      proto::ReferencePoint rp;
+      proto::Refusal why;
+      if (p.type == MsgType::ReferencePoint && p.version == proto::kVersion && proto::decode(p.payload, p.len, &rp) &&
+          !proto::validate(rp, &why))
+        expect_refusal(p, why);
       if (p.type == MsgType::Measurement && p.version == proto::kVersion && proto::decode(p.payload, p.len, &m)) {
+        meas_by_seq[p.seq].present = false;
+        if (!proto::validate(m, &why)) {
+          expect_refusal(p, why);
+          continue;
+        }
         SeenMeasurement& s = meas_by_seq[p.seq];
         s.present = true;
         s.valid_finite = (m.flags & proto::kMeasValid) && std::isfinite(m.q[0]) && std::isfinite(m.q[1]) &&
@@ -206,7 +238,35 @@ struct Checker {
       FUZZ_CHECK(fifo_size < kFifo, "more than %d CONFIGUREs without a reply", kFifo);
       PendingConfigure& pc = fifo[(fifo_head + fifo_size++) % kFifo];
       pc.decodable = p.version == proto::kVersion && proto::decode(p.payload, p.len, &pc.msg);
+      pc.why = proto::Refusal{};
+      pc.valid = pc.decodable && proto::validate(pc.msg, &pc.why);
     }
+  }
+
+  void expect_refusal(const proto::Packet& p, const proto::Refusal& why) {
+    FUZZ_CHECK(refusals_size < kFifo, "more than %d refused requests without an ERROR", kFifo);
+    refusals[(refusals_head + refusals_size++) % kFifo] = PendingRefusal{p.type, p.seq, why.field};
+  }
+
+  const PendingRefusal* next_refusal() const { return refusals_size > 0 ? &refusals[refusals_head] : nullptr; }
+
+  // An ERROR for a MEASUREMENT or REFERENCE_POINT: the next refusal validate() predicted, or
+  // (REFERENCE_POINT only) a point not later than the last (bad_value, field time).
+  void on_request_error(const proto::Error& e) {
+    const PendingRefusal* r = next_refusal();
+    if (r && type_byte(r->type) == e.request_type && r->seq == e.request_seq) {
+      FUZZ_CHECK(e.code == code(ErrorCode::BadValue) && e.field == r->field,
+                 "ERROR %s field %u for a %s that validate() refuses at field %u",
+                 proto::to_string(static_cast<ErrorCode>(e.code)), e.field, proto::to_string(r->type), r->field);
+      refusals_head = (refusals_head + 1) % kFifo;
+      --refusals_size;
+      return;
+    }
+    if (e.code != code(ErrorCode::BadValue) && e.code != code(ErrorCode::OverCapacity)) return;
+    FUZZ_CHECK(e.request_type == type_byte(MsgType::ReferencePoint) &&
+                   e.field == static_cast<std::uint8_t>(proto::ReferencePointField::Time),
+               "ERROR %s field %u for a 0x%02x seq %u that validate() accepts",
+               proto::to_string(static_cast<ErrorCode>(e.code)), e.field, e.request_type, e.request_seq);
   }
 
   PendingConfigure pop_configure(const char* why) {
@@ -227,7 +287,7 @@ struct Checker {
     } else if (p.type == MsgType::Error) {
       proto::Error m;
       if (proto::decode(p.payload, p.len, &m))
-        std::fprintf(stderr, ": %s for 0x%02x field %u: %s", proto::to_string(m.code),
+        std::fprintf(stderr, ": %s for 0x%02x field %u: %s", proto::to_string(static_cast<ErrorCode>(m.code)),
                      static_cast<unsigned>(m.request_type), m.field, m.message);
     } else if (p.type == MsgType::Started) {
       proto::Started m;
@@ -245,6 +305,10 @@ struct Checker {
 
   void check_command(const proto::Command& c, std::uint8_t seq) {
     ++commands;
+    const PendingRefusal* r = next_refusal();
+    if (!(c.flags & proto::kCmdWatchdog))
+      FUZZ_CHECK(!(r && r->type == MsgType::Measurement && r->seq == seq),
+                 "COMMAND tick %u for a MEASUREMENT (seq %u) that validate() refuses", c.tick, seq);
     const double* l = accepted.limits;
     const char* fmt = "COMMAND tick %u mode %u flags %u velocity (%.17g, %.17g) target (%.17g, %.17g); limits xr [%g, %g] "
                       "r [%g, %g] v [%g, %g]";
@@ -320,13 +384,15 @@ struct Checker {
       case MsgType::Ack: {
         proto::Ack m;
         ok = proto::decode(p.payload, p.len, &m);
-        if (ok && m.acked_type == MsgType::Estop) {
+        if (ok && m.acked_type == type_byte(MsgType::Estop)) {
           FUZZ_CHECK(estops_acked < estops_read, "ACK for an ESTOP that was never read");
           ++estops_acked;
         }
-        if (ok && m.acked_type == MsgType::Configure) {
+        if (ok && m.acked_type == type_byte(MsgType::Configure)) {
           const PendingConfigure pc = pop_configure("ACK");
           FUZZ_CHECK(pc.decodable, "ACK for a CONFIGURE that does not decode");
+          FUZZ_CHECK(pc.valid, "ACK for a CONFIGURE that validate() refuses at field %u (%s)", pc.why.field,
+                     pc.why.message);
           std::memcpy(accepted.limits, pc.msg.limits, sizeof accepted.limits);
           accepted.rate_hz = pc.msg.rate_hz;
         }
@@ -335,7 +401,20 @@ struct Checker {
       case MsgType::Error: {
         proto::Error m;
         ok = proto::decode(p.payload, p.len, &m);
-        if (ok && m.request_type == MsgType::Configure) pop_configure("ERROR");
+        if (ok && m.request_type == type_byte(MsgType::Configure)) {
+          const PendingConfigure pc = pop_configure("ERROR");
+          const bool value = m.code == code(ErrorCode::BadValue) || m.code == code(ErrorCode::OverCapacity);
+          if (pc.decodable && !pc.valid)  // the generated ranges come first, then the relations
+            FUZZ_CHECK(m.code == code(ErrorCode::BadMode) ||
+                           (m.code == code(ErrorCode::BadValue) && m.field == pc.why.field),
+                       "ERROR %s field %u for a CONFIGURE that validate() refuses at field %u (%s)",
+                       proto::to_string(static_cast<ErrorCode>(m.code)), m.field, pc.why.field, pc.why.message);
+          if (value)
+            FUZZ_CHECK(m.field < proto::Configure::kFieldCount, "CONFIGURE ERROR names field %u", m.field);
+        }
+        if (ok && (m.request_type == type_byte(MsgType::Measurement) ||
+                   m.request_type == type_byte(MsgType::ReferencePoint)))
+          on_request_error(m);
         break;
       }
       case MsgType::Command: {
@@ -344,7 +423,18 @@ struct Checker {
         if (ok) check_command(m, p.seq);
         break;
       }
-      case MsgType::Info: { proto::Info m; ok = proto::decode(p.payload, p.len, &m); break; }
+      case MsgType::Info: {
+        proto::Info m;
+        ok = proto::decode(p.payload, p.len, &m);
+        FUZZ_CHECK(!ok || (m.protocol_version == proto::kVersion && m.nq == proto::kNq && m.nx == proto::kNx &&
+                           m.nu == proto::kNu && m.horizon_capacity > 0 && m.reference_capacity > 0 &&
+                           std::isfinite(m.workspace_m) && m.workspace_m > 0.0 &&
+                           std::isfinite(m.plausible_margin_m) && m.plausible_margin_m >= 0.0),
+                   "INFO version %u dims %u/%u/%u capacities %u/%u workspace %g margin %g", m.protocol_version,
+                   m.nq, m.nx, m.nu, m.horizon_capacity, m.reference_capacity, m.workspace_m,
+                   m.plausible_margin_m);
+        break;
+      }
       case MsgType::Started: {
         proto::Started m;
         ok = proto::decode(p.payload, p.len, &m);
@@ -600,6 +690,8 @@ void run_program(Reader& r) {
   for (int i = 0; i < 60; ++i) firmware::poll(20000);
   FUZZ_CHECK(g_checker->fifo_size == 0, "%d CONFIGUREs never answered", g_checker->fifo_size);
   FUZZ_CHECK(g_checker->faults_size == 0, "%d GET_FAULTS never answered", g_checker->faults_size);
+  FUZZ_CHECK(g_checker->refusals_size == 0, "%d refused MEASUREMENT / REFERENCE_POINT without an ERROR",
+             g_checker->refusals_size);
 }
 
 }  // namespace

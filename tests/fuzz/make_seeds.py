@@ -8,7 +8,9 @@ runtime/protocol/protocol_vectors.txt (host.protocol_vectors), one stream of all
 and corrupted variants. fuzz_firmware seeds are programs in the format of
 tests/fuzz/program.hpp: one valid session per controller (CONFIGURE encoded by
 host.protocol, START, measurements, STOP / ESTOP / RESET), plus sessions that reach the
-watchdog, the streamed reference and the refusals.
+watchdog, the streamed reference and the refusals (validate() ranges, reserved MEASUREMENT
+flag bits, REFERENCE_POINT out of range, CONFIGURE relations). Version bytes come from
+host.protocol.VERSION, so the seeds follow the protocol version.
 """
 from __future__ import annotations
 
@@ -74,6 +76,10 @@ class Program:
     def frame(self, version: int, type_: int, payload: bytes) -> "Program":
         return self.op(FRAME, bytes([version, type_]) + struct.pack("<H", len(payload)) + payload)
 
+    def message(self, msg) -> "Program":
+        """Any message of this protocol version as it is, through a FRAME op (no checks)."""
+        return self.frame(p.VERSION, int(type(msg).TYPE), p.encode_payload(msg))
+
     def bytes(self) -> bytes:
         return bytes(self.b)
 
@@ -118,11 +124,34 @@ def firmware_seeds() -> dict[str, bytes]:
                          .cfg_t(2, [(2, struct.pack("<Q", 400))])      # horizon over capacity
                          .cfg_t(0, [(4, f64(0.5))])                    # rate_hz below 1
                          .cfg_t(0, [(1, bytes([4]) + bytes(7))])       # reserved flag bit
-                         .frame(2, 1, b"")                              # bad version
-                         .frame(1, 0x3E, b"\x01\x02")                   # unknown type
-                         .frame(1, 0x10, bytes(10))                     # MEASUREMENT of bad length
+                         .frame(p.VERSION + 1, p.MsgType.HELLO, b"")    # bad version
+                         .frame(p.VERSION, 0x3E, b"\x01\x02")           # unknown type
+                         .frame(p.VERSION, p.MsgType.MEASUREMENT, bytes(10))  # MEASUREMENT of bad length
                          .op(RAW, bytes([3, 1, 2, 3]))                  # a bad COBS frame
                          .op(GET_FAULTS).bytes())
+    # CONFIGURE: validate() names the first bad field in wire order; then the relations of
+    # runtime/core/config.cpp (limits out of order, reference outside the limits).
+    seeds["configure_refusals"] = (Program().cfg_t(0, [(4, f64(0.5)), (49, f64(float("nan")))])
+                                   .cfg_t(0, [(49, f64(0.0)), (37, f64(-1.0))])
+                                   .cfg_t(0, [(26, f64(2.0))])
+                                   .cfg_t(1, [(28, f64(2.0))])
+                                   .cfg_t(2, [(32, f64(4.0))])
+                                   .cfg_t(2).op(START).meas(2).op(STOP).bytes())
+    # Requests validate() refuses: MEASUREMENTs with each reserved flag bit (ERROR bad_value
+    # field 2, no COMMAND; the tick counts as never sent), in IDLE and in RUN, and
+    # REFERENCE_POINTs out of range (field time / xm / ym) or not later than the last (time).
+    prog = Program().cfg_raw(settings_for("lqr")).message(p.Measurement(tick=0, time=0.0, flags=0x81,
+                                                                       q=[0.0, 0.0, 0.0, 1.0]))
+    prog.op(START).meas(2)
+    for bit in range(1, 8):
+        prog.message(p.Measurement(tick=1 + bit, time=0.1 * (1 + bit), flags=1 | (1 << bit), q=[0.0, 0.0, 0.0, 1.0]))
+        prog.meas(1)
+    seeds["refused_measurements"] = prog.op(GET_FAULTS).op(STOP).bytes()
+    prog = Program().cfg_raw(settings_for("rhc", reference="stream"))
+    for point in ((1.0, 5.5, 0.0), (-1.0, 0.0, 0.0), (1.0, 0.0, float("nan")), (1e7, 0.0, 0.0),
+                  (2.0, 0.1, 0.0), (2.0, 0.2, 0.0), (1.5, 0.2, 0.0)):
+        prog.message(p.ReferencePoint(time=point[0], xm=point[1], ym=point[2]))
+    seeds["refused_reference_points"] = prog.op(GET_FAULTS).op(RESET).bytes()
     # Measurements the estimator has to reject: NaN, far away, missing.
     seeds["odd_measurements"] = (Program().cfg_t(1).op(START).meas(3)
                                  .meas_explicit(None, None, (float("nan"), 0.0, 0.0, 1.0))
