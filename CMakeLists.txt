@@ -24,6 +24,8 @@ foreach(model ${VIRHC_MODELS})
 endforeach()
 add_library(virhc_generated STATIC ${generated_sources})
 target_include_directories(virhc_generated PUBLIC ${VIRHC_GENERATED_DIR})
+include(cmake/select_model.cmake)
+virhc_select_model(virhc_generated ${VIRHC_GENERATED_DIR})
 set_target_properties(virhc_generated PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # CasADi's calling convention passes work pointers the SX code never uses.
 target_compile_options(virhc_generated PRIVATE -Wall -Wextra -Wno-unused-parameter -pedantic -Werror)

@@ -12,17 +12,57 @@ symbolic callables built from CasADi expressions:
 description yields code where parameters are run-time inputs.
 Nothing here is specific to one system: the VI in :mod:`codegen.vi` is built
 from any ``MechanicalModel``.
+
+Optional facts for the controller around the VI (all have defaults, so a minimal
+model still works; docs/models.md explains each one):
+
+* ``limits``: per kinematic configuration, position range, speed and acceleration
+  limits (:class:`KinematicLimits`; default: unlimited);
+* ``measured``: configuration name -> default measurement noise std, in ``q``'s
+  order (default: every configuration, std 0);
+* ``output`` / ``output_names``: the tracked output ``y = output(q, prm)``
+  (default: the dynamic configurations);
+* ``reference_cost`` / ``reference_guess``: the reference map. A reference
+  ``y_ref`` becomes the configuration minimizing ``reference_cost(q, prm)``
+  subject to ``output(q) = y_ref`` and ``constraints(q) = 0``; Newton on its KKT
+  system starts from ``reference_guess(y_ref, prm)`` (defaults: ``|q|^2 / 2`` and
+  ``q = 0``);
+* ``rest_output``: the output at which the system rests for LQR, as a function of
+  the parameters; the rest configuration is the reference map there (default 0);
+* ``workspace``: plausibility bounds per configuration (default: a kinematic
+  configuration's position limits, else unbounded);
+* ``units`` / ``meanings``: unit and one-line meaning of every configuration and
+  parameter (default: empty).
 """
 from __future__ import annotations
 
 import hashlib
+import math
 from dataclasses import dataclass, field
-from typing import Callable, Dict, Sequence
+from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import casadi as ca
 
 Expr = ca.SX
 ParamDict = Dict[str, ca.SX]
+
+
+@dataclass(frozen=True)
+class KinematicLimits:
+    """What an actuator can do with one kinematic configuration (in its units)."""
+
+    min: float = -math.inf
+    max: float = math.inf
+    speed: float = math.inf  # |d/dt| limit
+    accel: float = math.inf  # |d2/dt2| limit (documentation / planning only for now)
+
+    def __post_init__(self) -> None:
+        if any(math.isnan(v) for v in (self.min, self.max, self.speed, self.accel)):
+            raise ValueError("limits must not be NaN")
+        if not self.min < self.max:
+            raise ValueError(f"limits need min < max, got [{self.min}, {self.max}]")
+        if not (self.speed > 0 and self.accel > 0):
+            raise ValueError("speed and acceleration limits must be positive")
 
 
 @dataclass(frozen=True)
@@ -39,6 +79,17 @@ class MechanicalModel:
     description: str = ""
     # Reasonable ranges for random test points near operating conditions.
     notes: Dict[str, str] = field(default_factory=dict)
+    # --- facts for the controller around the VI (see module docstring) ---
+    limits: Dict[str, KinematicLimits] = field(default_factory=dict)
+    measured: Optional[Dict[str, float]] = None
+    output: Optional[Callable[[Expr, ParamDict], Expr]] = None
+    output_names: Sequence[str] = ()
+    reference_cost: Optional[Callable[[Expr, ParamDict], Expr]] = None
+    reference_guess: Optional[Callable[[Expr, ParamDict], Expr]] = None
+    rest_output: Optional[Callable[[ParamDict], Expr]] = None
+    workspace: Dict[str, Tuple[float, float]] = field(default_factory=dict)
+    units: Dict[str, str] = field(default_factory=dict)
+    meanings: Dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or not self.name.islower():
@@ -50,6 +101,37 @@ class MechanicalModel:
             raise ValueError(f"model {self.name!r}: 'dt' is reserved for the time step")
         if not self.dynamic:
             raise ValueError(f"model {self.name!r} needs at least one dynamic configuration")
+        where = f"model {self.name!r}"
+        configs = set(self.configs)
+        for what, keys, allowed in (("limits", self.limits, set(self.kinematic)),
+                                    ("measured", self.measured or {}, configs),
+                                    ("workspace", self.workspace, configs),
+                                    ("units", self.units, configs | set(self.params)),
+                                    ("meanings", self.meanings, configs | set(self.params))):
+            unknown = sorted(set(keys) - allowed)
+            if unknown:
+                raise ValueError(f"{where}: {what} names unknown {unknown}; allowed: {sorted(allowed)}")
+        for n, std in (self.measured or {}).items():
+            if not (math.isfinite(std) and std >= 0):
+                raise ValueError(f"{where}: measurement noise std of {n!r} must be finite and >= 0")
+        if self.measured is not None and not self.measured:
+            raise ValueError(f"{where}: at least one configuration must be measured")
+        for n, (lo, hi) in self.workspace.items():
+            if not lo < hi:
+                raise ValueError(f"{where}: workspace of {n!r} needs lo < hi, got [{lo}, {hi}]")
+        if (self.output is None) != (not self.output_names):
+            raise ValueError(f"{where}: give output and output_names together")
+        if self.output is not None:
+            names = list(self.output_names)
+            if len(set(names)) != len(names) or not all(n.isidentifier() for n in names):
+                raise ValueError(f"{where}: output names must be unique identifiers")
+            if self.output_fn_size() != len(names):
+                raise ValueError(f"{where}: output has {self.output_fn_size()} entries "
+                                 f"but {len(names)} names")
+        for s_ in list(self.units.values()) + list(self.meanings.values()) + [self.description]:
+            if "\n" in s_ or '"' in s_ or "\\" in s_ or "*/" in s_:
+                raise ValueError(f"{where}: units, meanings and description are one line "
+                                 f"without quotes, backslashes or '*/': {s_!r}")
 
     @property
     def configs(self) -> list[str]:
@@ -83,15 +165,81 @@ class MechanicalModel:
         _, p = self.symbolic_params()
         return int(ca.vec(self.constraints(q, p)).numel())
 
+    # --- the controller facts, with their defaults resolved ---------------------
+    def output_fn_size(self) -> int:
+        q = ca.SX.sym("q", self.nq)
+        _, p = self.symbolic_params()
+        return int(ca.vec(self.output_expr(q, p)).numel())
+
+    def output_expr(self, q: Expr, p: ParamDict) -> Expr:
+        """The tracked output ``y = h(q, prm)`` (default: the dynamic configurations)."""
+        if self.output is None:
+            return q[:self.nd]
+        return ca.vec(ca.SX(self.output(q, p)))
+
+    @property
+    def ny(self) -> int:
+        return len(self.outputs)
+
+    @property
+    def outputs(self) -> list[str]:
+        """Names of the tracked outputs."""
+        return list(self.output_names) if self.output is not None else list(self.dynamic)
+
+    def reference_cost_expr(self, q: Expr, p: ParamDict) -> Expr:
+        """The scalar the reference map minimizes (default ``|q|^2 / 2``)."""
+        if self.reference_cost is None:
+            return 0.5 * ca.dot(q, q)
+        return ca.SX(self.reference_cost(q, p))
+
+    def reference_guess_expr(self, y: Expr, p: ParamDict) -> Expr:
+        """Where Newton on the reference map starts from (default ``q = 0``)."""
+        if self.reference_guess is None:
+            return ca.SX.zeros(self.nq)
+        return ca.vec(ca.SX(self.reference_guess(y, p)))
+
+    def rest_output_expr(self, p: ParamDict) -> Expr:
+        """The output at rest for LQR as a function of parameters (default 0)."""
+        if self.rest_output is None:
+            return ca.SX.zeros(self.ny)
+        return ca.vec(ca.SX(self.rest_output(p)))
+
+    def limit(self, name: str) -> KinematicLimits:
+        """The limits of kinematic configuration ``name`` (unlimited if not given)."""
+        if name not in self.kinematic:
+            raise KeyError(f"{name!r} is not a kinematic configuration of {self.name!r}")
+        return self.limits.get(name, KinematicLimits())
+
+    @property
+    def measured_std(self) -> Dict[str, float]:
+        """Measured configuration -> default noise std, in ``q``'s order."""
+        given = {n: 0.0 for n in self.configs} if self.measured is None else self.measured
+        return {n: float(given[n]) for n in self.configs if n in given}
+
+    def plausible_bounds(self, name: str) -> Tuple[float, float]:
+        """Plausibility bounds of configuration ``name``: beyond them a measurement is refused."""
+        if name in self.workspace:
+            lo, hi = self.workspace[name]
+            return float(lo), float(hi)
+        if name in self.kinematic:
+            lim = self.limit(name)
+            return float(lim.min), float(lim.max)
+        if name not in self.dynamic:
+            raise KeyError(f"{name!r} is not a configuration of {self.name!r}")
+        return -math.inf, math.inf
+
     def fingerprint(self) -> str:
-        """A hash of the model's symbolic content, names and default parameters.
+        """A hash of the model's symbolic content, names, defaults and controller facts.
 
         CasADi prints expressions deterministically, so the hash changes exactly
-        when the physics, the layout or a default changes.
+        when the physics, the layout, a default, a limit, the output, the reference
+        map, the measured set, a bound or a unit/meaning changes.
         """
         q = ca.SX.sym("q", self.nq)
         qd = ca.SX.sym("qd", self.nq)
+        y = ca.SX.sym("y", self.ny)
         _, p = self.symbolic_params()
+        lim = [self.limit(n) for n in self.kinematic]
         text = "\n".join([
             self.name,
             ",".join(self.dynamic), ",".join(self.kinematic),
@@ -99,5 +247,17 @@ class MechanicalModel:
             str(self.lagrangian(q, qd, p)),
             str(self.constraints(q, p)),
             str(self.forces(q, qd, p)),
+            # Controller facts (since the model description carries them).
+            "limits:" + ";".join(f"{n}={l.min!r},{l.max!r},{l.speed!r},{l.accel!r}"
+                                 for n, l in zip(self.kinematic, lim)),
+            "measured:" + ",".join(f"{n}={v!r}" for n, v in self.measured_std.items()),
+            "output:" + ",".join(self.outputs) + "=" + str(self.output_expr(q, p)),
+            "reference_cost:" + str(self.reference_cost_expr(q, p)),
+            "reference_guess:" + str(self.reference_guess_expr(y, p)),
+            "rest_output:" + str(self.rest_output_expr(p)),
+            "workspace:" + ",".join(f"{n}={self.plausible_bounds(n)!r}" for n in self.configs),
+            "units:" + ",".join(f"{n}={self.units.get(n, '')}" for n in self.configs + list(self.params)),
+            "meanings:" + "|".join(f"{n}={self.meanings.get(n, '')}"
+                                   for n in self.configs + list(self.params)),
         ])
         return hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -194,6 +194,10 @@ def grown_cpp(tmp_path_factory) -> Path:
     for rel, text in emit_protocol_cpp(NEW).items():
         (out / Path(rel).name).write_text(text)
     (out / "main.cpp").write_text(MAIN)
+    # What CMake configures from cmake/virhc_model.h.in for VIRHC_MODEL=crane.
+    template = (ROOT / "cmake" / "virhc_model.h.in").read_text()
+    (out / "virhc_model.h").write_text(
+        template.replace("@VIRHC_MODEL_UPPER@", "CRANE").replace("@VIRHC_MODEL@", "crane"))
     sources = [out / "main.cpp", out / "messages.cpp", out / "message_text.cpp",
                *(ROOT / "runtime" / "protocol" / f"{n}.cpp" for n in ("cobs", "crc16", "frame"))]
     exe = out / "grown_codec"

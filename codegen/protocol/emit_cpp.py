@@ -2,8 +2,9 @@
 encoders, exact-length decoders and range validators, and a text form for the tests.
 
 The output is freestanding C++17 (no heap, no exceptions, no RTTI) like the rest of the
-firmware. Array lengths stay symbolic (``kNx``), bound to the model's generated dims
-header, so the same text serves any model whose sizes fit a packet.
+firmware. Array lengths stay symbolic (``kNx``), bound to the build's model through
+``virhc_model.h`` (CMake ``VIRHC_MODEL``), so the same text serves any model whose sizes fit
+a packet.
 """
 from __future__ import annotations
 
@@ -171,15 +172,15 @@ def _struct(m: Message) -> list[str]:
     return out
 
 
-def emit_header(schema: Schema, model: str) -> str:
-    macro = model.upper()
+def emit_header(schema: Schema) -> str:
     out = [_banner("The message catalog: structs, codecs, validators."), "#pragma once", "",
            "#include <cstddef>", "#include <cstdint>", "",
-           f"#include \"{model}_dims.h\"", "#include \"frame.hpp\"", "#include \"protocol_enums.hpp\"", "",
+           "#include \"frame.hpp\"", "#include \"protocol_enums.hpp\"",
+           "#include \"virhc_model.h\"  // the build's model (CMake VIRHC_MODEL)", "",
            "namespace virhc::proto {", "",
            "/** Model dimensions the array fields are sized by (INFO reports them). */"]
     for dim, meaning in schema.dims:
-        out.append(f"constexpr std::size_t k{dim.capitalize()} = {macro}_{dim.upper()};  ///< {meaning}")
+        out.append(f"constexpr std::size_t k{dim.capitalize()} = VIRHC_{dim.upper()};  ///< {meaning}")
     out.append("")
     for m in schema.messages:
         out += _struct(m)
@@ -430,11 +431,11 @@ def emit_text_source(schema: Schema) -> str:
     return "\n".join(out)
 
 
-def emit_protocol_cpp(schema: Schema, model: str = "crane") -> dict[str, str]:
+def emit_protocol_cpp(schema: Schema) -> dict[str, str]:
     """Relative path -> content of every generated C++ file."""
     return {
         f"{OUT_DIR}/protocol_enums.hpp": emit_enums(schema),
-        f"{OUT_DIR}/messages.hpp": emit_header(schema, model),
+        f"{OUT_DIR}/messages.hpp": emit_header(schema),
         f"{OUT_DIR}/messages.cpp": emit_source(schema),
         f"{OUT_DIR}/message_text.hpp": emit_text_header(schema),
         f"{OUT_DIR}/message_text.cpp": emit_text_source(schema),

@@ -110,9 +110,9 @@ void send_ack(const proto::Packet& p) { send(proto::Ack{static_cast<std::uint8_t
 proto::Info info() {
   proto::Info i{};
   i.protocol_version = proto::kVersion;
-  i.generator_version = static_cast<std::uint16_t>(CRANE_GENERATOR_VERSION);
-  proto::copy_text(i.model_name, proto::Info::kModelNameLen, CRANE_MODEL_NAME);
-  i.model_hash = CRANE_MODEL_HASH_U64;
+  i.generator_version = static_cast<std::uint16_t>(VIRHC_GENERATOR_VERSION);
+  proto::copy_text(i.model_name, proto::Info::kModelNameLen, VIRHC_MODEL_NAME);
+  i.model_hash = VIRHC_MODEL_HASH_U64;
   i.nq = static_cast<std::uint8_t>(proto::kNq);
   i.nx = static_cast<std::uint8_t>(proto::kNx);
   i.nu = static_cast<std::uint8_t>(proto::kNu);

@@ -51,6 +51,8 @@ endif()
 # --- generated C (as in the top CMakeLists.txt; only the crane model is needed) ---------
 add_library(virhc_generated STATIC ${VIRHC_ROOT}/generated_c/crane_vi.c)
 target_include_directories(virhc_generated PUBLIC ${VIRHC_ROOT}/generated_c)
+include(${VIRHC_ROOT}/cmake/select_model.cmake)
+virhc_select_model(virhc_generated ${VIRHC_ROOT}/generated_c)
 set_target_properties(virhc_generated PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(virhc_generated PRIVATE -Wall -Wextra -Wno-unused-parameter -pedantic)
 target_link_libraries(virhc_generated PUBLIC m)

@@ -7,16 +7,16 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "crane_dims.h"
 #include "frame.hpp"
 #include "protocol_enums.hpp"
+#include "virhc_model.h"  // the build's model (CMake VIRHC_MODEL)
 
 namespace virhc::proto {
 
 /** Model dimensions the array fields are sized by (INFO reports them). */
-constexpr std::size_t kNq = CRANE_NQ;  ///< configurations
-constexpr std::size_t kNx = CRANE_NX;  ///< states
-constexpr std::size_t kNu = CRANE_NU;  ///< inputs
+constexpr std::size_t kNq = VIRHC_NQ;  ///< configurations
+constexpr std::size_t kNx = VIRHC_NX;  ///< states
+constexpr std::size_t kNu = VIRHC_NU;  ///< inputs
 
 /** HELLO (host -> device): asks the device who it is; answered by INFO. */
 struct Hello {
