@@ -29,7 +29,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--check", action="store_true",
                     help="write nothing; exit 1 listing files that differ from what would be written")
     ap.add_argument("--diff", action="store_true", help="with --check, also print a unified diff")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                    help=f"output directory of the VI (default {DEFAULT_OUT}); with another one the protocol "
+                         "files (written at their places in the tree) are left alone")
     ap.add_argument("--model", action="append", help="only this model (repeatable); default: all")
     ap.add_argument("--calls", type=int, default=20000, help="bench: calls per function (default 20000)")
     return ap
@@ -62,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     files = emit_all(models)
     out: Path = args.out
     from .protocol.generate import ROOT, protocol_files
-    proto_files = protocol_files()
+    # The protocol files have fixed places in the tree; a different --out is for the VI only.
+    proto_files = protocol_files() if out.resolve() == DEFAULT_OUT.resolve() else {}
     if args.check:
         stale = _stale(out, files, full_set=not args.model)
         stale_proto = [p for p, text in proto_files.items() if not p.is_file() or p.read_text() != text]
@@ -98,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text)
             changed += 1
-    print(f"wrote {len(proto_files)} protocol files ({changed} changed)")
+    if proto_files:
+        print(f"wrote {len(proto_files)} protocol files ({changed} changed)")
     return 0
 
 if __name__ == "__main__":

@@ -6,7 +6,11 @@
     >>> A, B = crane.linearize(x0, u0)
     >>> Hxx, Hxu, Huu = crane.hessian_z(x0, u0, z)
 
-NumPy in, NumPy out. A step with no solution raises :class:`VIStepError`.
+    >>> q = crane.reference_configuration([0.2, 0.1])   # the reference map, same Newton as C
+    >>> x_rest = crane.rest_state(crane.rest_configuration())
+
+NumPy in, NumPy out. A step with no solution raises :class:`VIStepError`; a
+reference the map cannot reach raises :class:`ReferenceMapError`.
 """
 from __future__ import annotations
 
@@ -21,6 +25,9 @@ from .vi import VIFunctions, build_vi
 #: Newton loop settings shared with the C runtime (also written to the dims header).
 NEWTON_TOL = 1e-12
 NEWTON_MAX_ITER = 20
+#: Newton settings of the reference map (2-norm of its KKT residual; also in the dims header).
+REFERENCE_TOL = 1e-12
+REFERENCE_MAX_ITER = 30
 
 
 class VIStepError(RuntimeError):
@@ -34,6 +41,18 @@ class VIStepError(RuntimeError):
             f"VI step failed ({reason}) after {iterations} Newton iterations, "
             f"residual {residual:.3g}, at x={np.array2string(np.asarray(x), precision=4)}, "
             f"u={np.array2string(np.asarray(u), precision=4)}")
+
+
+class ReferenceMapError(RuntimeError):
+    """Newton on the reference map's KKT system did not converge (or left the reals)."""
+
+    def __init__(self, reason: str, y, iterations: int, residual: float):
+        self.reason = reason
+        self.iterations = iterations
+        self.residual = residual
+        super().__init__(
+            f"reference map failed ({reason}) after {iterations} Newton iterations, "
+            f"residual {residual:.3g}, at y_ref={np.array2string(np.asarray(y), precision=4)}")
 
 
 @lru_cache(maxsize=None)
@@ -67,7 +86,9 @@ class DiscreteModel:
         d = self.fn.dims
         self.dims = d
         self.nx, self.nu, self.nq, self.nw = d.nx, d.nu, d.nq, d.nw
+        self.ny, self.nref = d.ny, d.nref
         self.config_names = model.configs
+        self.output_names = model.outputs
         self.input_names = list(model.kinematic)
         self.state_names = (model.configs + [f"p_{n}" for n in model.dynamic]
                             + [f"v_{n}" for n in model.kinematic])
@@ -117,6 +138,56 @@ class DiscreteModel:
     def rest_state(self, q) -> np.ndarray:
         """The discrete state at configuration ``q`` after a step of standing still."""
         return np.asarray(self.fn.rest_state(_vec(q, self.nq, "q"), self.prm)).reshape(-1)
+
+    # -- the tracked output and the reference map ---------------------------------
+    def output(self, q) -> np.ndarray:
+        """The tracked output ``y = h(q)``."""
+        return np.asarray(self.fn.output(_vec(q, self.nq, "q"), self.prm)).reshape(-1)
+
+    def output_jacobian(self, q) -> np.ndarray:
+        """``dy/dq`` (ny x nq)."""
+        return np.asarray(self.fn.output_jacobian(_vec(q, self.nq, "q"), self.prm)).reshape(
+            self.ny, self.nq)
+
+    def reference_kkt(self, y_ref, z) -> np.ndarray:
+        """The reference map's KKT residual at ``z = [q, nu, lambda]``."""
+        return np.asarray(self.fn.reference_kkt(_vec(y_ref, self.ny, "y_ref"), _vec(z, self.nref, "z"),
+                                                self.prm)).reshape(-1)
+
+    def reference_solve(self, y_ref, z0=None) -> tuple[np.ndarray, int]:
+        """Converged ``z = [q, nu, lambda]`` of the reference map and its Newton iterations.
+
+        The same loop as the runtime will run: from ``reference_guess`` (or ``z0``),
+        apply ``reference_newton`` until the KKT residual's 2-norm at the current
+        iterate is at most ``REFERENCE_TOL``.
+        """
+        y_ref = _vec(y_ref, self.ny, "y_ref")
+        z = (np.asarray(self.fn.reference_guess(y_ref, self.prm)).reshape(-1) if z0 is None
+             else _vec(z0, self.nref, "z0"))
+        res = np.inf
+        for it in range(1, REFERENCE_MAX_ITER + 1):
+            z_next, res = self.fn.reference_newton(y_ref, z, self.prm)
+            res = float(res)
+            z_next = np.asarray(z_next).reshape(-1)
+            if not (np.isfinite(res) and np.all(np.isfinite(z_next))):
+                raise ReferenceMapError("non-finite Newton iterate", y_ref, it, res)
+            if res <= REFERENCE_TOL:
+                return z, it
+            z = z_next
+        raise ReferenceMapError("Newton did not converge", y_ref, REFERENCE_MAX_ITER, res)
+
+    def reference_configuration(self, y_ref, q0=None) -> np.ndarray:
+        """The configuration the reference map gives for output ``y_ref`` (optionally from ``q0``)."""
+        z0 = None if q0 is None else np.r_[_vec(q0, self.nq, "q0"), np.zeros(self.nref - self.nq)]
+        return self.reference_solve(y_ref, z0)[0][:self.nq]
+
+    def rest_output(self) -> np.ndarray:
+        """The output at rest (for LQR) at these parameters."""
+        return np.asarray(self.fn.rest_output(self.prm)).reshape(-1)
+
+    def rest_configuration(self) -> np.ndarray:
+        """The rest configuration for LQR: the reference map at :meth:`rest_output`."""
+        return self.reference_configuration(self.rest_output())
 
     # -- helpers for checks and plants -------------------------------------------
     def energy(self, q, qdot) -> float:

@@ -31,7 +31,7 @@ def _operating_point(mdl) -> tuple[np.ndarray, np.ndarray]:
     q = np.zeros(mdl.nq)
     if mdl.model.name == "crane":
         th, r, xr = 0.2, 0.9, 0.1
-        q = np.array([xr + r * np.sin(th), 1.0 - r * np.cos(th), xr, r])
+        q = np.array([xr + r * np.sin(th), mdl.params["h0"] - r * np.cos(th), xr, r])
     else:
         q[:nd] = 0.3
     qdot = np.full(mdl.nq, 0.3)

@@ -5,8 +5,10 @@ For model ``<name>`` three files are written:
 * ``<name>_vi.c`` / ``<name>_vi.h``: CasADi-generated SX code of the functions in
   :class:`codegen.vi.VIFunctions.emitted` (dense outputs, no work arrays, only
   ``<math.h>``, every external symbol prefixed ``<name>_vi_``);
-* ``<name>_dims.h``: sizes, state / input / parameter indices, default
-  parameters, Newton settings, the model hash and the generator version.
+* ``<name>_dims.h``: sizes, state / input / parameter / output indices, default
+  parameters, Newton settings, the model hash and the generator version, and the
+  model's controller facts: names and units, kinematic limits, the measured
+  configurations and their default noise, plausibility bounds.
 
 Output is a pure function of the model and the pinned CasADi version: no
 timestamps, no paths, so regenerating is byte-identical.
@@ -18,7 +20,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from .api import NEWTON_MAX_ITER, NEWTON_TOL
+from .api import NEWTON_MAX_ITER, NEWTON_TOL, REFERENCE_MAX_ITER, REFERENCE_TOL
 from .model import MechanicalModel
 from .version import GENERATOR_VERSION
 from .vi import VIFunctions, build_vi
@@ -50,8 +52,24 @@ def _macro(name: str) -> str:
 
 
 def _c_double(value: float) -> str:
-    text = repr(float(value))
+    value = float(value)
+    if value != value:
+        raise ValueError("NaN has no place in a generated header")
+    if value in (float("inf"), float("-inf")):
+        # HUGE_VAL is +infinity under IEEE 754; the header includes <math.h> for it.
+        return "HUGE_VAL" if value > 0 else "(-HUGE_VAL)"
+    text = repr(value)
     return text if any(c in text for c in ".en") else text + ".0"
+
+
+def _c_string(text: str) -> str:
+    if any(c in text for c in '"\\\n') or "*/" in text:
+        raise ValueError(f"cannot emit {text!r} as a C string macro")
+    return f'"{text}"'
+
+
+def _array(items) -> str:
+    return "{" + ", ".join(items) + "}"
 
 
 def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
@@ -60,6 +78,11 @@ def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
     up = model.name.upper()
     guard = f"{up}_DIMS_H"
     lines = [banner(model), f"#ifndef {guard}", f"#define {guard}", ""]
+    lim = [model.limit(n) for n in model.kinematic]
+    bounds = [model.plausible_bounds(n) for n in model.configs]
+    facts = [v for l in lim for v in (l.min, l.max, l.speed, l.accel)] + [v for b in bounds for v in b]
+    if any(v in (float("inf"), float("-inf")) for v in facts):
+        lines += ["#include <math.h>  /* HUGE_VAL: an unlimited bound */", ""]
 
     def define(name: str, value, comment: str = "") -> None:
         tail = f"  /* {comment} */" if comment else ""
@@ -91,6 +114,36 @@ def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
     define("DEFAULT_PRM", "{" + ", ".join(defaults) + "}", ", ".join(model.param_names))
     define("NEWTON_TOL", _c_double(NEWTON_TOL), "2-norm of the step residual")
     define("NEWTON_MAX_ITER", NEWTON_MAX_ITER)
+    lines += ["", "/* The model's controller facts (codegen/model.py; docs/models.md). */"]
+    define("MODEL_DESCRIPTION", _c_string(model.description))
+    define("NY", d.ny, "tracked outputs y = h(q, prm)")
+    define("NREF", d.nref, "reference map unknowns [q, nu, lambda]")
+    for i, n in enumerate(model.outputs):
+        define(f"IY_{_macro(n)}", i)
+    meaning = model.meanings
+    define("CONFIG_NAMES", _array(_c_string(n) for n in model.configs))
+    define("CONFIG_UNITS", _array(_c_string(model.units.get(n, "")) for n in model.configs))
+    define("CONFIG_MEANINGS", _array(_c_string(meaning.get(n, "")) for n in model.configs))
+    define("OUTPUT_NAMES", _array(_c_string(n) for n in model.outputs))
+    define("PARAM_NAMES", _array(_c_string(n) for n in model.param_names), "dt first")
+    define("PARAM_UNITS", _array(_c_string(model.units.get(n, "s" if n == "dt" else ""))
+                                 for n in model.param_names))
+    define("PARAM_MEANINGS", _array(_c_string(meaning.get(n, "time step" if n == "dt" else ""))
+                                    for n in model.param_names))
+    lines.append("")
+    define("KIN_MIN", _array(_c_double(l.min) for l in lim), "position limits, per kinematic configuration")
+    define("KIN_MAX", _array(_c_double(l.max) for l in lim))
+    define("KIN_SPEED_MAX", _array(_c_double(l.speed) for l in lim), "|velocity| limits")
+    define("KIN_ACCEL_MAX", _array(_c_double(l.accel) for l in lim), "|acceleration| limits (planning only)")
+    measured = model.measured_std
+    define("NMEAS", len(measured), "measured configurations")
+    define("MEASURED", _array("1" if n in measured else "0" for n in model.configs), "per configuration")
+    define("MEAS_STD_DEFAULT", _array(_c_double(measured.get(n, 0.0)) for n in model.configs),
+           "default measurement noise std, per configuration (0 if not measured)")
+    define("PLAUSIBLE_MIN", _array(_c_double(b[0]) for b in bounds), "plausibility bounds, per configuration")
+    define("PLAUSIBLE_MAX", _array(_c_double(b[1]) for b in bounds))
+    define("REFERENCE_TOL", _c_double(REFERENCE_TOL), "2-norm of the reference map's KKT residual")
+    define("REFERENCE_MAX_ITER", REFERENCE_MAX_ITER)
     lines += ["", f"#endif /* {guard} */", ""]
     return "\n".join(lines)
 

@@ -19,6 +19,19 @@ Derivatives follow from the implicit function theorem at that ``w``:
 ``dw/dy = -R_w^{-1} R_y`` with ``y = (x, u)``; the second derivatives of
 ``z^T f(x, u)`` use the adjoint ``mu`` solving ``S_w^T z + R_w^T mu = 0`` and
 ``d2/dy2 = T^T Hess_{(y,w)}(z^T S + mu^T R) T`` with ``T = [I; dw/dy]``.
+
+The model's tracked output ``y = h(q, prm)`` and its reference map are emitted
+alongside. The reference map turns an output reference ``y_ref`` into the
+configuration minimizing ``J(q)`` (``reference_cost``) subject to
+``h(q) = y_ref`` and the holonomic constraints ``g(q) = 0``. Its unknowns are
+``z = [q (nq), nu (ny), lambda (nc)]`` and its KKT residual is
+
+    grad J(q) + h_q(q)^T nu + g_q(q)^T lambda = 0
+    h(q) - y_ref = 0
+    g(q) = 0
+
+Like the step, it is implicit: the emitted ``reference_newton`` is one Newton
+correction and the runtime iterates it from ``reference_guess``.
 """
 from __future__ import annotations
 
@@ -37,6 +50,12 @@ class Dims:
     nk: int  # kinematic configurations = inputs
     nc: int  # holonomic constraints
     nprm: int  # run-time parameters, dt first
+    ny: int = 0  # tracked outputs
+
+    @property
+    def nref(self) -> int:
+        """Unknowns of the reference map ``z = [q, nu, lambda]``."""
+        return self.nq + self.ny + self.nc
 
     @property
     def nq(self) -> int:
@@ -70,11 +89,20 @@ class VIFunctions:
     constraint: ca.Function  # (q, prm) -> h    (Python-side checks only)
     momentum: ca.Function  # (q, qdot, prm) -> dL/dqdot_dyn (continuous momentum, Python side)
     residual: ca.Function  # (x, u, w, prm) -> R: the step equations (multiple shooting baselines)
+    # The tracked output and the reference map (emitted after the VI functions, so
+    # the VI functions' generated bodies do not depend on them).
+    output: ca.Function  # (q, prm) -> y
+    output_jacobian: ca.Function  # (q, prm) -> dy/dq (ny x nq)
+    reference_guess: ca.Function  # (y, prm) -> z0 = [q0, 0, 0]
+    reference_kkt: ca.Function  # (y, z, prm) -> R: the KKT residual of the reference map
+    reference_newton: ca.Function  # (y, z, prm) -> (z_next, res): one correction, 2-norm of R at z
+    rest_output: ca.Function  # (prm) -> y_rest: the output at rest for LQR
 
     def emitted(self) -> list[ca.Function]:
         """The functions that go into generated C, in file order."""
         return [self.guess, self.newton, self.state, self.linearize, self.hessian_z,
-                self.rest_state]
+                self.rest_state, self.output, self.output_jacobian, self.reference_guess,
+                self.reference_kkt, self.reference_newton, self.rest_output]
 
 
 def _sym(name: str, n: int) -> ca.SX:
@@ -97,7 +125,7 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
         return ca.vec(model.constraints(q, p))
 
     nc = int(constraints(q1).numel())
-    dims = Dims(nd=nd, nk=nk, nc=nc, nprm=prm.numel())
+    dims = Dims(nd=nd, nk=nk, nc=nc, nprm=prm.numel(), ny=model.ny)
     w = _sym("w", dims.nw)
     q2 = ca.vertcat(w[:nd], u)
     lam = w[nd:] if nc else ca.SX(0, 1)
@@ -178,5 +206,40 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
     momentum = ca.Function(f"{name}_momentum", [qs, qds, prm], [ca.gradient(lag, qds)[:nd]],
                            ["q", "qdot", "prm"], ["p"])
     residual_fn = ca.Function(f"{name}_vi_residual", [x, u, w, prm], [residual], ["x", "u", "w", "prm"], ["R"])
+    ref = _reference_functions(model, dims, prm, p, constraints)
     return VIFunctions(dims, guess, newton, state, linearize, hessian_z, rest_state, energy,
-                       constraint, momentum, residual_fn)
+                       constraint, momentum, residual_fn, *ref)
+
+
+def _reference_functions(model: MechanicalModel, dims: Dims, prm: ca.SX, p, constraints):
+    """output, output_jacobian, reference_guess, reference_kkt, reference_newton, rest_output."""
+    name, nq, ny, nc = model.name, dims.nq, dims.ny, dims.nc
+    dense = ca.densify
+    q = _sym("q", nq)
+    y_ref = _sym("y", ny)
+    z = _sym("z", dims.nref)
+    y_q = model.output_expr(q, p)
+    output = ca.Function(f"{name}_vi_output", [q, prm], [dense(y_q)], ["q", "prm"], ["y"])
+    output_jacobian = ca.Function(f"{name}_vi_output_jacobian", [q, prm],
+                                  [dense(ca.jacobian(y_q, q))], ["q", "prm"], ["Jy"])
+
+    qz, nu, lam = z[:nq], z[nq:nq + ny], z[nq + ny:]
+    y_z = model.output_expr(qz, p)
+    g_z = constraints(qz)
+    lagr = model.reference_cost_expr(qz, p) + ca.dot(nu, y_z)
+    if nc:
+        lagr += ca.dot(lam, g_z)
+    kkt = ca.vertcat(ca.gradient(lagr, qz), y_z - y_ref, g_z)
+    kkt_z = ca.jacobian(kkt, z)
+    z0 = ca.vertcat(model.reference_guess_expr(y_ref, p), ca.DM.zeros(ny + nc))
+    reference_guess = ca.Function(f"{name}_vi_reference_guess", [y_ref, prm], [dense(z0)],
+                                  ["y", "prm"], ["z0"])
+    reference_kkt = ca.Function(f"{name}_vi_reference_kkt", [y_ref, z, prm], [dense(kkt)],
+                                ["y", "z", "prm"], ["R"])
+    reference_newton = ca.Function(
+        f"{name}_vi_reference_newton", [y_ref, z, prm],
+        [dense(z - ca.solve(kkt_z, kkt)), ca.norm_2(kkt)],
+        ["y", "z", "prm"], ["z_next", "res"])
+    rest_output = ca.Function(f"{name}_vi_rest_output", [prm], [dense(model.rest_output_expr(p))],
+                              ["prm"], ["y"])
+    return output, output_jacobian, reference_guess, reference_kkt, reference_newton, rest_output

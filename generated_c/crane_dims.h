@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT.
  * Written by virhc codegen (generator version 1, CasADi 3.8.2)
- * from model "crane" (hash b94bb8712ec8d863).
+ * from model "crane" (hash d354c9812bcb9e8e).
  * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.
  */
 
@@ -9,8 +9,8 @@
 
 #define CRANE_GENERATOR_VERSION 1  /* emitted interface version */
 #define CRANE_MODEL_NAME "crane"
-#define CRANE_MODEL_HASH "b94bb8712ec8d863"  /* hash of the symbolic model */
-#define CRANE_MODEL_HASH_U64 0xb94bb8712ec8d863ULL
+#define CRANE_MODEL_HASH "d354c9812bcb9e8e"  /* hash of the symbolic model */
+#define CRANE_MODEL_HASH_U64 0xd354c9812bcb9e8eULL
 
 #define CRANE_NQ 4  /* configurations, dynamic first */
 #define CRANE_ND 2  /* dynamic configurations */
@@ -40,5 +40,31 @@
 #define CRANE_DEFAULT_PRM {0.1, 0.1244, 9.81, 0.05, 1.0}  /* dt, m, g, c, h0 */
 #define CRANE_NEWTON_TOL 1e-12  /* 2-norm of the step residual */
 #define CRANE_NEWTON_MAX_ITER 20
+
+/* The model's controller facts (codegen/model.py; docs/models.md). */
+#define CRANE_MODEL_DESCRIPTION "planar crane: payload (xm, ym) hanging from robot xr at height h0 on a string of length r"
+#define CRANE_NY 2  /* tracked outputs y = h(q, prm) */
+#define CRANE_NREF 7  /* reference map unknowns [q, nu, lambda] */
+#define CRANE_IY_XM 0
+#define CRANE_IY_YM 1
+#define CRANE_CONFIG_NAMES {"xm", "ym", "xr", "r"}
+#define CRANE_CONFIG_UNITS {"m", "m", "m", "m"}
+#define CRANE_CONFIG_MEANINGS {"payload horizontal position", "payload height", "robot position on the rail", "string length"}
+#define CRANE_OUTPUT_NAMES {"xm", "ym"}
+#define CRANE_PARAM_NAMES {"dt", "m", "g", "c", "h0"}  /* dt first */
+#define CRANE_PARAM_UNITS {"s", "kg", "m/s^2", "N s/m", "m"}
+#define CRANE_PARAM_MEANINGS {"time step", "payload mass", "gravitational acceleration", "linear damping on the payload velocity", "rail height"}
+
+#define CRANE_KIN_MIN {-1.0, 0.3}  /* position limits, per kinematic configuration */
+#define CRANE_KIN_MAX {1.0, 1.5}
+#define CRANE_KIN_SPEED_MAX {3.0, 2.0}  /* |velocity| limits */
+#define CRANE_KIN_ACCEL_MAX {20.0, 20.0}  /* |acceleration| limits (planning only) */
+#define CRANE_NMEAS 4  /* measured configurations */
+#define CRANE_MEASURED {1, 1, 1, 1}  /* per configuration */
+#define CRANE_MEAS_STD_DEFAULT {0.002, 0.002, 0.0005, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */
+#define CRANE_PLAUSIBLE_MIN {-5.0, -5.0, -1.25, 0.05}  /* plausibility bounds, per configuration */
+#define CRANE_PLAUSIBLE_MAX {5.0, 5.0, 1.25, 1.75}
+#define CRANE_REFERENCE_TOL 1e-12  /* 2-norm of the reference map's KKT residual */
+#define CRANE_REFERENCE_MAX_ITER 30
 
 #endif /* CRANE_DIMS_H */

@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT.
  * Written by virhc codegen (generator version 1, CasADi 3.8.2)
- * from model "pendcart" (hash 8a94f075a94ea3c2).
+ * from model "pendcart" (hash 3c927d8d14980d45).
  * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.
  */
 
@@ -9,8 +9,8 @@
 
 #define PENDCART_GENERATOR_VERSION 1  /* emitted interface version */
 #define PENDCART_MODEL_NAME "pendcart"
-#define PENDCART_MODEL_HASH "8a94f075a94ea3c2"  /* hash of the symbolic model */
-#define PENDCART_MODEL_HASH_U64 0x8a94f075a94ea3c2ULL
+#define PENDCART_MODEL_HASH "3c927d8d14980d45"  /* hash of the symbolic model */
+#define PENDCART_MODEL_HASH_U64 0x3c927d8d14980d45ULL
 
 #define PENDCART_NQ 2  /* configurations, dynamic first */
 #define PENDCART_ND 1  /* dynamic configurations */
@@ -35,5 +35,30 @@
 #define PENDCART_DEFAULT_PRM {0.1, 0.3, 0.5, 9.81, 0.01}  /* dt, m, l, g, c */
 #define PENDCART_NEWTON_TOL 1e-12  /* 2-norm of the step residual */
 #define PENDCART_NEWTON_MAX_ITER 20
+
+/* The model's controller facts (codegen/model.py; docs/models.md). */
+#define PENDCART_MODEL_DESCRIPTION "pendulum of length l on a cart whose position xc is prescribed"
+#define PENDCART_NY 1  /* tracked outputs y = h(q, prm) */
+#define PENDCART_NREF 3  /* reference map unknowns [q, nu, lambda] */
+#define PENDCART_IY_X_TIP 0
+#define PENDCART_CONFIG_NAMES {"theta", "xc"}
+#define PENDCART_CONFIG_UNITS {"rad", "m"}
+#define PENDCART_CONFIG_MEANINGS {"pendulum angle from hanging straight down", "cart position"}
+#define PENDCART_OUTPUT_NAMES {"x_tip"}
+#define PENDCART_PARAM_NAMES {"dt", "m", "l", "g", "c"}  /* dt first */
+#define PENDCART_PARAM_UNITS {"s", "kg", "m", "m/s^2", "N m s/rad"}
+#define PENDCART_PARAM_MEANINGS {"time step", "bob mass", "pendulum length", "gravitational acceleration", "viscous damping of the joint"}
+
+#define PENDCART_KIN_MIN {-1.0}  /* position limits, per kinematic configuration */
+#define PENDCART_KIN_MAX {1.0}
+#define PENDCART_KIN_SPEED_MAX {2.0}  /* |velocity| limits */
+#define PENDCART_KIN_ACCEL_MAX {10.0}  /* |acceleration| limits (planning only) */
+#define PENDCART_NMEAS 2  /* measured configurations */
+#define PENDCART_MEASURED {1, 1}  /* per configuration */
+#define PENDCART_MEAS_STD_DEFAULT {0.002, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */
+#define PENDCART_PLAUSIBLE_MIN {-6.283185307179586, -1.25}  /* plausibility bounds, per configuration */
+#define PENDCART_PLAUSIBLE_MAX {6.283185307179586, 1.25}
+#define PENDCART_REFERENCE_TOL 1e-12  /* 2-norm of the reference map's KKT residual */
+#define PENDCART_REFERENCE_MAX_ITER 30
 
 #endif /* PENDCART_DIMS_H */

@@ -34,15 +34,19 @@ import numpy as np
 
 from codegen.models import CRANE
 from codegen.protocol import SCHEMA, Field, Message, Schema, model_dims
+from codegen.protocol.schema import WIRE_TYPES
 
 # --- sizes -------------------------------------------------------------------------------
 VERSION = SCHEMA.version
 HEADER_SIZE = SCHEMA.header_size  # version, type, seq
-CRC_SIZE = 2
+CRC_SIZE = SCHEMA.crc_size
 MIN_PACKET = SCHEMA.min_packet
 MAX_PACKET = SCHEMA.max_packet
 MAX_PAYLOAD = SCHEMA.max_payload  # 507
 NO_FIELD = SCHEMA.no_field
+# The schema's shared numbers (WORKSPACE_M, MAX_TIME_S, ...).
+for _c in SCHEMA.constants:
+    globals()[_c.name.upper()] = _c.value
 
 
 def cobs_max_encoded(n: int) -> int:
@@ -155,7 +159,7 @@ class FieldSpec:
     def fmt(self) -> str:
         if self.kind == "char":
             return f"{self.count}s"
-        return f"{self.count}{'BHIQd'['u8 u16 u32 u64 f64'.split().index(self.kind)]}"
+        return f"{self.count}{WIRE_TYPES[self.kind][2]}"
 
     @property
     def type_name(self) -> str:
@@ -360,7 +364,7 @@ def _text(where: str, value: Any, max_len: int) -> bytes:
     return raw
 
 
-_BITS = {"u8": 8, "u16": 16, "u32": 32, "u64": 64}
+_BITS = {kind: 8 * size for kind, (size, _, code) in WIRE_TYPES.items() if code in "BHIQ"}
 
 
 def _wire_values(msg: Any) -> list[Any]:

@@ -1,13 +1,16 @@
-"""Write the protocol test vectors and the generated parts of runtime/protocol.md.
+"""The protocol test vectors and the generated parts of runtime/protocol.md.
 
-    python -m host.protocol_vectors          # rewrite both from host/protocol.py
+``python -m codegen`` writes both (with everything else the schema generates); this module
+still runs alone:
+
+    python -m host.protocol_vectors          # rewrite both
     python -m host.protocol_vectors --check  # exit 1 naming what is stale
 
 The vectors (runtime/protocol/protocol_vectors.txt) are the contract between the Python
-codec and the firmware's C++ codec: both test suites decode every good vector to the field
-values given in the JSON comment before it, re-encode it to the same bytes, and check that
-every bad vector increments exactly the counter it names. protocol.md quotes the same file
-and carries the payload tables, generated from the layouts in host/protocol.py.
+codec and the firmware's C++ codec: both test suites decode every good vector to the values
+of its `=` line (the text form both codecs write), re-encode it to the same bytes, check the
+refusals and that every bad vector increments exactly the counter it names. protocol.md
+quotes the same file; its tables come from the schema (codegen/protocol/emit_doc.py).
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ ROOT = Path(__file__).resolve().parent.parent
 VECTORS_PATH = ROOT / "runtime" / "protocol" / "protocol_vectors.txt"
 SPEC_PATH = ROOT / "runtime" / "protocol.md"
 
-#: 120 characters, deterministic: what the C++ test rebuilds for "log_max".
+#: 120 characters, deterministic: the longest LOG text, for the "log_max" vector.
 LOG_MAX_TEXT = "".join(chr(ord("A") + i % 26) if i % 10 else " " for i in range(p.LOG_MAX_TEXT))
 
 

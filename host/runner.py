@@ -361,7 +361,7 @@ def run_closed_loop(settings: RunSettings, target, progress: bool = True, points
             book.sort_out(seq)  # first: a late COMMAND of an earlier tick is a sign of life too
             if cmd is None:
                 book.missed(k)
-            elif cmd.mode != 1:  # STOP / ESTOP: the firmware is no longer running the loop
+            elif cmd.mode != proto.Mode.RUN:  # STOP / ESTOP: the firmware is no longer running the loop
                 raise book.stopped(cmd)
             else:
                 book.answered()

@@ -29,7 +29,7 @@ PROC_STD = _DEFAULT.proc_std
 
 @dataclass
 class RunSettings:
-    controller: str = "rhc"
+    controller: str = proto.Controller(_DEFAULT.controller).name.lower().replace("_", "-")
     rate_hz: float = _DEFAULT.rate_hz
     horizon: int = _DEFAULT.horizon
     duration_s: float = _DEFAULT.duration_s
@@ -55,10 +55,10 @@ class RunSettings:
         """Raise ValueError naming the bad value (before anything is started)."""
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; choose one of {', '.join(CONTROLLERS)}")
-        if not (math.isfinite(self.rate_hz) and 1.0 <= self.rate_hz <= 200.0):
-            raise ValueError(f"rate must be in [1, 200] Hz, got {self.rate_hz!r}")
-        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
-            raise ValueError(f"duration must be > 0 s, got {self.duration_s!r}")
+        for label, name, value in (("rate", "rate_hz", self.rate_hz), ("duration", "duration_s", self.duration_s)):
+            spec = proto.Configure.SPEC.field(name)  # the range the firmware applies
+            if not spec.range.contains(float(value)):
+                raise ValueError(f"{label} must be in {spec.range.text()} {spec.unit}, got {value!r}")
         if self.horizon < 1:
             raise ValueError(f"horizon must be >= 1 step, got {self.horizon}")
         if horizon_capacity is not None:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import protocol as proto
 from .settings import RunSettings
 
 # FAULTS fields that are no faults: frames_ok counts good frames, the stack figures are sizes
@@ -32,7 +33,7 @@ NOT_FAULTS = frozenset({"frames_ok", "stack_high_water_bytes", "stack_size_bytes
 def unexpected_faults(faults: dict) -> dict:
     """The FAULTS fields a healthy run leaves at zero that are not, and a stop that was not the host's."""
     out = {k: v for k, v in faults.items() if v and k not in NOT_FAULTS}
-    if faults.get("stop_reason", 1) != 1:
+    if faults.get("stop_reason", proto.StopReason.STOP) != proto.StopReason.STOP:
         out["stop_reason"] = faults["stop_reason"]
     return out
 

@@ -24,6 +24,8 @@ class ModelCase:
     angle_ode: Callable[[float, np.ndarray, dict], list]
     angle_to_q: Callable[[float, float, dict], np.ndarray]
     angle_to_qdot: Callable[[float, float, float, dict], np.ndarray]
+    # A random output reference the actuators can reach (for the reference map).
+    sample_y: Callable[[np.random.Generator, dict], np.ndarray] = None
 
 
 def sample_state(case: ModelCase, mdl, rng: np.random.Generator):
@@ -78,6 +80,16 @@ def _crane_angle_to_qdot(t, th, om, prm):
                      -r_d * np.cos(th) + r * np.sin(th) * om, xr_d, r_d])
 
 
+def _crane_y(rng, prm):
+    # Payload anywhere under the rail with the string within its limits.
+    return np.array([rng.uniform(-1.0, 1.0), prm["h0"] - rng.uniform(0.3, 1.5)])
+
+
+def crane_inverse_kinematics(y, prm):
+    """The closed-form crane IK the runtime retypes today: robot above the payload."""
+    return np.array([y[0], y[1], y[0], prm["h0"] - y[1]])
+
+
 # --- pendulum on a cart ----------------------------------------------------------
 def _pend_q(rng):
     return np.array([rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)])
@@ -107,9 +119,13 @@ def _pend_angle_to_qdot(t, th, om, prm):
     return np.array([om, _pend_rho_d(t)[0]])
 
 
+def _pend_y(rng, prm):
+    return np.array([rng.uniform(-1.0, 1.0)])
+
+
 CASES = {
     "crane": ModelCase("crane", _crane_q, 0.1, 0.5, _crane_rho, _crane_rho_d, _crane_ode,
-                       _crane_angle_to_q, _crane_angle_to_qdot),
+                       _crane_angle_to_q, _crane_angle_to_qdot, _crane_y),
     "pendcart": ModelCase("pendcart", _pend_q, 0.2, 0.5, _pend_rho, _pend_rho_d, _pend_ode,
-                          _pend_angle_to_q, _pend_angle_to_qdot),
+                          _pend_angle_to_q, _pend_angle_to_qdot, _pend_y),
 }

@@ -34,9 +34,11 @@ before it is then refused). Streamed REFERENCE_POINTs are modelled exactly (fini
 [0, 1e6] s, |position| <= 5 m, later than the last one kept, else ERROR bad_value naming the
 first such field: time 0, xm 1, ym 2; RESET and an accepted CONFIGURE forget them). A
 MEASUREMENT with a reserved flag bit (anything but bit 0, valid) is refused in every mode
-with ERROR bad_value, field 2, and gets no COMMAND (protocol v2). The fuzzer never makes CONFIGUREs that could be accepted except
-its own (an IK one by default, ``--controller`` for another), so no garbage configuration
-can make the firmware compute for long.
+with ERROR bad_value, field 2, and is then handled as a sample flagged missing: its COMMAND
+follows the ERROR (and in RUN its TELEMETRY, measurement_status missing), and it counts
+toward the no-measurement stop like any unusable tick. The fuzzer never makes CONFIGUREs
+that could be accepted except its own (an IK one by default, ``--controller`` for another),
+so no garbage configuration can make the firmware compute for long.
 
 Differences between ``host.protocol``'s own classification (``Packet.error``) and the
 firmware's are counted in ``FuzzReport.python_vs_firmware`` (a finding, not a failure):
@@ -499,7 +501,8 @@ class FrameGenerator:
             return proto.Measurement(tick=self.tick, time=0.1 * self.tick, flags=1,
                                      q=(n(), n(), n(), 1.0 + n()))
         # Mostly flags the firmware takes (valid / missing), so the extreme values reach the
-        # estimator; else any byte, mostly with reserved bits set: refused, no COMMAND.
+        # estimator; else any byte, mostly with reserved bits set: refused (ERROR), then
+        # handled as missing (COMMAND, TELEMETRY in RUN).
         flags = rng.choice((0, 1, 1, rng.getrandbits(8)))
         return proto.Measurement(tick=self.u32(), time=self.f64(), flags=flags,
                                  q=(self.f64(), self.f64(), self.f64(), self.f64()))
@@ -978,11 +981,12 @@ class Replay:
                 self.ref_last = None
         elif t == T.MEASUREMENT:
             meas = proto.decode_payload(t, p.payload)
-            if meas.flags & ~MEASUREMENT_FLAGS:
-                # Reserved flag bits (any mode): ERROR bad_value naming flags, no COMMAND; the
-                # tick counts as never sent.
+            refused = bool(meas.flags & ~MEASUREMENT_FLAGS)
+            if refused:
+                # Reserved flag bits (any mode): ERROR bad_value naming flags, then the sample is
+                # handled as one flagged missing (q ignored): its COMMAND, and in RUN its
+                # TELEMETRY, follow; an unusable tick toward the no-measurement stop.
                 self._refusal(p, int(proto.MeasurementField.FLAGS))
-                return None
             cmd = self._expect(p, proto.Command, lambda m: m.tick == meas.tick)
             if self.mode == M.RUN and cmd.mode == M.STOP and cmd.flags & proto.CMD_FAULT:
                 self.report.self_stops += 1  # no usable measurement for watchdog_s: the run stopped itself
@@ -997,7 +1001,9 @@ class Replay:
                                f"{self.mode.name}{hint}")
             tel = None
             if self.mode == M.RUN:
-                tel = self._expect(p, proto.Telemetry, lambda m: m.tick == meas.tick)
+                # A refused sample is a missing one: the estimator never sees its q.
+                tel = self._expect(p, proto.Telemetry, lambda m: m.tick == meas.tick and (
+                    not refused or m.measurement_status == proto.MeasurementStatus.MISSING))
             self._check_command(cmd, tel)
         elif t == T.REFERENCE_POINT:
             # protocol.md sections 5 and 10: refused when not finite, time outside [0, 1e6] s, a position

@@ -12,8 +12,10 @@ section 8), against the host firmware over its pty.
   other fields can make the bound itself valid, the nearest value that can be is).
 * The default CONFIGURE (every field at the schema's default) is ACKed and START gives
   STARTED.
-* MEASUREMENT: every reserved flag bit is refused (bad_value, field 2) without a COMMAND,
-  and the tick then counts as never sent; flags 0 and 1 give a COMMAND.
+* MEASUREMENT: every reserved flag bit is refused (bad_value, field 2), and the sample is
+  then handled as one flagged missing: its COMMAND follows the ERROR (and in RUN its
+  TELEMETRY, measurement_status missing, counted in missing_measurements); flags 0 and 1
+  give a COMMAND.
 * REFERENCE_POINT: time, xm, ym at and just past their bounds; a point not later than the
   last is refused naming time.
 """
@@ -262,28 +264,50 @@ def measurement(tick: int, flags: int = proto.MEAS_VALID) -> proto.Measurement:
     return proto.Measurement(tick=tick, time=0.1 * tick, flags=flags, q=(0.0, 0.0, 0.0, 1.0))
 
 
+def refused_measurement(link, tick: int, flags: int):
+    """A MEASUREMENT with reserved flag bits: ERROR bad_value naming flags (field 2) first, then
+    the COMMAND of a missing sample for the same seq and tick (and in RUN its TELEMETRY,
+    measurement_status missing). Returns (COMMAND, TELEMETRY or None)."""
+    seq = link.send(measurement(tick, flags))
+    got = link.wait([proto.Command, proto.Telemetry], seq, 5.0)
+    assert_refused(got, SCHEMA.message("MEASUREMENT").index("flags"))
+    assert "flags" in got.message
+    assert got.request_seq == seq and got.request_type == int(proto.MsgType.MEASUREMENT)
+    cmd = link.wait([proto.Command], seq, 5.0)
+    assert isinstance(cmd, proto.Command), f"flags 0x{flags:02x}: no COMMAND after the ERROR: {cmd!r}"
+    assert cmd.tick == tick
+    tel = None
+    if cmd.mode == proto.Mode.RUN:
+        tel = link.wait([proto.Telemetry], seq, 3.0)
+        assert isinstance(tel, proto.Telemetry) and tel.tick == tick, f"flags 0x{flags:02x}: {tel!r}"
+        assert tel.measurement_status == proto.MeasurementStatus.MISSING, tel
+    return cmd, tel
+
+
 def test_measurement_reserved_flag_bits_outside_run(fw):
     link = fw.link
     mask = SCHEMA.enum("MeasurementFlags").mask
     index = SCHEMA.message("MEASUREMENT").index("flags")
     assert index == 2
-    before = faults(link).bad_value
+    before = faults(link)
     reserved = [1 << b for b in range(8) if not (1 << b) & mask]
     assert reserved == [2, 4, 8, 16, 32, 64, 128]
-    for bits in reserved + [mask | 0x80, 0xFF]:
-        got = reply(link, measurement(3, bits), types=(proto.Command,))
-        assert_refused(got, index)
-        assert "flags" in got.message
+    for bits in reserved + [mask | 0x80, 0xFF]:  # refused, then the zero-velocity hold
+        cmd, tel = refused_measurement(link, 3, bits)
+        assert tel is None and cmd.mode != proto.Mode.RUN and cmd.velocity == (0.0, 0.0), cmd
     for bits in (0, proto.MEAS_VALID):  # missing, valid: a COMMAND (zero velocity outside RUN)
         got = reply(link, measurement(3, bits), types=(proto.Command,))
         assert isinstance(got, proto.Command) and got.tick == 3 and got.velocity == (0.0, 0.0)
-    assert faults(link).bad_value == before + len(reserved) + 2
-    assert not [p for p in link.take_others() if isinstance(p.message, proto.Command)]
+    after = faults(link)
+    assert after.bad_value == before.bad_value + len(reserved) + 2
+    assert after.missing_measurements == before.missing_measurements  # no estimator outside RUN
+    assert not [p for p in link.take_others() if isinstance(p.message, (proto.Command, proto.Error))]
 
 
-def test_measurement_with_reserved_bits_counts_as_never_sent_in_run(fw):
-    """In RUN the refused tick gets neither COMMAND nor TELEMETRY, and the next measurement's
-    tick shows the core a gap of one lost measurement (missing_measurements + 1)."""
+def test_measurement_with_reserved_bits_counts_as_missing_in_run(fw):
+    """In RUN the refused tick is handled as a sample flagged missing: ERROR, then its COMMAND
+    (mode RUN) and TELEMETRY (measurement_status missing), missing_measurements + 1; the next
+    measurement's tick shows no gap (the refused tick was not lost)."""
     link = fw.link
     msg = proto.Configure(controller=int(proto.Controller.IK))
     assert_acked(reply(link, msg), msg)
@@ -291,18 +315,25 @@ def test_measurement_with_reserved_bits_counts_as_never_sent_in_run(fw):
     try:
         assert isinstance(reply(link, measurement(0), types=(proto.Command,)), proto.Command)
         assert isinstance(link.wait([proto.Telemetry], None, 3.0), proto.Telemetry)
-        before = faults(link)
-        got = reply(link, measurement(1, proto.MEAS_VALID | 0x40), types=(proto.Command, proto.Telemetry))
-        assert_refused(got, 2)
-        cmd = reply(link, measurement(2), types=(proto.Command,))
-        assert isinstance(cmd, proto.Command) and cmd.tick == 2 and cmd.mode == proto.Mode.RUN
-        tel = link.wait([proto.Telemetry], None, 3.0)
-        assert isinstance(tel, proto.Telemetry) and tel.tick == 2
-        after = faults(link)
-        assert after.bad_value == before.bad_value + 1
-        assert after.missing_measurements == before.missing_measurements + 1  # tick 1: never sent
+        tick = 1
+        for bits in (proto.MEAS_VALID | 0x40, 0x02, 0xFF):
+            before = faults(link)
+            cmd, tel = refused_measurement(link, tick, bits)
+            assert cmd.mode == proto.Mode.RUN and tel is not None, cmd
+            assert all(math.isfinite(v) for v in cmd.velocity + cmd.target), cmd
+            refused = faults(link)
+            assert refused.bad_value == before.bad_value + 1
+            assert refused.missing_measurements == before.missing_measurements + 1  # this tick: missing
+            cmd = reply(link, measurement(tick + 1), types=(proto.Command,))
+            assert isinstance(cmd, proto.Command) and cmd.tick == tick + 1 and cmd.mode == proto.Mode.RUN
+            tel = link.wait([proto.Telemetry], None, 3.0)
+            assert isinstance(tel, proto.Telemetry) and tel.tick == tick + 1
+            after = faults(link)
+            assert after.bad_value == before.bad_value + 1
+            assert after.missing_measurements == before.missing_measurements + 1  # no gap before tick + 1
+            tick += 2
         others = [p.message for p in link.take_others()]
-        assert not [m for m in others if isinstance(m, (proto.Command, proto.Telemetry)) and m.tick == 1]
+        assert not [m for m in others if isinstance(m, (proto.Command, proto.Telemetry, proto.Error))], others
     finally:
         assert isinstance(reply(link, proto.Stop()), proto.Ack)
         assert isinstance(reply(link, proto.Reset()), proto.Ack)

@@ -381,18 +381,33 @@ BAD_SAMPLES = [  # (what, q or None for "the plausible one", tick offset or fixe
     ("missing", None, None, None, 0),
 ]
 # MEASUREMENT flags with a reserved bit (anything but bit 0): refused in every mode with ERROR
-# bad_value naming flags (field 2), no COMMAND; the tick counts as never sent.
+# bad_value naming flags (field 2), and then handled as a sample flagged missing: the tick
+# still gets its COMMAND (after the ERROR, same seq) and, in RUN, its TELEMETRY
+# (measurement_status missing); in RUN it counts in missing_measurements and toward the
+# no-measurement stop.
 RESERVED_MEASUREMENT_FLAGS = (0xFF, 0x02, 0x80, 0x81)
 
 
-def refused_measurement(fw, tick, time_s, q, flags, where):
+def refused_measurement(fw, tick, time_s, q, flags, where, settle=0.1):
+    """A MEASUREMENT with reserved flag bits -> (COMMAND, TELEMETRY or None outside RUN), after
+    checking that its ERROR bad_value (field 2) came first and (for ``settle`` s) nothing else."""
     seq = fw.send(proto.Measurement(tick=tick, time=time_s, flags=flags, q=tuple(q)))
     reply = fw.wait(seq, (proto.Command, proto.Telemetry), 30.0)
-    assert isinstance(reply, proto.Error), f"{where}: flags 0x{flags:02x}: expected ERROR bad_value, got {reply!r}"
+    assert isinstance(reply, proto.Error), f"{where}: flags 0x{flags:02x}: expected ERROR bad_value first, got {reply!r}"
     assert (reply.code, reply.field) == (E.BAD_VALUE, int(proto.MeasurementField.FLAGS)), f"{where}: {reply!r}"
     assert reply.request_seq == seq and reply.request_type == int(proto.MsgType.MEASUREMENT)
-    late = [m for m in fw.quiet(0.1) if isinstance(m, (proto.Command, proto.Telemetry))]
-    assert late == [], f"{where}: flags 0x{flags:02x}: a reply besides the ERROR: {late!r}"
+    cmd = fw.wait(seq, (proto.Command,), 30.0)
+    assert isinstance(cmd, proto.Command), f"{where}: flags 0x{flags:02x}: no COMMAND after the ERROR: {cmd!r}"
+    assert cmd.tick == tick, f"{where}: flags 0x{flags:02x}: COMMAND for tick {cmd.tick}, sent {tick}"
+    tel = None
+    if cmd.mode == M.RUN:
+        tel = fw.wait(seq, (proto.Telemetry,), 30.0)
+        assert isinstance(tel, proto.Telemetry) and tel.tick == tick, f"{where}: flags 0x{flags:02x}: {tel!r}"
+        assert tel.measurement_status == proto.MeasurementStatus.MISSING, \
+            f"{where}: flags 0x{flags:02x}: measurement_status {tel.measurement_status}, expected missing"
+    late = [m for m in fw.quiet(settle) if isinstance(m, (proto.Command, proto.Telemetry, proto.Error))]
+    assert late == [], f"{where}: flags 0x{flags:02x}: a reply besides ERROR, COMMAND (, TELEMETRY): {late!r}"
+    return cmd, tel
 
 
 @pytest.mark.parametrize("controller", list(CONTROLLERS))
@@ -412,12 +427,21 @@ def test_bad_measurements_keep_every_command_safe(fw, controller):
             plant.tick(where=f"{controller}: after {what}")
     for flags in RESERVED_MEASUREMENT_FLAGS:
         before = fw.faults()
-        refused_measurement(fw, plant.k, plant.k * plant.dt, plant.q, flags, f"{controller} in RUN")
-        plant.k += 1  # the refused tick is lost: the next one shows the gap
+        where = f"{controller} in RUN: flags 0x{flags:02x}"
+        cmd, tel = refused_measurement(fw, plant.k, plant.k * plant.dt, plant.q, flags, where)
+        assert cmd.mode == M.RUN and tel is not None, f"{where}: {cmd!r}"
+        check_command(cmd, plant.limits, where)
+        if not cmd.flags & proto.CMD_SAFE:
+            assert all(math.isfinite(v) for v in tel.estimate), f"{where}: {tel!r}"
+        xr, r = cmd.target  # the plant follows this COMMAND like any other
+        plant.q, plant.k = (xr, H0 - r, xr, r), plant.k + 1  # the tick was handled: no gap after it
+        refused = fw.faults()
+        assert refused.bad_value == before.bad_value + 1, where
+        assert refused.missing_measurements == before.missing_measurements + 1, where
         plant.tick(where=f"{controller}: after flags 0x{flags:02x}")
         after = fw.faults()
-        assert after.bad_value == before.bad_value + 1
-        assert after.missing_measurements == before.missing_measurements + 1, f"{controller}: 0x{flags:02x}"
+        assert after.bad_value == before.bad_value + 1, where
+        assert after.missing_measurements == before.missing_measurements + 1, f"{where}: the next tick saw a gap"
     assert fw.alive()
     # Every bad sample was followed by plausible ones: the run goes on.
     assert mode_of(fw) == M.RUN
@@ -432,7 +456,14 @@ def test_bad_measurements_outside_run_give_zero_velocity_within_limits(fw, mode)
         assert tel is None and cmd.mode == MODE_OF[mode], f"{mode}: {what}: {cmd!r}"
         check_command(cmd, where=f"{mode}: {what}")  # zero velocity, target within the limits
     for flags in RESERVED_MEASUREMENT_FLAGS:
-        refused_measurement(fw, 8, 0.8, (0.0, 0.0, 0.0, 1.0), flags, mode)
+        before = fw.faults()
+        cmd, tel = refused_measurement(fw, 8, 0.8, (0.0, 0.0, 0.0, 1.0), flags, mode)
+        assert tel is None and cmd.mode == MODE_OF[mode], f"{mode}: flags 0x{flags:02x}: {cmd!r}"
+        check_command(cmd, where=f"{mode}: flags 0x{flags:02x}")  # the zero-velocity hold
+        after = fw.faults()
+        assert after.bad_value == before.bad_value + 1, f"{mode}: flags 0x{flags:02x}"
+        # Like a sample flagged missing outside RUN: no estimator runs, nothing else counted.
+        assert after.missing_measurements == before.missing_measurements, f"{mode}: flags 0x{flags:02x}"
     assert mode_of(fw) == MODE_OF[mode]
     assert fw.alive() and fw.quiet(0.1) == []
 
@@ -498,6 +529,48 @@ def test_only_implausible_samples_stop_the_run_with_a_fault(fw, controller):
     assert cmd.mode == M.STOP and cmd.flags & proto.CMD_FAULT and cmd.flags & proto.CMD_SAFE
     assert cmd.velocity == (0.0, 0.0)
     assert fw.faults().stop_reason == proto.StopReason.NO_MEASUREMENT
+
+
+@pytest.mark.parametrize("controller", ["ik", "lqr", "rhc"])
+def test_only_refused_measurements_stop_the_run_by_the_no_measurement_rule(fw, controller):
+    """Reserved flag bits are refused and handled as missing samples: a stream of nothing else
+    stops the run after more than ceil(watchdog_s * rate_hz) of them, not at the watchdog."""
+    watchdog_s, rate_hz = 2.0, 10.0
+    limit = math.ceil(watchdog_s * rate_hz)  # 20: the 21st unusable tick in a row stops the run
+    ok(fw.request(configure(controller, watchdog_s=watchdog_s, rate_hz=rate_hz)))
+    ok(fw.request(proto.Start(), timeout=60.0), proto.Started)
+    plant = Follower(fw, rate_hz=rate_hz)
+    plant.tick()  # a plausible sample: the estimate starts, the count of unusable ticks is 0
+    before = fw.faults()
+    start = time.monotonic()
+    stopped = None
+    for k in range(limit + 5):
+        where = f"{controller}: refused {k}"
+        flags = RESERVED_MEASUREMENT_FLAGS[k % len(RESERVED_MEASUREMENT_FLAGS)]
+        cmd, tel = refused_measurement(fw, plant.k, plant.k * plant.dt, plant.q, flags, where, settle=0.0)
+        check_command(cmd, plant.limits, where)
+        xr, r = cmd.target
+        plant.q, plant.k = (xr, H0 - r, xr, r), plant.k + 1
+        if cmd.mode != M.RUN:
+            stopped = (k, cmd, tel)
+            break
+    elapsed = time.monotonic() - start
+    assert stopped is not None, f"{controller}: {limit + 5} refused measurements and still in RUN"
+    k, cmd, tel = stopped
+    assert k == limit, f"{controller}: stopped at refused sample {k + 1}, expected {limit + 1}"
+    assert cmd.mode == M.STOP and cmd.flags & proto.CMD_SAFE and cmd.flags & proto.CMD_FAULT, f"{cmd!r}"
+    assert not cmd.flags & proto.CMD_WATCHDOG and cmd.velocity == (0.0, 0.0), f"{cmd!r}"
+    assert tel is None
+    # Sent as fast as the firmware answers: the stop comes from the tick count, long before
+    # watchdog_s of wall time could pass (and no watchdog COMMAND came: seq 0 is never waited for).
+    assert elapsed < watchdog_s, f"{controller}: took {elapsed:.2f} s, the watchdog is {watchdog_s} s"
+    f = fw.faults()
+    assert f.stop_reason == proto.StopReason.NO_MEASUREMENT, f"{controller}: stop_reason {f.stop_reason}"
+    assert f.watchdog_trips == before.watchdog_trips
+    assert f.bad_value == before.bad_value + limit + 1
+    assert f.missing_measurements == before.missing_measurements + limit + 1
+    assert mode_of(fw) == M.STOP
+    assert fw.alive()
 
 
 # --- ESTOP read during START's preparation ------------------------------------------------

@@ -108,3 +108,157 @@ def test_dims_header_matches_python(model):
     assert float(macro("NEWTON_TOL")) == codegen.NEWTON_TOL
     for i, n in enumerate(mdl.state_names):
         assert int(macro(f"IX_{n.upper()}")) == i
+
+
+# --- the tracked output, the reference map and the controller facts ------------------
+def _facts(drv) -> dict[str, list[str]]:
+    out: dict[str, list[str]] = {}
+    key = None
+    for token in drv.request("facts"):
+        if key != "description" and token.endswith(":"):  # the description is last
+            key = token[:-1]
+            out[key] = []
+        else:
+            out[key].append(token)
+    return out
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_compiled_reference_map_and_output_match_casadi_on_200_points(built, model):
+    rng = np.random.default_rng(5)
+    drv = VIDriver(built, model)
+    worst = {}
+    try:
+        for i in range(200):
+            # Parameters off their defaults too (the functions take prm at run time).
+            overrides = {k: v * rng.uniform(0.8, 1.25) for k, v in codegen.get_model(model).params.items()}
+            mdl = codegen.load_model(model, dt=1.0 / RATES_HZ[i % 3], **(overrides if i % 2 else {}))
+            prm, fn = mdl.prm, mdl.fn
+            q = CASES[model].sample_q(rng)
+            y = CASES[model].sample_y(rng, mdl.params)
+            z, _ = mdl.reference_solve(y)
+            z_off = z + rng.normal(0, 1e-2, z.size)  # where Newton still has work
+            checks = {
+                "output": (drv.numbers("output", q, prm), fn.output(q, prm)),
+                "output_jacobian": (drv.numbers("outjac", q, prm),
+                                    np.ravel(np.asarray(fn.output_jacobian(q, prm)), order="F")),
+                "rest_output": (drv.numbers("restout", prm), fn.rest_output(prm)),
+                "reference_guess": (drv.numbers("refguess", y, prm), fn.reference_guess(y, prm)),
+                "reference_kkt": (drv.numbers("refkkt", y, z_off, prm), fn.reference_kkt(y, z_off, prm)),
+                "reference_newton": (drv.numbers("refnewton", y, z_off, prm),
+                                     np.concatenate([np.ravel(np.asarray(v))
+                                                     for v in fn.reference_newton(y, z_off, prm)])),
+            }
+            tokens = drv.request("refsolve", y, prm)
+            assert tokens[0] == "ok", tokens
+            # The C loop and the Python loop take the same iterations to the same point.
+            assert int(tokens[1]) == mdl.reference_solve(y)[1]
+            checks["reference_solve"] = (np.array([float(t) for t in tokens[2:]]), z)
+            for name, (c_val, py_val) in checks.items():
+                worst[name] = max(worst.get(name, 0.0), _rel(c_val, np.asarray(py_val, dtype=float)))
+    finally:
+        drv.close()
+    assert set(worst) == {"output", "output_jacobian", "rest_output", "reference_guess", "reference_kkt",
+                          "reference_newton", "reference_solve"}
+    for name, err in worst.items():
+        assert err <= 1e-12, f"{model} {name}: relative difference {err:.3g}"
+
+
+def test_compiled_crane_reference_map_is_the_closed_form_ik(built):
+    from model_cases import crane_inverse_kinematics
+    rng = np.random.default_rng(6)
+    drv = VIDriver(built, "crane")
+    worst = 0.0
+    try:
+        for i in range(500):
+            mdl = codegen.load_model("crane", h0=1.0 if i % 2 else rng.uniform(0.8, 2.0))
+            y = CASES["crane"].sample_y(rng, mdl.params)
+            tokens = drv.request("refsolve", y, mdl.prm)
+            assert tokens[0] == "ok", tokens
+            q = np.array([float(t) for t in tokens[2:2 + mdl.nq]])
+            worst = max(worst, float(np.max(np.abs(q - crane_inverse_kinematics(y, mdl.params)))))
+    finally:
+        drv.close()
+    assert worst <= 1e-12, f"C reference map vs closed-form IK: {worst:.3g}"
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_emitted_controller_facts_equal_the_description(built, model):
+    m = codegen.get_model(model)
+    drv = VIDriver(built, model)
+    try:
+        facts = _facts(drv)
+    finally:
+        drv.close()
+
+    def reals(key):
+        return [float(t) for t in facts[key]]
+
+    def words(names):
+        return [n.replace(" ", "_") or "-" for n in names]
+
+    lim = [m.limit(n) for n in m.kinematic]
+    measured = m.measured_std
+    assert [int(t) for t in facts["sizes"]] == [m.ny, m.nq + m.ny + m.n_constraints(), len(measured), len(measured)]
+    assert reals("kin_min") == [l.min for l in lim] and reals("kin_max") == [l.max for l in lim]
+    assert reals("kin_speed") == [l.speed for l in lim] and reals("kin_accel") == [l.accel for l in lim]
+    assert facts["measured"] == ["1" if n in measured else "0" for n in m.configs]
+    assert reals("meas_std") == [measured.get(n, 0.0) for n in m.configs]
+    assert reals("plausible_min") == [m.plausible_bounds(n)[0] for n in m.configs]
+    assert reals("plausible_max") == [m.plausible_bounds(n)[1] for n in m.configs]
+    assert facts["config_names"] == m.configs and facts["output_names"] == m.outputs
+    assert facts["param_names"] == m.param_names
+    assert facts["config_units"] == words(m.units.get(n, "") for n in m.configs)
+    assert facts["param_units"] == words(["s"] + [m.units.get(n, "") for n in m.params])
+    assert facts["config_meanings"] == words(m.meanings.get(n, "") for n in m.configs)
+    assert facts["param_meanings"] == words(["time step"] + [m.meanings.get(n, "") for n in m.params])
+    assert facts["description"] == words([m.description])
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_dims_header_controller_macros_match_python(model):
+    mdl = codegen.load_model(model)
+    m = mdl.model
+    text = (GEN / f"{model}_dims.h").read_text()
+    up = model.upper()
+
+    def macro(name):
+        return re.search(rf"#define {up}_{name} (.+?)(  /\*.*)?$", text, re.M).group(1)
+
+    assert int(macro("NY")) == mdl.ny and int(macro("NREF")) == mdl.nref
+    assert int(macro("NMEAS")) == len(m.measured_std)
+    for i, n in enumerate(m.outputs):
+        assert int(macro(f"IY_{n.upper()}")) == i
+    assert float(macro("REFERENCE_TOL")) == codegen.REFERENCE_TOL
+    assert int(macro("REFERENCE_MAX_ITER")) == codegen.REFERENCE_MAX_ITER
+    # What the runtime includes today is all still there, unchanged in meaning.
+    for name in ("GENERATOR_VERSION", "MODEL_NAME", "MODEL_HASH", "MODEL_HASH_U64", "NQ", "ND", "NK", "NC",
+                 "NX", "NU", "NW", "NPRM", "DEFAULT_PRM", "NEWTON_TOL", "NEWTON_MAX_ITER"):
+        assert macro(name)
+    assert int(macro("GENERATOR_VERSION")) == 1
+
+
+def _function_blocks(text: str) -> dict[str, str]:
+    """Each generated function's comment line and body, by function name."""
+    return {m.group(1): m.group(0) for m in re.finditer(r"^/\* (\w+):\(.*?^}$", text, re.M | re.S)}
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_vi_function_bodies_do_not_depend_on_the_new_functions(tmp_path, model):
+    """The VI's own functions come first, and their generated code is byte-identical to
+    what CasADi writes for them alone: the controller's arithmetic is unchanged."""
+    import casadi as ca
+    from codegen import emit
+    fn = codegen.api._functions(model)
+    names = [f.name() for f in fn.emitted()]
+    vi_names = [f"{model}_vi_{s}" for s in ("guess", "newton", "state", "linearize", "hessian_z", "rest_state")]
+    assert names[:6] == vi_names
+    cg = ca.CodeGenerator(f"{model}_vi", emit._CODEGEN_OPTIONS)
+    for f in fn.emitted()[:6]:
+        cg.add(f)
+    cg.generate(str(tmp_path) + "/")
+    alone = _function_blocks((tmp_path / f"{model}_vi.c").read_text())
+    shipped = _function_blocks((GEN / f"{model}_vi.c").read_text())
+    assert set(alone) == set(vi_names) and set(shipped) == set(names)
+    for name in vi_names:
+        assert shipped[name] == alone[name], f"{name}'s generated body changed"

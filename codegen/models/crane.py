@@ -4,10 +4,17 @@ Configurations ``q = [xm, ym, xr, r]``: the payload position (dynamic) and the
 robot position on the line ``y = h0`` and the string length (kinematic).
 Parameters are the values of the paper's experiment: payload mass 0.1244 kg, damping
 0.05 N s/m, rail height h0 = 1 m.
+
+Controller facts: the robot runs on x in [-1, 1] m at up to 3 m/s, the winch holds
+0.3 to 1.5 m of string at up to 2 m/s (both servos up to 20 m/s^2); a camera
+measures all four configurations; the tracked output is the payload position, and
+a payload reference maps to the robot straight above it (cost (xr - xm)^2), i.e.
+the closed-form inverse kinematics xr = xm, r = h0 - ym. At rest the payload hangs
+1 m below the robot at x = 0.
 """
 import casadi as ca
 
-from ..model import MechanicalModel
+from ..model import KinematicLimits, MechanicalModel
 
 
 def _lagrangian(q, qdot, p):
@@ -26,6 +33,21 @@ def _forces(q, qdot, p):
     return -p["c"] * qdot[0:2]
 
 
+def _output(q, p):
+    # The payload position.
+    return q[0:2]
+
+
+def _reference_cost(q, p):
+    # The robot straight above the payload.
+    return (q[2] - q[0]) ** 2
+
+
+def _rest_output(p):
+    # Hanging at rest 1 m below the robot at x = 0.
+    return ca.vertcat(0.0, p["h0"] - 1.0)
+
+
 CRANE = MechanicalModel(
     name="crane",
     dynamic=("xm", "ym"),
@@ -35,4 +57,20 @@ CRANE = MechanicalModel(
     constraints=_constraints,
     forces=_forces,
     description="planar crane: payload (xm, ym) hanging from robot xr at height h0 on a string of length r",
+    limits={"xr": KinematicLimits(min=-1.0, max=1.0, speed=3.0, accel=20.0),
+            "r": KinematicLimits(min=0.3, max=1.5, speed=2.0, accel=20.0)},
+    # A camera tracker: payload to 2 mm, robot and winch encoders to 0.5 mm.
+    measured={"xm": 0.002, "ym": 0.002, "xr": 0.0005, "r": 0.0005},
+    output=_output,
+    output_names=("xm", "ym"),
+    reference_cost=_reference_cost,
+    rest_output=_rest_output,
+    # The firmware's workspace (+-5 m) and the actuator limits widened by 0.25 m.
+    workspace={"xm": (-5.0, 5.0), "ym": (-5.0, 5.0), "xr": (-1.25, 1.25), "r": (0.05, 1.75)},
+    units={"xm": "m", "ym": "m", "xr": "m", "r": "m",
+           "m": "kg", "g": "m/s^2", "c": "N s/m", "h0": "m"},
+    meanings={"xm": "payload horizontal position", "ym": "payload height",
+              "xr": "robot position on the rail", "r": "string length",
+              "m": "payload mass", "g": "gravitational acceleration",
+              "c": "linear damping on the payload velocity", "h0": "rail height"},
 )

@@ -3,10 +3,17 @@
 One angle ``theta`` (dynamic, measured from hanging straight down) and the cart
 position ``xc`` (kinematic), no holonomic constraint, viscous damping on the
 joint. It exists to prove the VI, its derivatives and the emitter are generic.
+
+Controller facts: the tracked output is the horizontal position of the bob,
+``x_tip = xc + l sin(theta)``; a reference maps to the configuration of least
+potential energy with the bob there (cost ``1 - cos(theta)``), i.e. hanging
+straight down under the cart at ``xc = x_tip``; at rest the bob is at x = 0.
 """
+import math
+
 import casadi as ca
 
-from ..model import MechanicalModel
+from ..model import KinematicLimits, MechanicalModel
 
 
 def _lagrangian(q, qdot, p):
@@ -25,6 +32,15 @@ def _forces(q, qdot, p):
     return -p["c"] * qdot[0:1]
 
 
+def _output(q, p):
+    return q[1] + p["l"] * ca.sin(q[0])
+
+
+def _reference_cost(q, p):
+    # Potential energy over m g l, up to a constant.
+    return 1.0 - ca.cos(q[0])
+
+
 PENDCART = MechanicalModel(
     name="pendcart",
     dynamic=("theta",),
@@ -34,4 +50,14 @@ PENDCART = MechanicalModel(
     constraints=_constraints,
     forces=_forces,
     description="pendulum of length l on a cart whose position xc is prescribed",
+    limits={"xc": KinematicLimits(min=-1.0, max=1.0, speed=2.0, accel=10.0)},
+    measured={"theta": 0.002, "xc": 0.0005},
+    output=_output,
+    output_names=("x_tip",),
+    reference_cost=_reference_cost,
+    workspace={"theta": (-2 * math.pi, 2 * math.pi), "xc": (-1.25, 1.25)},
+    units={"theta": "rad", "xc": "m", "m": "kg", "l": "m", "g": "m/s^2", "c": "N m s/rad"},
+    meanings={"theta": "pendulum angle from hanging straight down", "xc": "cart position",
+              "m": "bob mass", "l": "pendulum length", "g": "gravitational acceleration",
+              "c": "viscous damping of the joint"},
 )

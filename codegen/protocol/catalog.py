@@ -13,11 +13,15 @@ u = (xr, r).
 """
 from __future__ import annotations
 
-from .schema import EnumDef, Field, Member, Message, Range, Schema
+from .schema import Constant, EnumDef, Field, Member, Message, Range, Schema
 
-INF = float("inf")
-WORKSPACE = Range(-5.0, 5.0)  # every position a receiver accepts [m]
-TIME = Range(0.0, 1e6)  # run time [s]
+VERSION = 2
+NO_FIELD = 255  # ERROR.field when no field is to blame
+WORKSPACE_M = Constant("workspace_m", 5.0, "m", "bound of every position the firmware accepts, measured or "
+                       "referenced: abs(value) <= workspace_m")
+MAX_TIME_S = Constant("max_time_s", 1e6, "s", "largest run time a MEASUREMENT or REFERENCE_POINT may carry")
+WORKSPACE = Range(-WORKSPACE_M.value, WORKSPACE_M.value)
+TIME = Range(0.0, MAX_TIME_S.value)
 WEIGHT = Range(0.0, 1e6)
 
 # What a client sends when it has no better value (host/settings.py uses these). The cost
@@ -122,7 +126,7 @@ FAULT_COUNTERS = (
     ("bad_value", "requests refused with bad_value or over_capacity"),
     ("bad_mode", "requests refused with bad_mode"),
     ("rejected_measurements", "measurements rejected (TELEMETRY measurement_status 2)"),
-    ("missing_measurements", "measurements flagged missing, or ticks never sent (predict only)"),
+    ("missing_measurements", "measurements flagged missing or refused, or ticks never sent (predict only)"),
     ("watchdog_trips", "times the measurement watchdog fired"),
     ("vi_failures", "VI steps whose Newton solve failed"),
     ("solver_failures", "optimizer runs that failed (a safe command was sent)"),
@@ -160,8 +164,8 @@ MESSAGES = (
               accepts="min < max per input; crane: r_min > 0", default=LIMITS),
         Field("reference", "f64", "built-in superellipse: rx, ry (half axes), n (power), tper (period), r0 "
               "(string length at the start)", unit="m, m, -, s, m", count=5,
-              segments=((2, Range(0.0, 5.0)), (1, Range(0.1, 100.0)), (1, Range(0.1, 3600.0)),
-                        (1, Range(0.0, 5.0, lo_open=True))),
+              segments=((2, Range(0.0, WORKSPACE_M.value)), (1, Range(0.1, 100.0)), (1, Range(0.1, 3600.0)),
+                        (1, Range(0.0, WORKSPACE_M.value, lo_open=True))),
               accepts="r0 in [r_min, r_max]", default=SUPERELLIPSE),
         Field("meas_std", "f64", "EKF measurement noise standard deviation per configuration", unit="m",
               count="nq", range=Range(1e-9, 1.0), default=MEAS_STD),
@@ -180,12 +184,12 @@ MESSAGES = (
     Message("RESET", 0x07, True, "ESTOP/STOP/IDLE -> IDLE; forgets streamed reference points",
             reply="ACK or ERROR"),
     Message("MEASUREMENT", 0x10, True, "one sensor sample per control tick",
-            reply="COMMAND (and TELEMETRY in RUN), or ERROR", fields=(
+            reply="COMMAND (and TELEMETRY in RUN); with reserved flag bits ERROR first", fields=(
         Field("tick", "u32", "control tick: counts periods from 0 at START; a gap of d says d - 1 "
               "measurements were lost", unit="periods"),
         Field("time", "f64", "run time of the sample: tick / rate_hz for a host that keeps to the rate; "
               "the built-in and streamed references are evaluated at it", unit="s",
-              accepts="[0, 1e6]; outside (or NaN) the sample is rejected, not refused"),
+              accepts=f"{TIME.text()}; outside (or NaN) the sample is rejected, not refused"),
         Field("flags", "u8", "sample flags", flags="MeasurementFlags", default=1),
         Field("q", "f64", "measured configuration (crane: xm, ym, xr, r)", unit="m", count="nq",
               accepts="plausible (section 9) or the sample is rejected, not refused"),
@@ -202,7 +206,7 @@ MESSAGES = (
         Field("acked_seq", "u8", "seq of the accepted request", unit="-"),
     )),
     Message("INFO", 0x81, False, "who the firmware is: protocol, model, capacities and limits", fields=(
-        Field("protocol_version", "u8", "protocol version the firmware speaks", unit="-", default=2),
+        Field("protocol_version", "u8", "protocol version the firmware speaks", unit="-", default=VERSION),
         Field("generator_version", "u16", "interface version of the generated model code", unit="-"),
         Field("model_name", "char", "model name, NUL-padded ASCII", count=16, default=""),
         Field("model_hash", "u64", "hash of the symbolic model the VI was generated from", unit="-"),
@@ -266,14 +270,16 @@ MESSAGES = (
         Field("request_seq", "u8", "seq of the refused request", unit="-"),
         Field("code", "u8", "why", enum="ErrorCode"),
         Field("field", "u8", "for bad_value / over_capacity: index of the refused field in the request's "
-              "wire order (section 8); else 255", unit="-", default=255),
+              f"wire order (section 8); else {NO_FIELD}", unit="-", default=NO_FIELD),
         Field("message", "char", "short fixed text naming what was wrong, NUL-padded ASCII", count=48,
               default=""),
     )),
 )
 
 SCHEMA = Schema(
-    version=2,
+    version=VERSION,
+    no_field=NO_FIELD,
+    constants=(WORKSPACE_M, MAX_TIME_S),
     max_packet=512,
     header=("version", "type", "seq"),
     enums=ENUMS,

@@ -63,7 +63,7 @@ def _enum_block(e: EnumDef) -> list[str]:
     out += ["};", ""]
     snake = "".join("_" + c.lower() if c.isupper() else c for c in e.name).lstrip("_")
     cond = " || ".join(f"v == {m.value}" for m in e.members)
-    out.append(f"/** @brief True iff @p v is a {e.name} code. */")
+    out.append(f"/** @brief True iff @p v is one of the {e.name} codes. */")
     out.append(f"constexpr bool is_{snake}(std::uint32_t v) {{ return {cond}; }}")
     out.append(f"/** @brief The snake_case name of a {e.name} code, \"unknown\" otherwise. */")
     out.append(f"constexpr const char* to_string({e.name} v) {{")
@@ -84,13 +84,17 @@ def emit_enums(schema: Schema) -> str:
            f"/** Bytes of header ({', '.join(schema.header)}) in front of the payload. */",
            f"constexpr std::size_t kHeaderSize = {schema.header_size};",
            "/** Bytes of CRC-16 behind the payload. */",
-           "constexpr std::size_t kCrcSize = 2;",
+           f"constexpr std::size_t kCrcSize = {schema.crc_size};",
            "/** Smallest valid packet: header and CRC around an empty payload. */",
            "constexpr std::size_t kMinPacket = kHeaderSize + kCrcSize;",
            "/** Largest payload that fits in kMaxPacket. */",
            "constexpr std::size_t kMaxPayload = kMaxPacket - kMinPacket;",
            "/** Error::field when no field is to blame. */",
-           f"constexpr std::uint8_t kNoField = {schema.no_field};", "",
+           f"constexpr std::uint8_t kNoField = {schema.no_field};", ""]
+    for c in schema.constants:
+        out.append(f"/** {_doc(c.doc)} [{c.unit}]. */")
+        out.append(f"constexpr double k{_camel(c.name)} = {_double(c.value)};")
+    out += ["",
            "/** Message type byte: host -> device 0x01..0x7F, device -> host 0x80..0xFF. */",
            "enum class MsgType : std::uint8_t {"]
     for m in schema.messages:

@@ -9,10 +9,9 @@ rendered there. Nothing here reads a file, so the output depends on the schema o
 """
 from __future__ import annotations
 
-import math
 from typing import Callable, Mapping
 
-from .schema import WIRE_TYPES, EnumDef, Field, Message, Range, Schema, resolve
+from .schema import WIRE_TYPES, EnumDef, Field, Message, Range, Schema, number_text, resolve
 
 Dims = Mapping[str, int]
 
@@ -32,21 +31,11 @@ def _row(*cells: object) -> str:
     return "| " + " | ".join(_cell(str(c)) for c in cells) + " |"
 
 
-def _num(x: object) -> str:
-    """A number as the document writes it: ``0.1``, ``1e6``, ``1e-9``, ``inf``."""
-    if isinstance(x, float):
-        if not math.isfinite(x):
-            return "inf" if x > 0 else ("-inf" if x < 0 else "nan")
-        text = f"{x:g}"
-        if "e" in text:
-            mant, exp = text.split("e")
-            text = f"{mant}e{int(exp)}"
-        return text
-    return str(x)
+_num = number_text
 
 
 def _range_text(r: Range) -> str:
-    return f"{'(' if r.lo_open else '['}{_num(float(r.lo))}, {_num(float(r.hi))}{')' if r.hi_open else ']'}"
+    return r.text()
 
 
 def _direction(m: Message) -> str:
@@ -179,8 +168,10 @@ def render_summary(schema: Schema, dims: Dims) -> str:
     return (f"This document describes protocol **version {schema.version}**: the `version` byte of "
             f"every packet and INFO `protocol_version` carry it. Packets are at most "
             f"{schema.max_packet} bytes ({schema.header_size}-byte header, "
-            f"at most {schema.max_payload} payload bytes, 2-byte CRC). Array lengths follow the "
-            f"model dimensions INFO reports; the sizes given here are the crane's: {dim_text}.\n")
+            f"at most {schema.max_payload} payload bytes, {schema.crc_size}-byte CRC). Array lengths follow the "
+            f"model dimensions INFO reports; the sizes given here are the crane's: {dim_text}.\n"
+            + "".join(f"\n- `{c.name}` = {_num(c.value)} {c.unit}: {c.doc}." for c in schema.constants)
+            + ("\n" if schema.constants else ""))
 
 
 def render_packet(schema: Schema) -> str:
@@ -194,7 +185,7 @@ def render_packet(schema: Schema) -> str:
     h = schema.header_size
     rows.append(_row(h, "L", "payload", "bytes",
                      f"0..{schema.max_payload} bytes, layout given by `type` (section 7)"))
-    rows.append(_row(f"{h}+L", 2, "crc", "u16",
+    rows.append(_row(f"{h}+L", schema.crc_size, "crc", "u16",
                      f"CRC-16/CCITT-FALSE of bytes 0..{h - 1}+L, little-endian"))
     return "\n".join(rows) + "\n"
 

@@ -8,6 +8,7 @@ dimensions the firmware reports in INFO.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass, field
@@ -106,9 +107,31 @@ class Range:
         return above and below
 
     def text(self) -> str:
-        def num(x: float) -> str:
-            return f"{x:g}" if math.isfinite(x) else ("inf" if x > 0 else "-inf")
-        return f"{'(' if self.lo_open else '['}{num(self.lo)}, {num(self.hi)}{')' if self.hi_open else ']'}"
+        """``[1, 200]``, ``(0, 1e6]``: as the document and the ERROR texts write it."""
+        return f"{'(' if self.lo_open else '['}{number_text(self.lo)}, {number_text(self.hi)}{')' if self.hi_open else ']'}"
+
+
+def number_text(x: object) -> str:
+    """A number as the document writes it: ``0.1``, ``1e6``, ``1e-9``, ``inf``."""
+    if isinstance(x, float):
+        if not math.isfinite(x):
+            return "inf" if x > 0 else ("-inf" if x < 0 else "nan")
+        text = f"{x:g}"
+        if "e" in text:
+            mant, exp = text.split("e")
+            text = f"{mant}e{int(exp)}"
+        return text
+    return str(x)
+
+
+@dataclass(frozen=True)
+class Constant:
+    """A named number of the protocol that several fields or checks share (a bound, a limit)."""
+
+    name: str  # snake_case
+    value: float
+    unit: str
+    doc: str
 
 
 #: Per-element ranges of an array: consecutive runs of (count, range).
@@ -141,10 +164,22 @@ class Field:
     variable: bool = False  # char field whose length is the rest of the payload (LOG)
 
     def __post_init__(self) -> None:
+        # Refuse here what a generator could not emit, with the field's name in the message.
+        where = f"field {self.name}"
         if self.type not in WIRE_TYPES:
-            raise ValueError(f"field {self.name}: unknown wire type {self.type!r}")
+            raise ValueError(f"{where}: unknown wire type {self.type!r}")
         if self.range and self.segments:
-            raise ValueError(f"field {self.name}: give range or segments, not both")
+            raise ValueError(f"{where}: give range or segments, not both")
+        if (self.range or self.segments) and self.type == "char":
+            raise ValueError(f"{where}: a range needs a numeric type, not char")
+        if (self.enum or self.flags) and (self.type in ("f64", "char") or self.count != 1):
+            raise ValueError(f"{where}: enum / flags need an unsigned integer scalar")
+        if self.enum and self.flags:
+            raise ValueError(f"{where}: give enum or flags, not both")
+        if self.variable and self.type != "char":
+            raise ValueError(f"{where}: only a char field can be variable")
+        if self.is_array and self.type != "f64":
+            raise ValueError(f"{where}: arrays are f64 only (the codecs' text form and validators assume it)")
 
     @property
     def is_text(self) -> bool:
@@ -221,6 +256,8 @@ class Schema:
     messages: tuple[Message, ...]
     dims: tuple[tuple[str, str], ...] = field(default=())  # (name, meaning) of the model sizes
     no_field: int = 255
+    constants: tuple[Constant, ...] = ()
+    crc_size: int = 2  # CRC-16 behind the payload
 
     def __post_init__(self) -> None:
         codes = [m.code for m in self.messages]
@@ -236,6 +273,16 @@ class Schema:
                     raise ValueError(f"{m.name}.{f.name}: unknown enum {f.enum}")
                 if f.flags and not self.enum(f.flags).flags:
                     raise ValueError(f"{m.name}.{f.name}: {f.flags} is not a flags set")
+                counts = [f.count] + [c for c, _ in f.segments]
+                for c in counts:
+                    try:
+                        resolve(c, {d: 1 for d, _ in self.dims})  # names a declared dimension
+                    except ValueError as err:
+                        raise ValueError(f"{m.name}.{f.name}: {err}") from None
+                top = 1 << (8 * WIRE_TYPES[f.type][0])
+                for e in ([self.enum(f.enum)] if f.enum else []) + ([self.enum(f.flags)] if f.flags else []):
+                    if any(v >= top for v in e.values()):
+                        raise ValueError(f"{m.name}.{f.name}: {e.name} has a value that {f.type} cannot carry")
             if len(m.fields) >= self.no_field:
                 raise ValueError(f"{m.name}: too many fields for ERROR.field")
 
@@ -245,7 +292,7 @@ class Schema:
 
     @property
     def min_packet(self) -> int:
-        return self.header_size + 2  # CRC-16
+        return self.header_size + self.crc_size
 
     @property
     def max_payload(self) -> int:
@@ -278,5 +325,4 @@ def with_field(schema: Schema, message: str, new: Field, after: str | None = Non
         at = len(names) if after is None else names.index(after) + 1
         fields: Sequence[Field] = list(m.fields[:at]) + [new] + list(m.fields[at:])
         return Message(m.name, m.code, m.to_device, m.doc, tuple(fields), m.reply)
-    return Schema(schema.version, schema.max_packet, schema.header, schema.enums,
-                  tuple(grow(m) for m in schema.messages), schema.dims, schema.no_field)
+    return dataclasses.replace(schema, messages=tuple(grow(m) for m in schema.messages))

@@ -9,10 +9,11 @@ add_library(virhc_core STATIC
   ekf.cpp
   rhc.cpp
   config.cpp
+  config_message.cpp
   control_core.cpp
 )
 target_include_directories(virhc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(virhc_core PUBLIC virhc_generated virhc_protocol_enums Eigen3::Eigen)
+target_link_libraries(virhc_core PUBLIC virhc_generated virhc_protocol Eigen3::Eigen)
 target_compile_options(virhc_core PRIVATE ${VIRHC_CXX_WARNINGS})
 # Same arithmetic on host and board: no exceptions, Eigen's lazy products for every
 # size used here (its cache-friendly path links a heap fallback), no vectorization

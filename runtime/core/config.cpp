@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "config_message.hpp"
 #include "optimizer.hpp"
 
 namespace virhc {
@@ -23,10 +24,15 @@ std::uint32_t effective_budget_us(const ControllerConfig& c) {
 }
 
 bool validate(const ControllerConfig& c, ConfigError* err) {
-  // Each field's own range was checked on the wire (proto::validate); what is left are
-  // the relations between fields and the capacities of this build. The rate guard keeps
-  // the divisions below finite for a caller that skipped the wire check.
-  if (!(c.rate_hz > 0.0)) return refuse(err, ConfigureField::RateHz, "rate_hz must be > 0");
+  // Each field's own range, by the generated check of its wire form (one source: the schema).
+  proto::Refusal why;
+  if (!proto::validate(to_message(c), &why)) {
+    err->field = why.field;
+    err->message = why.message;
+    err->over_capacity = false;
+    return false;
+  }
+  // Then the relations between fields and the capacities of this build.
   if (c.controller == ControllerKind::Rhc) {
     if (c.horizon < 1) return refuse(err, ConfigureField::Horizon, "horizon must be >= 1");
     if (c.horizon > kMaxHorizon) return refuse(err, ConfigureField::Horizon, "horizon over capacity", true);

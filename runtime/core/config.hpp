@@ -57,18 +57,18 @@ struct ConfigError {
 };
 
 /** @brief Every position the firmware accepts (measured or referenced) is within +-this [m]. */
-constexpr double kWorkspaceM = proto::kReferencePointXmMax;
+constexpr double kWorkspaceM = proto::kWorkspaceM;
 /** @brief A measured robot position or string length this far outside its limits is implausible [m]. */
 constexpr double kPlausibleMarginM = 0.25;
 /** @brief Largest MEASUREMENT / REFERENCE_POINT time [s] (a run is at most an hour; this leaves room). */
-constexpr double kMaxTimeS = proto::kReferencePointTimeMax;
+constexpr double kMaxTimeS = proto::kMaxTimeS;
 /** @brief Share of the period the optimizer may use when budget_us is 0. */
 constexpr double kDefaultBudgetFraction = 0.8;
 
 /**
- * @brief Check what a configuration needs beyond each field's own range (which the
- * generated proto::validate checks on the wire): relations between fields and the
- * capacities of this build. Fills @p err and returns false when refused.
+ * @brief Check a configuration: each field's own range (the generated proto::validate of
+ * its CONFIGURE form), then the relations between fields and the capacities of this build.
+ * Fills @p err (the first refused field in wire order) and returns false when refused.
  */
 bool validate(const ControllerConfig& c, ConfigError* err);
 /** @brief Steps of the full-horizon plan: round(duration * rate). */

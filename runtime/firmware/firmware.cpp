@@ -3,7 +3,7 @@
 #include <cstring>
 #include <new>
 
-#include "configure_message.hpp"
+#include "config_message.hpp"
 #include "control_core.hpp"
 #include "hal/hal.hpp"
 #include "messages.hpp"
@@ -107,6 +107,7 @@ void refuse_value(const proto::Packet& p, const proto::Refusal& why) {
 void send_ack(const proto::Packet& p) { send(proto::Ack{static_cast<std::uint8_t>(p.type), p.seq}, p.seq); }
 
 // INFO: what a host needs to talk to this build (the message sizes follow from the dims).
+static_assert(proto::Info::kFieldCount == 12, "an INFO field was added: fill it in info()");
 proto::Info info() {
   proto::Info i{};
   i.protocol_version = proto::kVersion;
@@ -136,6 +137,7 @@ proto::Command to_message(const CommandOut& c) {
   return m;
 }
 
+static_assert(proto::Faults::kFieldCount == 23, "a FAULTS field was added: fill it in faults()");
 proto::Faults faults() {
   const proto::LinkCounters& l = g_decoder.counters();
   const CoreCounters& c = g_core.counters();
@@ -236,14 +238,13 @@ void on_start(const proto::Packet& p) {
 }
 
 void on_measurement(const proto::Packet& p, const proto::Measurement& m, std::uint64_t received_us) {
-  // Refused (reserved flag bits): no command for this tick, as if it was never sent; the
-  // next measurement's tick tells the core it was lost.
+  // Reserved flag bits: refused (ERROR, counted) and then handled as a sample flagged
+  // missing, so the tick still gets its COMMAND and counts toward the no-measurement stop
+  // (a plant left on its last velocity until the watchdog would keep moving).
   proto::Refusal why;
-  if (!proto::validate(m, &why)) {
-    refuse_value(p, why);
-    return;
-  }
-  const bool valid = (m.flags & proto::kMeasValid) != 0;
+  const bool accepted = proto::validate(m, &why);
+  if (!accepted) refuse_value(p, why);
+  const bool valid = accepted && (m.flags & proto::kMeasValid) != 0;
   const CommandOut cmd = g_core.on_measurement(m.tick, m.time, valid, Config(m.q), received_us);
   send(to_message(cmd), p.seq);
   if (g_core.mode() != Mode::Run) return;

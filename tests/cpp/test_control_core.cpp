@@ -104,6 +104,9 @@ TEST(configure_refuses_bad_values_naming_the_field) {
   CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::Horizon) && err.over_capacity);
   cfg = default_config(ControllerKind::Rhc, -3.0);
   CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::RateHz) && !err.over_capacity);
+  cfg = default_config(ControllerKind::Rhc, 10.0);
+  cfg.weights.r[1] = NAN;
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::RDiag));
   cfg = default_config(ControllerKind::FullFb, 30.0);
   cfg.duration_s = 20.0;  // 600 steps
   CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::DurationS) && err.over_capacity);

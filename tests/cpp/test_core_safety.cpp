@@ -5,6 +5,7 @@
 
 #include "check.hpp"
 #include "closed_loop.hpp"
+#include "config_message.hpp"
 
 using namespace virhc;
 using virhc_test::core;
@@ -58,9 +59,44 @@ TEST(full_horizon_tick_past_2_to_the_31_holds_the_last_stage) {
   }
 }
 
-// D2 (noise levels whose squares overflowed the EKF) is refused on the wire now: the
-// generated proto::validate checks every field's own range (tests/cpp/test_protocol.cpp,
-// tests/test_firmware_ranges.py); the core checks what relates fields.
+// D2: noise levels whose squares overflow made the EKF NaN and the command (nan, nan).
+// The core refuses them by the schema's ranges (the generated check of the wire form).
+TEST(noise_beyond_its_range_is_refused_and_names_the_field) {
+  ControlCore& c = core();
+  c.reset();
+  ConfigError err;
+  ControllerConfig cfg = default_config(ControllerKind::Lqr, 30.0);
+  cfg.noise.proc_std[2] = 1.35e154;
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::ProcStd));
+  cfg = default_config(ControllerKind::Lqr, 30.0);
+  cfg.noise.meas_std[0] = 1e200;
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::MeasStd));
+  cfg = default_config(ControllerKind::Rhc, 10.0);
+  cfg.weights.q[0] = 1e300;
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::QDiag));
+  cfg = default_config(ControllerKind::Rhc, 1e9);  // a rate the wire would refuse
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::RateHz));
+  cfg = default_config(ControllerKind::Rhc, 10.0);
+  cfg.controller = static_cast<ControllerKind>(7);
+  CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::Controller));
+}
+
+// A configuration goes to its wire form and back unchanged (the core validates the wire form).
+TEST(config_message_round_trips) {
+  ControllerConfig cfg = default_config(ControllerKind::FullFb, 20.0, 30);
+  cfg.cold_start = true;
+  cfg.streamed_reference = true;
+  cfg.limits.v_r_max = 1.25;
+  cfg.ellipse.tper = 7.5;
+  cfg.noise.proc_std[5] = 0.125;
+  const ControllerConfig back = from_message(to_message(cfg));
+  CHECK(back.controller == cfg.controller && back.cold_start && back.streamed_reference);
+  CHECK(back.horizon == cfg.horizon && back.rate_hz == cfg.rate_hz && back.watchdog_s == cfg.watchdog_s);
+  CHECK(back.weights.q == cfg.weights.q && back.weights.r == cfg.weights.r && back.weights.p == cfg.weights.p);
+  CHECK(back.limits.v_r_max == 1.25 && back.limits.xr_min == cfg.limits.xr_min);
+  CHECK(back.ellipse.tper == 7.5 && back.ellipse.r0 == cfg.ellipse.r0);
+  CHECK(back.noise.meas_std == cfg.noise.meas_std && back.noise.proc_std == cfg.noise.proc_std);
+}
 
 // D3: an implausible first measurement became the estimate; the VI then failed from it,
 // every later measurement was rejected, and limits were enforced against the frozen

@@ -18,8 +18,10 @@
 //    ACKed; its ERROR is bad_mode, or bad_value naming validate()'s field (the first in wire
 //    order); other CONFIGURE refusals (relations, capacity) name a CONFIGURE field index. A
 //    MEASUREMENT or REFERENCE_POINT that validate() refuses (MEASUREMENT: reserved flag bits)
-//    gets ERROR bad_value with validate()'s field index within that message, in order, and
-//    a refused MEASUREMENT gets no COMMAND (the tick counts as never sent);
+//    gets ERROR bad_value with validate()'s field index within that message, in order; a
+//    refused MEASUREMENT is then handled as a sample flagged missing: the next frame after
+//    its ERROR (LOGs aside) is its COMMAND (same seq and tick, not the watchdog's), checked
+//    like every other COMMAND, and in RUN its TELEMETRY has measurement_status 1 (missing);
 //  * after an ESTOP has been read, no COMMAND in RUN and no STARTED until it is acknowledged
 //    (FUZZ_NO_ESTOP_ORDER=1 skips this; FUZZ_SMALL_TICKS=1 keeps tick jumps small and drops
 //    MEASUREMENTs of FRAME ops: both only to look past an open defect);
@@ -189,6 +191,8 @@ struct Checker {
   struct SeenMeasurement {
     bool present = false;
     bool valid_finite = false;
+    bool refused = false;  // reserved flag bits: ERROR, then handled as missing
+    std::uint32_t tick = 0;
     double xr = 0.0, r = 0.0;
   };
   SeenMeasurement meas_by_seq[256];   // MEASUREMENTs the firmware read, not yet answered
@@ -198,6 +202,8 @@ struct Checker {
     double limits[6] = {};
   };
   SentCommand cmd_by_seq[256];        // RUN COMMANDs waiting for their TELEMETRY
+  int refused_awaiting_command = -1;  // seq of a refused MEASUREMENT whose ERROR came, not yet its COMMAND
+  bool missing_telemetry[256] = {};   // RUN COMMANDs of refused MEASUREMENTs: TELEMETRY must say missing
   proto::LinkCounters faults_fifo[kFifo];  // the link counters when each GET_FAULTS was read
   int faults_head = 0, faults_size = 0;
   PendingRefusal refusals[kFifo];     // validate() refusals not yet answered, in order
@@ -222,15 +228,13 @@ struct Checker {
           !proto::validate(rp, &why))
         expect_refusal(p, why);
       if (p.type == MsgType::Measurement && p.version == proto::kVersion && proto::decode(p.payload, p.len, &m)) {
-        meas_by_seq[p.seq].present = false;
-        if (!proto::validate(m, &why)) {
-          expect_refusal(p, why);
-          continue;
-        }
         SeenMeasurement& s = meas_by_seq[p.seq];
+        s.refused = !proto::validate(m, &why);
+        if (s.refused) expect_refusal(p, why);  // its ERROR, then its COMMAND as for a missing sample
         s.present = true;
-        s.valid_finite = (m.flags & proto::kMeasValid) && std::isfinite(m.q[0]) && std::isfinite(m.q[1]) &&
-                         std::isfinite(m.q[2]) && std::isfinite(m.q[3]);
+        s.tick = m.tick;
+        s.valid_finite = !s.refused && (m.flags & proto::kMeasValid) && std::isfinite(m.q[0]) &&
+                         std::isfinite(m.q[1]) && std::isfinite(m.q[2]) && std::isfinite(m.q[3]);
         s.xr = m.q[2];
         s.r = m.q[3];
       }
@@ -258,6 +262,7 @@ struct Checker {
       FUZZ_CHECK(e.code == code(ErrorCode::BadValue) && e.field == r->field,
                  "ERROR %s field %u for a %s that validate() refuses at field %u",
                  proto::to_string(static_cast<ErrorCode>(e.code)), e.field, proto::to_string(r->type), r->field);
+      if (r->type == MsgType::Measurement) refused_awaiting_command = r->seq;  // its COMMAND comes next
       refusals_head = (refusals_head + 1) % kFifo;
       --refusals_size;
       return;
@@ -308,7 +313,17 @@ struct Checker {
     const PendingRefusal* r = next_refusal();
     if (!(c.flags & proto::kCmdWatchdog))
       FUZZ_CHECK(!(r && r->type == MsgType::Measurement && r->seq == seq),
-                 "COMMAND tick %u for a MEASUREMENT (seq %u) that validate() refuses", c.tick, seq);
+                 "COMMAND tick %u for a refused MEASUREMENT (seq %u) before its ERROR", c.tick, seq);
+    if (refused_awaiting_command >= 0) {
+      FUZZ_CHECK(!(c.flags & proto::kCmdWatchdog) && seq == refused_awaiting_command,
+                 "COMMAND seq %u flags %u where the COMMAND of the refused MEASUREMENT seq %d was due", seq,
+                 c.flags, refused_awaiting_command);
+      const SeenMeasurement& sm = meas_by_seq[seq];
+      FUZZ_CHECK(sm.present && sm.refused && c.tick == sm.tick,
+                 "COMMAND tick %u for the refused MEASUREMENT seq %u of tick %u", c.tick, seq, sm.tick);
+      refused_awaiting_command = -1;
+      if (c.mode == static_cast<std::uint8_t>(proto::Mode::Run)) missing_telemetry[seq] = true;
+    }
     const double* l = accepted.limits;
     const char* fmt = "COMMAND tick %u mode %u flags %u velocity (%.17g, %.17g) target (%.17g, %.17g); limits xr [%g, %g] "
                       "r [%g, %g] v [%g, %g]";
@@ -378,6 +393,11 @@ struct Checker {
     ++frames_out;
     if (trace) trace_packet(p);
     FUZZ_CHECK(p.version == proto::kVersion, "outgoing frame with version %u", p.version);
+    // A refused MEASUREMENT's ERROR is followed at once by its COMMAND (protocol.md section 9).
+    if (refused_awaiting_command >= 0)
+      FUZZ_CHECK(p.type == MsgType::Command || p.type == MsgType::Log,
+                 "%s seq %u where the COMMAND of the refused MEASUREMENT seq %d was due", proto::to_string(p.type),
+                 p.seq, refused_awaiting_command);
     const unsigned type = static_cast<unsigned>(p.type);
     bool ok = false;
     switch (p.type) {
@@ -444,6 +464,12 @@ struct Checker {
       case MsgType::Telemetry: {
         proto::Telemetry m;
         ok = proto::decode(p.payload, p.len, &m);
+        if (ok && missing_telemetry[p.seq]) {
+          missing_telemetry[p.seq] = false;
+          FUZZ_CHECK(m.measurement_status == static_cast<std::uint8_t>(proto::MeasurementStatus::Missing),
+                     "TELEMETRY tick %u of a refused MEASUREMENT: measurement_status %u, "
+                     "expected 1 (missing)", m.tick, m.measurement_status);
+        }
         SentCommand& sc = cmd_by_seq[p.seq];
         if (ok && sc.present) {
           sc.present = false;
@@ -692,6 +718,8 @@ void run_program(Reader& r) {
   FUZZ_CHECK(g_checker->faults_size == 0, "%d GET_FAULTS never answered", g_checker->faults_size);
   FUZZ_CHECK(g_checker->refusals_size == 0, "%d refused MEASUREMENT / REFERENCE_POINT without an ERROR",
              g_checker->refusals_size);
+  FUZZ_CHECK(g_checker->refused_awaiting_command < 0, "the refused MEASUREMENT seq %d got its ERROR but no COMMAND",
+             g_checker->refused_awaiting_command);
 }
 
 }  // namespace

@@ -138,7 +138,7 @@ def firmware_seeds() -> dict[str, bytes]:
                                    .cfg_t(2, [(32, f64(4.0))])
                                    .cfg_t(2).op(START).meas(2).op(STOP).bytes())
     # Requests validate() refuses: MEASUREMENTs with each reserved flag bit (ERROR bad_value
-    # field 2, no COMMAND; the tick counts as never sent), in IDLE and in RUN, and
+    # field 2, then the COMMAND of a missing sample), in IDLE and in RUN, and
     # REFERENCE_POINTs out of range (field time / xm / ym) or not later than the last (time).
     prog = Program().cfg_raw(settings_for("lqr")).message(p.Measurement(tick=0, time=0.0, flags=0x81,
                                                                        q=[0.0, 0.0, 0.0, 1.0]))

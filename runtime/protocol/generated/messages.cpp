@@ -413,11 +413,11 @@ bool validate(const Configure& m, Refusal* why) {
   if (!within(m.tolerance, 1e-12, 1000.0, false, false)) return refuse(why, ConfigureField::Tolerance, "tolerance must be in [1e-12, 1000]");
   if (!within(m.duration_s, 0.0, 3600.0, true, false)) return refuse(why, ConfigureField::DurationS, "duration_s must be in (0, 3600] s");
   for (std::size_t i = 0; i < kNx; ++i)
-    if (!within(m.q_diag[i], 0.0, 1000000.0, false, false)) return refuse(why, ConfigureField::QDiag, "q_diag must be in [0, 1e+06]");
+    if (!within(m.q_diag[i], 0.0, 1000000.0, false, false)) return refuse(why, ConfigureField::QDiag, "q_diag must be in [0, 1e6]");
   for (std::size_t i = 0; i < kNu; ++i)
-    if (!within(m.r_diag[i], 1e-09, 1000000.0, false, false)) return refuse(why, ConfigureField::RDiag, "r_diag must be in [1e-09, 1e+06]");
+    if (!within(m.r_diag[i], 1e-09, 1000000.0, false, false)) return refuse(why, ConfigureField::RDiag, "r_diag must be in [1e-9, 1e6]");
   for (std::size_t i = 0; i < kNx; ++i)
-    if (!within(m.p_diag[i], 0.0, 1000000.0, false, false)) return refuse(why, ConfigureField::PDiag, "p_diag must be in [0, 1e+06]");
+    if (!within(m.p_diag[i], 0.0, 1000000.0, false, false)) return refuse(why, ConfigureField::PDiag, "p_diag must be in [0, 1e6]");
   for (std::size_t i = 0; i < 2 * kNu; ++i)
     if (!within(m.limits[i], -5.0, 5.0, false, false)) return refuse(why, ConfigureField::Limits, "limits: a value is outside [-5, 5]");
   for (std::size_t i = 2 * kNu; i < 2 * kNu + kNu; ++i)
@@ -431,7 +431,7 @@ bool validate(const Configure& m, Refusal* why) {
   for (std::size_t i = 4; i < 5; ++i)
     if (!within(m.reference[i], 0.0, 5.0, true, false)) return refuse(why, ConfigureField::Reference, "reference: a value is outside (0, 5]");
   for (std::size_t i = 0; i < kNq; ++i)
-    if (!within(m.meas_std[i], 1e-09, 1.0, false, false)) return refuse(why, ConfigureField::MeasStd, "meas_std must be in [1e-09, 1] m");
+    if (!within(m.meas_std[i], 1e-09, 1.0, false, false)) return refuse(why, ConfigureField::MeasStd, "meas_std must be in [1e-9, 1] m");
   for (std::size_t i = 0; i < kNx; ++i)
     if (!within(m.proc_std[i], 0.0, 10.0, false, false)) return refuse(why, ConfigureField::ProcStd, "proc_std must be in [0, 10]");
   if (!within(m.watchdog_s, 0.0, 60.0, true, false)) return refuse(why, ConfigureField::WatchdogS, "watchdog_s must be in (0, 60] s");
@@ -444,7 +444,7 @@ bool validate(const Measurement& m, Refusal* why) {
 }
 
 bool validate(const ReferencePoint& m, Refusal* why) {
-  if (!within(m.time, 0.0, 1000000.0, false, false)) return refuse(why, ReferencePointField::Time, "time must be in [0, 1e+06] s");
+  if (!within(m.time, 0.0, 1000000.0, false, false)) return refuse(why, ReferencePointField::Time, "time must be in [0, 1e6] s");
   if (!within(m.xm, -5.0, 5.0, false, false)) return refuse(why, ReferencePointField::Xm, "xm must be in [-5, 5] m");
   if (!within(m.ym, -5.0, 5.0, false, false)) return refuse(why, ReferencePointField::Ym, "ym must be in [-5, 5] m");
   return true;

@@ -104,7 +104,7 @@ struct Reset {
 };
 static_assert(Reset::kSize <= kMaxPayload, "RESET must fit a packet for this model");
 
-/** MEASUREMENT (host -> device): one sensor sample per control tick; answered by COMMAND (and TELEMETRY in RUN), or ERROR. */
+/** MEASUREMENT (host -> device): one sensor sample per control tick; answered by COMMAND (and TELEMETRY in RUN); with reserved flag bits ERROR first. */
 struct Measurement {
   static constexpr MsgType kType = MsgType::Measurement;
   static constexpr std::size_t kFieldCount = 4;  ///< fields in wire order
@@ -236,7 +236,7 @@ struct Faults {
   std::uint32_t bad_value;  ///< requests refused with bad_value or over_capacity
   std::uint32_t bad_mode;  ///< requests refused with bad_mode
   std::uint32_t rejected_measurements;  ///< measurements rejected (TELEMETRY measurement_status 2)
-  std::uint32_t missing_measurements;  ///< measurements flagged missing, or ticks never sent (predict only)
+  std::uint32_t missing_measurements;  ///< measurements flagged missing or refused, or ticks never sent (predict only)
   std::uint32_t watchdog_trips;  ///< times the measurement watchdog fired
   std::uint32_t vi_failures;  ///< VI steps whose Newton solve failed
   std::uint32_t solver_failures;  ///< optimizer runs that failed (a safe command was sent)

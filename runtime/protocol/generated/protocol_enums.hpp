@@ -24,6 +24,11 @@ constexpr std::size_t kMaxPayload = kMaxPacket - kMinPacket;
 /** Error::field when no field is to blame. */
 constexpr std::uint8_t kNoField = 255;
 
+/** bound of every position the firmware accepts, measured or referenced: abs(value) <= workspace_m [m]. */
+constexpr double kWorkspaceM = 5.0;
+/** largest run time a MEASUREMENT or REFERENCE_POINT may carry [s]. */
+constexpr double kMaxTimeS = 1000000.0;
+
 /** Message type byte: host -> device 0x01..0x7F, device -> host 0x80..0xFF. */
 enum class MsgType : std::uint8_t {
   Hello = 0x01,  ///< asks the device who it is
@@ -86,7 +91,7 @@ enum class ErrorCode : std::uint8_t {
   OverCapacity = 8,  ///< a size exceeds what the firmware was built for (e.g. `horizon` > `horizon_capacity`); `field` names it
 };
 
-/** @brief True iff @p v is a ErrorCode code. */
+/** @brief True iff @p v is one of the ErrorCode codes. */
 constexpr bool is_error_code(std::uint32_t v) { return v == 1 || v == 2 || v == 3 || v == 4 || v == 5 || v == 6 || v == 7 || v == 8; }
 /** @brief The snake_case name of a ErrorCode code, "unknown" otherwise. */
 constexpr const char* to_string(ErrorCode v) {
@@ -112,7 +117,7 @@ enum class Controller : std::uint8_t {
   FullFb = 4,  ///< full-horizon trajectory over `duration_s`, with time-varying feedback
 };
 
-/** @brief True iff @p v is a Controller code. */
+/** @brief True iff @p v is one of the Controller codes. */
 constexpr bool is_controller(std::uint32_t v) { return v == 0 || v == 1 || v == 2 || v == 3 || v == 4; }
 /** @brief The snake_case name of a Controller code, "unknown" otherwise. */
 constexpr const char* to_string(Controller v) {
@@ -134,7 +139,7 @@ enum class Mode : std::uint8_t {
   Estop = 3,  ///< latched until RESET
 };
 
-/** @brief True iff @p v is a Mode code. */
+/** @brief True iff @p v is one of the Mode codes. */
 constexpr bool is_mode(std::uint32_t v) { return v == 0 || v == 1 || v == 2 || v == 3; }
 /** @brief The snake_case name of a Mode code, "unknown" otherwise. */
 constexpr const char* to_string(Mode v) {
@@ -156,7 +161,7 @@ enum class SolverStatus : std::uint8_t {
   Failed = 4,
 };
 
-/** @brief True iff @p v is a SolverStatus code. */
+/** @brief True iff @p v is one of the SolverStatus codes. */
 constexpr bool is_solver_status(std::uint32_t v) { return v == 0 || v == 1 || v == 2 || v == 3 || v == 4; }
 /** @brief The snake_case name of a SolverStatus code, "unknown" otherwise. */
 constexpr const char* to_string(SolverStatus v) {
@@ -178,7 +183,7 @@ enum class MeasurementStatus : std::uint8_t {
   Resynced = 3,  ///< the EKF restarted around this measurement: after 3 in a row rejected only for their distance from the prediction, or because the estimate had been lost
 };
 
-/** @brief True iff @p v is a MeasurementStatus code. */
+/** @brief True iff @p v is one of the MeasurementStatus codes. */
 constexpr bool is_measurement_status(std::uint32_t v) { return v == 0 || v == 1 || v == 2 || v == 3; }
 /** @brief The snake_case name of a MeasurementStatus code, "unknown" otherwise. */
 constexpr const char* to_string(MeasurementStatus v) {
@@ -200,7 +205,7 @@ enum class StopReason : std::uint8_t {
   NoMeasurement = 4,  ///< for more than ceil(`watchdog_s` * `rate_hz`) ticks in a row no measurement was plausible (or all were flagged missing)
 };
 
-/** @brief True iff @p v is a StopReason code. */
+/** @brief True iff @p v is one of the StopReason codes. */
 constexpr bool is_stop_reason(std::uint32_t v) { return v == 0 || v == 1 || v == 2 || v == 3 || v == 4; }
 /** @brief The snake_case name of a StopReason code, "unknown" otherwise. */
 constexpr const char* to_string(StopReason v) {
@@ -221,7 +226,7 @@ enum class LogLevel : std::uint8_t {
   Fault = 2,
 };
 
-/** @brief True iff @p v is a LogLevel code. */
+/** @brief True iff @p v is one of the LogLevel codes. */
 constexpr bool is_log_level(std::uint32_t v) { return v == 0 || v == 1 || v == 2; }
 /** @brief The snake_case name of a LogLevel code, "unknown" otherwise. */
 constexpr const char* to_string(LogLevel v) {
@@ -239,7 +244,7 @@ enum class Target : std::uint8_t {
   Board = 1,  ///< the emulated board
 };
 
-/** @brief True iff @p v is a Target code. */
+/** @brief True iff @p v is one of the Target codes. */
 constexpr bool is_target(std::uint32_t v) { return v == 0 || v == 1; }
 /** @brief The snake_case name of a Target code, "unknown" otherwise. */
 constexpr const char* to_string(Target v) {

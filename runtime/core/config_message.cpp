@@ -1,0 +1,71 @@
+#include "config_message.hpp"
+
+namespace virhc {
+
+// The wire layout of the arrays below is the schema's (codegen/protocol/catalog.py).
+static_assert(proto::Configure::kFieldCount == 16, "a CONFIGURE field was added: map it here");
+static_assert(proto::kNx == static_cast<std::size_t>(kNx) && proto::kNu == static_cast<std::size_t>(kNu) &&
+                  proto::kNq == static_cast<std::size_t>(kNq),
+              "the protocol and the core are built for different models");
+
+namespace {
+template <class Vec, std::size_t N>
+void put(double (&dst)[N], const Vec& v) {
+  static_assert(N == Vec::RowsAtCompileTime, "array size differs from the core's vector");
+  for (std::size_t i = 0; i < N; ++i) dst[i] = v[static_cast<Eigen::Index>(i)];
+}
+}  // namespace
+
+ControllerConfig from_message(const proto::Configure& m) {
+  ControllerConfig c;
+  // An out-of-range controller byte is kept out of range so validation names it.
+  c.controller = static_cast<ControllerKind>(m.controller);
+  c.cold_start = (m.flags & proto::kCfgColdStart) != 0;
+  c.streamed_reference = (m.flags & proto::kCfgStreamedReference) != 0;
+  c.horizon = m.horizon;
+  c.max_iterations = m.max_iterations;
+  c.rate_hz = m.rate_hz;
+  c.budget_us = m.budget_us;
+  c.tolerance = m.tolerance;
+  c.duration_s = m.duration_s;
+  c.weights.q = State(m.q_diag);
+  c.weights.r = Input(m.r_diag);
+  c.weights.p = State(m.p_diag);
+  c.limits = Limits{m.limits[0], m.limits[1], m.limits[2], m.limits[3], m.limits[4], m.limits[5]};
+  c.ellipse = SuperellipseParams{m.reference[0], m.reference[1], m.reference[2], m.reference[3], m.reference[4]};
+  c.noise.meas_std = Config(m.meas_std);
+  c.noise.proc_std = State(m.proc_std);
+  c.watchdog_s = m.watchdog_s;
+  return c;
+}
+
+proto::Configure to_message(const ControllerConfig& c) {
+  proto::Configure m{};
+  m.controller = static_cast<std::uint8_t>(c.controller);
+  m.flags = static_cast<std::uint8_t>((c.cold_start ? proto::kCfgColdStart : 0) |
+                                      (c.streamed_reference ? proto::kCfgStreamedReference : 0));
+  // Integers the wire cannot carry saturate to a value validation refuses.
+  m.horizon = static_cast<std::uint16_t>(c.horizon < 0 ? 0 : (c.horizon > 0xffff ? 0xffff : c.horizon));
+  m.max_iterations = static_cast<std::uint16_t>(c.max_iterations < 0 ? 0 : (c.max_iterations > 0xffff ? 0xffff : c.max_iterations));
+  m.rate_hz = c.rate_hz;
+  m.budget_us = c.budget_us;
+  m.tolerance = c.tolerance;
+  m.duration_s = c.duration_s;
+  put(m.q_diag, c.weights.q);
+  put(m.r_diag, c.weights.r);
+  put(m.p_diag, c.weights.p);
+  const Limits& l = c.limits;
+  const double limits[] = {l.xr_min, l.xr_max, l.r_min, l.r_max, l.v_xr_max, l.v_r_max};
+  static_assert(sizeof limits == sizeof m.limits, "CONFIGURE limits and Limits differ");
+  for (std::size_t i = 0; i < sizeof limits / sizeof limits[0]; ++i) m.limits[i] = limits[i];
+  const SuperellipseParams& e = c.ellipse;
+  const double reference[] = {e.rx, e.ry, e.n, e.tper, e.r0};
+  static_assert(sizeof reference == sizeof m.reference, "CONFIGURE reference and SuperellipseParams differ");
+  for (std::size_t i = 0; i < sizeof reference / sizeof reference[0]; ++i) m.reference[i] = reference[i];
+  put(m.meas_std, c.noise.meas_std);
+  put(m.proc_std, c.noise.proc_std);
+  m.watchdog_s = c.watchdog_s;
+  return m;
+}
+
+}  // namespace virhc
