@@ -38,6 +38,14 @@ def _probability(text: str) -> float:
     return v
 
 
+def _param(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        return name.strip(), float(value) if sep else float("nan")
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=NUMBER, got {text!r}") from None
+
+
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller", choices=list(CONTROLLERS), default="rhc",
                    help="ik: open-loop inverse kinematics; lqr: LQR about the hanging equilibrium; rhc: "
@@ -59,6 +67,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-iterations", type=int, default=0, help="RHC iteration cap per tick (0 = none)")
     p.add_argument("--budget-us", type=int, default=0, help="optimizer budget per tick (0 = 80%% of the period)")
     p.add_argument("--tolerance", type=_positive_float, default=1e-6, help="RHC |dcost| tolerance (default 1e-6)")
+    p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
+                   help="a model parameter of the controller (CONFIGURE params: calibration without a rebuild; "
+                        "the simulated plant keeps its own), e.g. --param m=0.13; repeatable")
     p.add_argument("--corrupt-prob", type=_probability, default=0.0, metavar="P",
                    help="inject: flip one bit in this share of the MEASUREMENT frames sent (the firmware drops "
                         "them: a lost tick, the plant keeps the previous command)")
@@ -79,7 +90,8 @@ def _settings(args):
     return RunSettings(controller=args.controller, rate_hz=args.rate, horizon=args.horizon, duration_s=args.duration,
                        scenario=args.scenario, seed=args.seed, cold_start=args.cold_start,
                        max_iterations=args.max_iterations, budget_us=args.budget_us, tolerance=args.tolerance,
-                       realtime=args.realtime or args.reference == "mouse", reference=args.reference)
+                       realtime=args.realtime or args.reference == "mouse", reference=args.reference,
+                       params=dict(args.param))
 
 
 def cmd_run(args) -> int:

@@ -33,7 +33,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from codegen.models import CRANE
-from codegen.protocol import SCHEMA, Field, Message, Schema, model_dims
+from codegen.protocol import SCHEMA, Field, Message, Schema, model_defaults, model_dims
 from codegen.protocol.schema import WIRE_TYPES
 
 # --- sizes -------------------------------------------------------------------------------
@@ -58,6 +58,7 @@ MAX_ENCODED = cobs_max_encoded(MAX_PACKET)  # 515: longest frame before its deli
 MAX_FRAME = MAX_ENCODED + 1  # 516 with the 0x00 delimiter
 
 DIMS: dict[str, int] = model_dims(CRANE)
+MODEL_DEFAULTS = model_defaults(CRANE)
 NQ, NX, NU = DIMS["nq"], DIMS["nx"], DIMS["nu"]
 LOG_MAX_TEXT = SCHEMA.message("LOG").field("text").length(DIMS)
 
@@ -175,22 +176,15 @@ def _enum_class(e, flags_base=enum.IntFlag, enum_base=enum.IntEnum) -> type:
     return cls
 
 
-def _default(spec: FieldSpec) -> Any:
-    d = spec.field.default
-    if spec.array:
-        return tuple(float(v) for v in d) if isinstance(d, tuple) else (float(d),) * spec.count
-    if spec.kind == "char":
-        return d if isinstance(d, str) else ""
-    return float(d) if spec.kind == "f64" else int(d)
-
-
 class Codec:
     """Message classes, enums and sizes of one schema for one model's dimensions."""
 
-    def __init__(self, schema: Schema, dims: Mapping[str, int]) -> None:
+    def __init__(self, schema: Schema, dims: Mapping[str, int],
+                 model_defaults: Mapping[str, Any] | None = None) -> None:
         schema.check_sizes(dims)
         self.schema = schema
         self.dims = dict(dims)
+        self.model_defaults = dict(model_defaults or {})
         self.enums: dict[str, type] = {e.name: _enum_class(e) for e in schema.enums}
         self.msg_type = enum.IntEnum("MsgType", {m.name: m.code for m in schema.messages})
         self.msg_type.__doc__ = "Message type byte: host -> device 0x01..0x7F, device -> host 0x80..0xFF."
@@ -207,7 +201,8 @@ class Codec:
 
     def _message_class(self, m: Message) -> type:
         layout = tuple(FieldSpec(f, f.length(self.dims)) for f in m.fields)
-        fields = [(s.name, Any, dataclasses.field(default=_default(s))) for s in layout]
+        fields = [(s.name, Any, dataclasses.field(default=s.field.default_for(self.dims, self.model_defaults)))
+                  for s in layout]
         cls = dataclasses.make_dataclass(m.cls, fields, namespace={
             "TYPE": self.msg_type[m.name], "LAYOUT": layout, "SPEC": m})
         cls.__doc__ = f"{m.name}: {m.doc}."
@@ -255,9 +250,12 @@ class Codec:
         return cls.LAYOUT[field].name
 
 
-def build_codec(schema: Schema = SCHEMA, dims: Mapping[str, int] | None = None) -> Codec:
-    """The codec of ``schema`` for a model's dimensions (default: the crane's)."""
-    return Codec(schema, DIMS if dims is None else dims)
+def build_codec(schema: Schema = SCHEMA, dims: Mapping[str, int] | None = None,
+                model_defaults: Mapping[str, Any] | None = None) -> Codec:
+    """The codec of ``schema`` for a model's dimensions and defaults (default: the crane's)."""
+    if dims is None:
+        dims, model_defaults = DIMS, MODEL_DEFAULTS if model_defaults is None else model_defaults
+    return Codec(schema, dims, model_defaults)
 
 
 CODEC = build_codec()

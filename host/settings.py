@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen.models import CRANE
+
 from . import protocol as proto
 
 CONTROLLERS = {m.name.lower().replace("_", "-"): int(m) for m in proto.Controller}
@@ -25,6 +27,8 @@ LIMITS = _DEFAULT.limits  # xr_min, xr_max, r_min, r_max, v_xr_max, v_r_max
 SUPERELLIPSE = _DEFAULT.reference  # rx, ry, n, tper, r0
 MEAS_STD = _DEFAULT.meas_std  # a camera tracker (what the EKF assumes)
 PROC_STD = _DEFAULT.proc_std
+#: The model's parameters in CONFIGURE params order (INFO param_names).
+PARAM_NAMES = tuple(CRANE.params)
 
 
 @dataclass
@@ -49,10 +53,16 @@ class RunSettings:
     meas_std: tuple = MEAS_STD
     proc_std: tuple = PROC_STD
     watchdog_s: float = _DEFAULT.watchdog_s
+    params: dict = field(default_factory=dict)  # the controller's model parameters by name (else the model's)
     extra: dict = field(default_factory=dict)
 
     def validate(self, horizon_capacity: int | None = None) -> None:
         """Raise ValueError naming the bad value (before anything is started)."""
+        for name, value in self.params.items():
+            if name not in PARAM_NAMES:
+                raise ValueError(f"unknown model parameter {name!r}; the model has {', '.join(PARAM_NAMES)}")
+            if not math.isfinite(value):
+                raise ValueError(f"model parameter {name} must be a finite number, got {value!r}")
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; choose one of {', '.join(CONTROLLERS)}")
         for label, name, value in (("rate", "rate_hz", self.rate_hz), ("duration", "duration_s", self.duration_s)):
@@ -91,7 +101,8 @@ class RunSettings:
             max_iterations=self.max_iterations, rate_hz=self.rate_hz, budget_us=self.budget_us,
             tolerance=self.tolerance, duration_s=self.duration_s, q_diag=self.q_diag, r_diag=self.r_diag,
             p_diag=self.p_diag, limits=self.limits, reference=self.superellipse, meas_std=self.meas_std,
-            proc_std=self.proc_std, watchdog_s=self.watchdog_s)
+            proc_std=self.proc_std, watchdog_s=self.watchdog_s,
+            params=tuple(self.params.get(n, v) for n, v in zip(PARAM_NAMES, _DEFAULT.params)))
 
     def weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.diag(self.q_diag), np.diag(self.r_diag), np.diag(self.p_diag)

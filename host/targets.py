@@ -66,7 +66,8 @@ def _hello(link: Link, timeout: float) -> proto.Info:
     import codegen
 
     info = link.request(proto.Hello(), [proto.Info], timeout=timeout)
-    dims = {"nq": info.nq, "nx": info.nx, "nu": info.nu}
+    dims = {"nq": info.nq, "nx": info.nx, "nu": info.nu,
+            "np": len(info.param_names.split(",")) if info.param_names else 0}
     if info.protocol_version != proto.VERSION or dims != proto.DIMS:
         raise LinkError(f"target speaks protocol v{info.protocol_version} with model sizes {dims}; this host "
                         f"speaks v{proto.VERSION} with {proto.DIMS}: rebuild the firmware (make build)")

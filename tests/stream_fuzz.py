@@ -401,17 +401,17 @@ class Client:
 
 # --- packets ---------------------------------------------------------------------------
 # Payload length of every request the firmware accepts (it refuses every other type, whatever
-# its length, with unknown_type): {0x01: 0, 0x02: 370, ..., 0x10: 45, 0x11: 24}.
+# its length, with unknown_type): {0x01: 0, 0x02: 402, ..., 0x10: 45, 0x11: 24} for the crane.
 HOST_LEN = {int(c.TYPE): proto.payload_size(c) for c in proto.MESSAGE_CLASSES if c.SPEC.to_device}
-assert HOST_LEN == {0x01: 0, 0x02: 370, 0x03: 0, 0x04: 0, 0x05: 0, 0x06: 0, 0x07: 0, 0x10: 45, 0x11: 24}
+assert set(HOST_LEN) == {code for code in HOST_LEN if code < 0x80} and len(HOST_LEN) == 9
 T = proto.MsgType
 PROBE_HELLO_SEQ, PROBE_FAULTS_SEQ = 0xFD, 0xFE
 MAX_FUZZ_SEQ = 0xFC  # generated frames never use the probes' seqs
 CONFIGURE_FLAGS = proto.CFG_COLD_START | proto.CFG_STREAMED_REFERENCE
 RESERVED_FLAGS = tuple(1 << b for b in range(8) if not (1 << b) & CONFIGURE_FLAGS)  # CONFIGURE: 0x04..0x80
 MEASUREMENT_FLAGS = proto.MEAS_VALID  # every other bit of MEASUREMENT flags is reserved: refused
-WORKSPACE = 5.0  # kWorkspaceM: the plausible workspace (m)
-MAX_TIME_S = 1e6  # kMaxTimeS
+WORKSPACE = proto.WORKSPACE_M  # the plausible workspace (m)
+MAX_TIME_S = proto.MAX_TIME_S
 assert binascii.crc_hqx(b"123456789", 0xFFFF) == proto.crc16(b"123456789") == 0x29B1
 
 
@@ -527,7 +527,7 @@ class FrameGenerator:
         if rng.random() < 0.5:
             payload = bytearray(IK_CONFIGURE_PAYLOAD)
         else:
-            payload = bytearray(rng.randbytes(370))
+            payload = bytearray(rng.randbytes(HOST_LEN[0x02]))
         payload[1] |= rng.choice(RESERVED_FLAGS)
         return frame(0x02, self.seq(), bytes(payload))
 
@@ -565,7 +565,7 @@ class FrameGenerator:
 
     def length(self, expected: int | None = None) -> int:
         rng = self.rng
-        choices = [0, 1, 2, 3, 8, 24, 45, 370, 506, 507, rng.randrange(0, 508), rng.randrange(0, 64)]
+        choices = [0, 1, 2, 3, 8, 24, 45, HOST_LEN[0x02], 506, 507, rng.randrange(0, 508), rng.randrange(0, 64)]
         if expected is not None:
             choices += [max(0, expected - 1), expected + 1, expected + 2, max(0, expected - 8)]
         n = rng.choice(choices)

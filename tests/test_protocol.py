@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from codegen.models import CRANE
+from codegen.protocol import MODEL_DEFAULT
 from host import protocol as p
 from host import protocol_vectors
 
@@ -451,11 +453,12 @@ def test_field_layout_bytes() -> None:
     assert p.encode_payload(msg) == struct.pack("<IBB4d", 0x01020304, 3, 6, 1.5, -2.0, 0.25, 4.0)
     info = p.Info(protocol_version=2, generator_version=0x0102, model_name="crane",
                   model_hash=0x1122334455667788, nq=4, nx=8, nu=2, horizon_capacity=0x0304,
-                  reference_capacity=0x0506, target=1, workspace_m=5.0, plausible_margin_m=0.25)
+                  reference_capacity=0x0506, target=1, workspace_m=5.0, plausible_margin_m=0.25,
+                  param_names="m,g")
     assert p.encode_payload(info) == (b"\x02\x02\x01" + b"crane" + bytes(11)
                                       + bytes.fromhex("8877665544332211") + b"\x04\x08\x02"
                                       + b"\x04\x03" + b"\x06\x05" + b"\x01"
-                                      + struct.pack("<dd", 5.0, 0.25))
+                                      + struct.pack("<dd", 5.0, 0.25) + b"m,g" + bytes(45))
 
 
 @pytest.mark.parametrize("msg, field_name", [
@@ -518,9 +521,9 @@ def test_catalog_matches_the_brief() -> None:
         "Ack": 0x80, "Info": 0x81, "Started": 0x83, "Command": 0x90, "Telemetry": 0x91,
         "Faults": 0x92, "Log": 0x9F, "Error": 0xEE}
     sizes = {cls.__name__: p.payload_size(cls) for cls in p.MESSAGE_CLASSES}
-    assert sizes == {"Hello": 0, "Configure": 370, "Start": 0, "Stop": 0, "Estop": 0,
+    assert sizes == {"Hello": 0, "Configure": 402, "Start": 0, "Stop": 0, "Estop": 0,
                      "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
-                     "Ack": 2, "Info": 51, "Started": 24, "Command": 38, "Telemetry": 101,
+                     "Ack": 2, "Info": 99, "Started": 24, "Command": 38, "Telemetry": 101,
                      "Faults": 92, "Log": 121, "Error": 52}
     assert [f.name for f in dataclasses.fields(p.Faults)][:5] == LINK_COUNTERS
     assert list(p.ConfigureField.__members__) == [
@@ -531,8 +534,8 @@ def test_catalog_matches_the_brief() -> None:
 def test_version_2_header_and_info() -> None:
     assert p.VERSION == 2
     assert p.encode_packet(p.Hello(), 1)[0] == 2
-    assert [s.name for s in p.Info.LAYOUT][-4:] == ["reference_capacity", "target", "workspace_m",
-                                                     "plausible_margin_m"]
+    assert [s.name for s in p.Info.LAYOUT][-5:] == ["reference_capacity", "target", "workspace_m",
+                                                     "plausible_margin_m", "param_names"]
     assert p.Info().protocol_version == 2
     assert p.FAULT_COUNTERS == tuple(f.name for f in dataclasses.fields(p.Faults))
     assert all(isinstance(name, str) for name in p.FAULT_COUNTERS)
@@ -545,7 +548,9 @@ def test_defaults_are_the_schemas_and_accepted() -> None:
         msg = cls()
         for spec in cls.LAYOUT:
             default = spec.field.default
-            if spec.array:  # a tuple per element, or one value for all
+            if default == MODEL_DEFAULT:  # the model description's (CONFIGURE params)
+                want = tuple(CRANE.params.values())
+            elif spec.array:  # a tuple per element, or one value for all
                 want = tuple(map(float, default)) if isinstance(default, tuple) else (float(default),) * spec.count
             else:
                 want = default

@@ -26,7 +26,8 @@ from typing import Any
 
 import pytest
 
-from codegen.protocol import SCHEMA, Field, Message, Range, Schema, with_field
+from codegen.models import CRANE
+from codegen.protocol import MODEL_DEFAULT, SCHEMA, Field, Message, Range, Schema, with_field
 from codegen.protocol.emit_cpp import OUT_DIR, emit_protocol_cpp
 from codegen.protocol.schema import WIRE_TYPES, snake_to_camel
 from host import protocol as p
@@ -70,7 +71,7 @@ def decode(codec: p.Codec, cls: type, payload: bytes) -> Any:
 # --- (a) Python --------------------------------------------------------------------------------
 def test_the_copy_changes_only_what_was_added() -> None:
     assert [f.name for f in NEW.message("CONFIGURE").fields] == [f.name for f in OLD_CONFIGURE.fields] + ["settle_s"]
-    assert NEW.message("CONFIGURE").index("settle_s") == SETTLE_INDEX == 16
+    assert NEW.message("CONFIGURE").index("settle_s") == SETTLE_INDEX == 17  # after params (16)
     # The checked-in schema and codec are untouched.
     assert "settle_s" not in [f.name for f in SCHEMA.message("CONFIGURE").fields]
     assert "settle_s" not in [s.name for s in p.Configure.LAYOUT]
@@ -82,7 +83,7 @@ def test_the_copy_changes_only_what_was_added() -> None:
 def test_python_codec_of_the_copy_round_trips_the_new_field() -> None:
     Configure = CODEC.classes["Configure"]
     assert CODEC.payload_size(Configure) == p.payload_size(p.Configure) + WIRE_TYPES["f64"][0]
-    assert CODEC.payload_size(Configure) == NEW.message("CONFIGURE").size(p.DIMS) == 378
+    assert CODEC.payload_size(Configure) == NEW.message("CONFIGURE").size(p.DIMS) == 402 + 8
     # The field index enum has it, at the end; the old indices are unchanged.
     Field_ = CODEC.field_ids["ConfigureField"]
     assert int(Field_.SETTLE_S) == SETTLE_INDEX
@@ -222,7 +223,7 @@ def run_cpp(exe: Path, name: str, payload: bytes) -> dict[str, str]:
 def test_generated_cpp_of_the_copy_has_the_new_field(grown_cpp: Path) -> None:
     src = {Path(rel).name: text for rel, text in emit_protocol_cpp(NEW).items()}
     assert "  double settle_s;" in src["messages.hpp"]
-    assert "SettleS = 16," in src["protocol_enums.hpp"]
+    assert "SettleS = 17," in src["protocol_enums.hpp"]
     assert "Tune = 0x12," in src["protocol_enums.hpp"] and "struct Tune {" in src["messages.hpp"]
     assert "kConfigureSettleSMax = 5.0;" in src["protocol_enums.hpp"]
     assert "kConfigureSettleSMaxOpen = true;" in src["protocol_enums.hpp"]
@@ -389,7 +390,10 @@ def test_defaults_are_accepted_by_the_generated_validators(grown_cpp: Path) -> N
     default = Configure()
     for spec in Configure.LAYOUT:
         d = spec.field.default
-        want = (tuple(map(float, d)) if isinstance(d, tuple) else (float(d),) * spec.count) if spec.array else d
+        if d == MODEL_DEFAULT:  # the model description's (CONFIGURE params)
+            want = tuple(CRANE.params.values())
+        else:
+            want = (tuple(map(float, d)) if isinstance(d, tuple) else (float(d),) * spec.count) if spec.array else d
         assert getattr(default, spec.name) == want, spec.name
     out = run_cpp(grown_cpp, "CONFIGURE", encode(CODEC, default))
     assert "VALID" in out and out["TEXT"] == p.message_text(default)
@@ -403,21 +407,27 @@ def _check(*args: str) -> subprocess.CompletedProcess:
                           text=True, cwd=ROOT, timeout=600)
 
 
-def test_codegen_check_passes_and_names_an_altered_protocol_file() -> None:
+def test_codegen_check_passes_and_names_an_altered_protocol_file(monkeypatch, capsys) -> None:
     proc = _check()
     assert proc.returncode == 0, proc.stderr
     assert "protocol files up to date" in proc.stdout
+    # The generator wants one file to differ from the checked-in one (the tree is not touched).
+    import codegen.__main__ as cli
+    from codegen.protocol import generate
+
+    real = generate.protocol_files
     target = GENERATED / "protocol_enums.hpp"
-    original = target.read_bytes()
-    try:
-        target.write_bytes(original.replace(b"kVersion = ", b"kVersion =  ", 1))
-        proc = _check("--model", "crane")  # the protocol files are checked whatever the models
-        assert proc.returncode == 1
-        assert f"{OUT_DIR}/protocol_enums.hpp" in proc.stderr
-        assert "messages.hpp" not in proc.stderr and "protocol_vectors.txt" not in proc.stderr
-    finally:
-        target.write_bytes(original)
-    assert target.read_bytes() == original
+
+    def altered() -> dict:
+        files = real()
+        files[target] = files[target].replace("kVersion = ", "kVersion =  ", 1)
+        return files
+
+    monkeypatch.setattr(generate, "protocol_files", altered)
+    assert cli.main(["--check", "--model", "crane"]) == 1  # protocol files are checked whatever the models
+    err = capsys.readouterr().err
+    assert f"{OUT_DIR}/protocol_enums.hpp" in err
+    assert "messages.hpp" not in err and "protocol_vectors.txt" not in err
 
 
 NEGATIVE_NAN = struct.unpack("<d", struct.pack("<Q", 0xFFF8000000000000))[0]

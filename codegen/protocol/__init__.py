@@ -7,12 +7,17 @@
 from __future__ import annotations
 
 from .catalog import SCHEMA
-from .schema import EnumDef, Field, Member, Message, Range, Schema, resolve, with_field
+from .schema import MODEL_DEFAULT, EnumDef, Field, Member, Message, Range, Schema, resolve, with_field
 
-__all__ = ["SCHEMA", "EnumDef", "Field", "Member", "Message", "Range", "Schema", "model_dims",
-           "resolve", "with_field"]
+__all__ = ["MODEL_DEFAULT", "SCHEMA", "EnumDef", "Field", "Member", "Message", "Range", "Schema",
+           "model_defaults", "model_dims", "resolve", "with_field"]
 
 
 def model_dims(model) -> dict[str, int]:
     """The protocol's array dimensions of a mechanical model (no symbolic work needed)."""
-    return {"nq": model.nq, "nx": model.nq + model.nd + model.nk, "nu": model.nk}
+    return {"nq": model.nq, "nx": model.nq + model.nd + model.nk, "nu": model.nk, "np": len(model.params)}
+
+
+def model_defaults(model) -> dict[str, tuple[float, ...]]:
+    """The defaults of the fields whose default is the model's (MODEL_DEFAULT)."""
+    return {"params": tuple(float(v) for v in model.params.values())}

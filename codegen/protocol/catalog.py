@@ -13,7 +13,7 @@ u = (xr, r).
 """
 from __future__ import annotations
 
-from .schema import Constant, EnumDef, Field, Member, Message, Range, Schema
+from .schema import MODEL_DEFAULT, Constant, EnumDef, Field, Member, Message, Range, Schema
 
 VERSION = 2
 NO_FIELD = 255  # ERROR.field when no field is to blame
@@ -175,6 +175,10 @@ MESSAGES = (
         Field("watchdog_s", "f64", "measurement silence that stops the run", unit="s",
               range=Range(0.0, 60.0, lo_open=True), accepts="more than 1 / `rate_hz`, at most `duration_s`",
               default=1.0),
+        Field("params", "f64", "the model's physical parameters the controller, the estimator and the "
+              "reference use, in INFO `param_names` order (crane: m, g, c, h0): calibrates the model "
+              "without a rebuild", unit="param units", count="np", range=Range(-1e6, 1e6),
+              accepts="a model the VI can step (else START is refused)", default=MODEL_DEFAULT),
     )),
     Message("START", 0x03, True, "IDLE/STOP -> RUN once the controller is prepared", reply="STARTED or ERROR"),
     Message("STOP", 0x04, True, "RUN -> STOP (zero velocity)", reply="ACK or ERROR"),
@@ -219,6 +223,7 @@ MESSAGES = (
         Field("workspace_m", "f64", "bound of every accepted position: abs(value) <= workspace_m", unit="m"),
         Field("plausible_margin_m", "f64", "a measured kinematic configuration further than this outside "
               "its limits is implausible", unit="m"),
+        Field("param_names", "char", "names of CONFIGURE `params`, comma-separated ASCII", count=48, default=""),
     )),
     Message("STARTED", 0x83, False, "reply to START once the controller is ready", fields=(
         Field("controller", "u8", "the controller that is now running", enum="Controller"),
@@ -284,5 +289,6 @@ SCHEMA = Schema(
     header=("version", "type", "seq"),
     enums=ENUMS,
     messages=MESSAGES,
-    dims=(("nq", "configurations"), ("nx", "states"), ("nu", "inputs")),
+    dims=(("nq", "configurations"), ("nx", "states"), ("nu", "inputs"),
+          ("np", "physical parameters (CONFIGURE params, INFO param_names)")),
 )

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Callable, Mapping
 
-from .schema import WIRE_TYPES, EnumDef, Field, Message, Range, Schema, number_text, resolve
+from .schema import MODEL_DEFAULT, WIRE_TYPES, EnumDef, Field, Message, Range, Schema, number_text, resolve
 
 Dims = Mapping[str, int]
 
@@ -125,17 +125,14 @@ def accepted_text(schema: Schema, m: Message, f: Field, dims: Dims) -> str:
 
 
 def default_value(f: Field, dims: Dims) -> object:
-    """What the codecs put in a field nobody set (host/protocol.py's dataclass default)."""
-    d = f.default
-    if f.is_text:
-        return d if isinstance(d, str) else ""
-    if f.is_array:
-        n = f.length(dims)
-        return tuple(float(v) for v in d) if isinstance(d, tuple) else (float(d),) * n
-    return float(d) if f.type == "f64" else int(d)  # type: ignore[arg-type]
+    """What the codecs put in a field nobody set (host/protocol.py's dataclass default); a
+    field whose default is the model's has none here (it differs per model)."""
+    return None if f.default == MODEL_DEFAULT else f.default_for(dims)
 
 
 def default_text(schema: Schema, f: Field, dims: Dims) -> str:
+    if f.default == MODEL_DEFAULT:
+        return "the model description's (`params` of codegen/models/<model>.py)"
     v = default_value(f, dims)
     if f.is_text:
         return f'"{v}"'

@@ -25,6 +25,8 @@ WIRE_TYPES: dict[str, tuple[int, str, str]] = {
 }
 
 Count = Union[int, str]
+#: Field.default of a value the model description gives (see Field.default_for).
+MODEL_DEFAULT = "<model>"
 _COUNT = re.compile(r"^(?:(\d+)\*)?([a-z_]+)$")
 
 
@@ -194,6 +196,24 @@ class Field:
 
     def size(self, dims: Mapping[str, int]) -> int:
         return WIRE_TYPES[self.type][0] * self.length(dims)
+
+    def default_for(self, dims: Mapping[str, int], model_defaults: Mapping[str, Sequence[float]] | None = None):
+        """What a codec puts in this field when nobody set it: the schema's default, or for
+        MODEL_DEFAULT the model's value (``model_defaults[name]``)."""
+        d = self.default
+        if d == MODEL_DEFAULT:
+            if not model_defaults or self.name not in model_defaults:
+                raise ValueError(f"field {self.name}: its default is the model's; none was given")
+            d = tuple(model_defaults[self.name])
+        if self.is_text:
+            return d if isinstance(d, str) else ""
+        if self.is_array:
+            n = self.length(dims)
+            out = tuple(float(v) for v in d) if isinstance(d, tuple) else (float(d),) * n
+            if len(out) != n:
+                raise ValueError(f"field {self.name}: {len(out)} default values for {n} elements")
+            return out
+        return float(d) if self.type == "f64" else int(d)
 
     def element_ranges(self, dims: Mapping[str, int]) -> list[Range | None]:
         """The accepted range of each element (None: any value of the wire type)."""

@@ -42,6 +42,7 @@ struct ControllerConfig {
   SuperellipseParams ellipse;
   EkfNoise noise;
   double watchdog_s = 1.0;
+  ModelParams params = default_params().tail<kNprm - 1>();  ///< the model's physical parameters (no dt)
 };
 
 using proto::ConfigureField;

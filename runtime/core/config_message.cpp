@@ -3,9 +3,9 @@
 namespace virhc {
 
 // The wire layout of the arrays below is the schema's (codegen/protocol/catalog.py).
-static_assert(proto::Configure::kFieldCount == 16, "a CONFIGURE field was added: map it here");
+static_assert(proto::Configure::kFieldCount == 17, "a CONFIGURE field was added: map it here");
 static_assert(proto::kNx == static_cast<std::size_t>(kNx) && proto::kNu == static_cast<std::size_t>(kNu) &&
-                  proto::kNq == static_cast<std::size_t>(kNq),
+                  proto::kNq == static_cast<std::size_t>(kNq) && proto::kNp == static_cast<std::size_t>(kNprm - 1),
               "the protocol and the core are built for different models");
 
 namespace {
@@ -36,6 +36,7 @@ ControllerConfig from_message(const proto::Configure& m) {
   c.noise.meas_std = Config(m.meas_std);
   c.noise.proc_std = State(m.proc_std);
   c.watchdog_s = m.watchdog_s;
+  c.params = ModelParams(m.params);
   return c;
 }
 
@@ -65,6 +66,7 @@ proto::Configure to_message(const ControllerConfig& c) {
   put(m.meas_std, c.noise.meas_std);
   put(m.proc_std, c.noise.proc_std);
   m.watchdog_s = c.watchdog_s;
+  put(m.params, c.params);
   return m;
 }
 

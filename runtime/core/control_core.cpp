@@ -21,8 +21,10 @@ bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   cfg_ = c;
   dt_ = 1.0 / c.rate_hz;
   budget_us_ = effective_budget_us(c);
-  Params prm = default_params();
+  Params prm;
   prm[CRANE_PRM_DT] = dt_;
+  prm.tail<kNprm - 1>() = c.params;  // dt first, then the model's parameters
+  static_assert(CRANE_PRM_DT == 0, "the runtime assumes dt is the first run-time parameter");
   vi_.set_params(prm);
   ref_.set_superellipse(c.ellipse, prm[CRANE_PRM_H0]);
   ref_.set_streamed(c.streamed_reference);

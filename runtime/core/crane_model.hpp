@@ -36,6 +36,8 @@ using MatB = Eigen::Matrix<double, kNx, kNu>;
 using MatUU = Eigen::Matrix<double, kNu, kNu>;
 using Gain = Eigen::Matrix<double, kNu, kNx>;
 using Params = Eigen::Matrix<double, kNprm, 1>;
+/** The model's physical parameters: Params without dt (what CONFIGURE params carries). */
+using ModelParams = Eigen::Matrix<double, kNprm - 1, 1>;
 
 /** @brief Default parameter vector [dt, m, g, c, h0] from the dims header. */
 inline Params default_params() {

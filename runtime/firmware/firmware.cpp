@@ -107,7 +107,7 @@ void refuse_value(const proto::Packet& p, const proto::Refusal& why) {
 void send_ack(const proto::Packet& p) { send(proto::Ack{static_cast<std::uint8_t>(p.type), p.seq}, p.seq); }
 
 // INFO: what a host needs to talk to this build (the message sizes follow from the dims).
-static_assert(proto::Info::kFieldCount == 12, "an INFO field was added: fill it in info()");
+static_assert(proto::Info::kFieldCount == 13, "an INFO field was added: fill it in info()");
 proto::Info info() {
   proto::Info i{};
   i.protocol_version = proto::kVersion;
@@ -122,6 +122,14 @@ proto::Info info() {
   i.target = static_cast<std::uint8_t>(g_target);
   i.workspace_m = kWorkspaceM;
   i.plausible_margin_m = kPlausibleMarginM;
+  // "m,g,c,h0": the parameter names after dt, in CONFIGURE params order.
+  static const char* const names[] = VIRHC_PARAM_NAMES;
+  char* out = i.param_names;
+  const char* const end = i.param_names + proto::Info::kParamNamesLen;
+  for (std::size_t k = 1; k < sizeof names / sizeof names[0]; ++k) {
+    if (k > 1 && out < end) *out++ = ',';
+    for (const char* c = names[k]; *c != '\0' && out < end; ++c) *out++ = *c;
+  }
   return i;
 }
 

@@ -774,7 +774,7 @@ TEST(validate_configure_refuses_nan_in_every_real_field) {
                          VIRHC_ARRAY(RDiag, r_diag),     VIRHC_ARRAY(PDiag, p_diag),
                          VIRHC_ARRAY(Limits, limits),    VIRHC_ARRAY(Reference, reference),
                          VIRHC_ARRAY(MeasStd, meas_std), VIRHC_ARRAY(ProcStd, proc_std),
-                         VIRHC_REALS(WatchdogS, watchdog_s)};
+                         VIRHC_REALS(WatchdogS, watchdog_s), VIRHC_ARRAY(Params, params)};
 #undef VIRHC_REALS
 #undef VIRHC_ARRAY
   std::size_t slots = 0;

@@ -36,6 +36,7 @@
 
 #include "check.hpp"
 #include "fake_hal.hpp"
+#include "crane_model.hpp"
 #include "firmware.hpp"
 #include "program.hpp"
 #include "protocol/frame.hpp"
@@ -71,6 +72,8 @@ proto::Configure base_configure() {
   const double ps[8] = {1e-3, 1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 1e-2, 1e-2};
   std::memcpy(c.proc_std, ps, sizeof ps);
   c.watchdog_s = 1.0;
+  const virhc::ModelParams params = virhc::default_params().tail<virhc::kNprm - 1>();  // the model's own
+  for (std::size_t i = 0; i < proto::kNp; ++i) c.params[i] = params[static_cast<Eigen::Index>(i)];
   return c;
 }
 

@@ -45,7 +45,7 @@ class Program:
 
     def cfg_raw(self, msg: p.Configure) -> "Program":
         payload = p.encode_payload(msg)
-        assert len(payload) == 370
+        assert len(payload) == p.payload_size(p.Configure)
         return self.op(CFG_RAW, payload)
 
     def cfg_t(self, tmpl: int, patches: list[tuple[int, bytes]] = ()) -> "Program":

@@ -68,6 +68,8 @@ void to_text(const Configure& m, char* out, std::size_t cap) {
   for (std::size_t i = 0; i < kNx; ++i) t.add(i ? ",%.17g" : "%.17g", m.proc_std[i]);
   t.add(" watchdog_s=");
   t.add("%.17g", m.watchdog_s);
+  t.add(" params=");
+  for (std::size_t i = 0; i < kNp; ++i) t.add(i ? ",%.17g" : "%.17g", m.params[i]);
 }
 
 void to_text(const Start&, char* out, std::size_t cap) {
@@ -155,6 +157,8 @@ void to_text(const Info& m, char* out, std::size_t cap) {
   t.add("%.17g", m.workspace_m);
   t.add(" plausible_margin_m=");
   t.add("%.17g", m.plausible_margin_m);
+  t.add(" param_names=");
+  for (std::size_t i = 0; m.param_names[i] != '\0'; ++i) t.add("%02x", static_cast<unsigned>(static_cast<unsigned char>(m.param_names[i])));
 }
 
 void to_text(const Started& m, char* out, std::size_t cap) {

@@ -66,6 +66,7 @@ std::size_t encode(const Configure& m, std::uint8_t* payload) {
   for (std::size_t i = 0; i < kNq; ++i) w.f64(m.meas_std[i]);
   for (std::size_t i = 0; i < kNx; ++i) w.f64(m.proc_std[i]);
   w.f64(m.watchdog_s);
+  for (std::size_t i = 0; i < kNp; ++i) w.f64(m.params[i]);
   return finish(w, Configure::kSize);
 }
 
@@ -88,6 +89,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Configure* out) {
   for (std::size_t i = 0; i < kNq; ++i) out->meas_std[i] = r.f64();
   for (std::size_t i = 0; i < kNx; ++i) out->proc_std[i] = r.f64();
   out->watchdog_s = r.f64();
+  for (std::size_t i = 0; i < kNp; ++i) out->params[i] = r.f64();
   return r.ok() && r.remaining() == 0;
 }
 
@@ -205,6 +207,7 @@ std::size_t encode(const Info& m, std::uint8_t* payload) {
   w.u8(m.target);
   w.f64(m.workspace_m);
   w.f64(m.plausible_margin_m);
+  w.chars(m.param_names, Info::kParamNamesLen);
   return finish(w, Info::kSize);
 }
 
@@ -223,6 +226,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Info* out) {
   out->target = r.u8();
   out->workspace_m = r.f64();
   out->plausible_margin_m = r.f64();
+  r.chars(out->param_names, Info::kParamNamesLen);
   return r.ok() && r.remaining() == 0;
 }
 
@@ -435,6 +439,8 @@ bool validate(const Configure& m, Refusal* why) {
   for (std::size_t i = 0; i < kNx; ++i)
     if (!within(m.proc_std[i], 0.0, 10.0, false, false)) return refuse(why, ConfigureField::ProcStd, "proc_std must be in [0, 10]");
   if (!within(m.watchdog_s, 0.0, 60.0, true, false)) return refuse(why, ConfigureField::WatchdogS, "watchdog_s must be in (0, 60] s");
+  for (std::size_t i = 0; i < kNp; ++i)
+    if (!within(m.params[i], -1000000.0, 1000000.0, false, false)) return refuse(why, ConfigureField::Params, "params must be in [-1e6, 1e6]");
   return true;
 }
 

@@ -17,6 +17,7 @@ namespace virhc::proto {
 constexpr std::size_t kNq = VIRHC_NQ;  ///< configurations
 constexpr std::size_t kNx = VIRHC_NX;  ///< states
 constexpr std::size_t kNu = VIRHC_NU;  ///< inputs
+constexpr std::size_t kNp = VIRHC_NP;  ///< physical parameters (CONFIGURE params, INFO param_names)
 
 /** HELLO (host -> device): asks the device who it is; answered by INFO. */
 struct Hello {
@@ -31,8 +32,8 @@ static_assert(Hello::kSize <= kMaxPayload, "HELLO must fit a packet for this mod
 /** CONFIGURE (host -> device): everything a run needs; answered by ACK or ERROR. */
 struct Configure {
   static constexpr MsgType kType = MsgType::Configure;
-  static constexpr std::size_t kFieldCount = 16;  ///< fields in wire order
-  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * 5 + 8 * kNq + 8 * kNx + 8;
+  static constexpr std::size_t kFieldCount = 17;  ///< fields in wire order
+  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * 5 + 8 * kNq + 8 * kNx + 8 + 8 * kNp;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = true;  ///< validate() exists for it
   std::uint8_t controller;  ///< which controller runs
@@ -51,6 +52,7 @@ struct Configure {
   double meas_std[kNq];  ///< EKF measurement noise standard deviation per configuration [m]
   double proc_std[kNx];  ///< EKF process noise standard deviation per state and step, in the state's units (m for positions, kg m/s for momenta, m/s for velocities) [state unit]
   double watchdog_s;  ///< measurement silence that stops the run [s]
+  double params[kNp];  ///< the model's physical parameters the controller, the estimator and the reference use, in INFO `param_names` order (crane: m, g, c, h0): calibrates the model without a rebuild [param units]
 };
 static_assert(Configure::kSize <= kMaxPayload, "CONFIGURE must fit a packet for this model");
 
@@ -146,9 +148,10 @@ static_assert(Ack::kSize <= kMaxPayload, "ACK must fit a packet for this model")
 /** INFO (device -> host): who the firmware is: protocol, model, capacities and limits. */
 struct Info {
   static constexpr MsgType kType = MsgType::Info;
-  static constexpr std::size_t kFieldCount = 12;  ///< fields in wire order
+  static constexpr std::size_t kFieldCount = 13;  ///< fields in wire order
   static constexpr std::size_t kModelNameLen = 16;
-  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8;
+  static constexpr std::size_t kParamNamesLen = 48;
+  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint8_t protocol_version;  ///< protocol version the firmware speaks
@@ -163,6 +166,7 @@ struct Info {
   std::uint8_t target;  ///< what the firmware runs on
   double workspace_m;  ///< bound of every accepted position: abs(value) <= workspace_m [m]
   double plausible_margin_m;  ///< a measured kinematic configuration further than this outside its limits is implausible [m]
+  char param_names[kParamNamesLen + 1];  ///< names of CONFIGURE `params`, comma-separated ASCII (NUL-terminated)
 };
 static_assert(Info::kSize <= kMaxPayload, "INFO must fit a packet for this model");
 

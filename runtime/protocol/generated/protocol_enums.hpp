@@ -324,6 +324,7 @@ enum class ConfigureField : std::uint8_t {
   MeasStd = 13,
   ProcStd = 14,
   WatchdogS = 15,
+  Params = 16,
 };
 
 /** Index of each MEASUREMENT field in wire order: what Error::field names. */
