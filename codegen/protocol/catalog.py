@@ -4,10 +4,12 @@ Everything else is generated from this file by ``python -m codegen`` (and checke
 ``python -m codegen --check``): the firmware's C++ structs, codecs, validators and enums
 (runtime/protocol/generated/), the Python codec (host/protocol.py interprets this schema at
 import), protocol.md's tables and the shared test vectors. Adding a CONFIGURE field is one
-edit here plus regeneration; ``tests/test_protocol_schema.py`` shows it on a copy.
+edit here plus regeneration (``tests/test_protocol_schema.py`` shows it on a copy); the
+controller then uses the value through runtime/core/config_message.cpp, whose static_assert
+on the field count fails the build until it does.
 
-Array counts name model dimensions: nq configurations, nx states, nu inputs (INFO reports
-them). State order is [q, p_dynamic, v_kinematic]; input order is the kinematic
+Array counts name model dimensions: nq configurations, nx states, nu inputs, np physical
+parameters (INFO reports them). State order is [q, p_dynamic, v_kinematic]; input order is the kinematic
 configurations. The crane's: q = (xm, ym, xr, r), x = (xm, ym, xr, r, p_xm, p_ym, v_xr, v_r),
 u = (xr, r).
 """
