@@ -57,7 +57,7 @@ def windows_from_run(res: dict, settings: RunSettings) -> list[tuple[float, np.n
 
 
 def reference_window(settings: RunSettings, t_start: float, n: int):
-    ref = Superellipse(*settings.superellipse)
+    ref = Superellipse(*settings.superellipse, h0=settings.h0)
     t = t_start + np.arange(n + 1) * settings.dt
     q = ref.configs(t)
     xref = np.zeros((n + 1, 8))

@@ -23,8 +23,7 @@ def reference_configs(settings, times, points=None) -> np.ndarray:
     """Reference [xm, ym, xr, r] at ``times``: the superellipse, or the streamed points."""
     from .reference import Superellipse
 
-    rx, ry, n, tper, r0 = settings.superellipse
-    ref = Superellipse(rx, ry, n, tper, r0)
+    ref = Superellipse(*settings.superellipse, h0=settings.h0)
     if points is None:
         return ref.configs(times)
     xm = np.interp(times, points[:, 0], points[:, 1])

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from codegen.models import CRANE
+
 
 class MouseReference:
     """Callable the runner invokes once per tick: ``live(streamer, t)``."""
@@ -28,8 +30,9 @@ class MouseReference:
         self.ax.set_xlim(-1.0, 1.0)
         self.ax.set_ylim(-0.6, 0.9)
         self.ax.set_aspect("equal")
-        self.ax.axhline(1.0, color="gray", lw=3, alpha=0.5)
-        self.ax.set_title("drag the payload target (robot rail at y = 1 m)")
+        h0 = CRANE.params["h0"]
+        self.ax.axhline(h0, color="gray", lw=3, alpha=0.5)
+        self.ax.set_title(f"drag the payload target (robot rail at y = {h0:g} m)")
         (self.marker,) = self.ax.plot(*self.target, "o", ms=14, mfc="none", mec="tab:red", mew=2)
         self.fig.canvas.mpl_connect("button_press_event", self.on_press)
         self.fig.canvas.mpl_connect("motion_notify_event", self.on_motion)

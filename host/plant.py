@@ -50,11 +50,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from codegen.models import CRANE
+
 from .servo import Piece, VelocityServo
 
-M_NOMINAL = 0.1244  # kg, payload mass (codegen/models/crane.py)
-C_NOMINAL = 0.05  # N s/m, linear damping on the payload
-G = 9.81
+M_NOMINAL = CRANE.params["m"]  # kg, payload mass (the model description's)
+C_NOMINAL = CRANE.params["c"]  # N s/m, linear damping on the payload
+G = CRANE.params["g"]
 RTOL, ATOL = 1e-10, 1e-12
 CONSTRAINT_TOL = 1e-9  # m, m/s: how consistent q0 and qdot0 must be
 
@@ -67,8 +69,8 @@ class PlantConfig:
     noise_std: tuple[float, float, float, float]  # m, on xm, ym, xr, r
     latency_s: float
     dropout_prob: float
-    mass_scale: float  # true mass = 0.1244 * mass_scale
-    damping_scale: float  # true c = 0.05 * damping_scale
+    mass_scale: float  # true mass = M_NOMINAL * mass_scale
+    damping_scale: float  # true c = C_NOMINAL * damping_scale
     description: str = ""
 
     def __post_init__(self):
@@ -127,7 +129,7 @@ class CranePlant:
     ``min_tension`` (N), ``slack_impulses``, ``max_slack_dv`` (m/s), all over the run so far.
     """
 
-    def __init__(self, config: PlantConfig, q0, qdot0=None, seed: int = 0, h0: float = 1.0):
+    def __init__(self, config: PlantConfig, q0, qdot0=None, seed: int = 0, h0: float = CRANE.params["h0"]):
         self.config = config
         self.h0 = float(h0)
         self.m = M_NOMINAL * config.mass_scale

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen.models import CRANE
+
 
 def _plt():
     import matplotlib
@@ -24,7 +26,7 @@ def tracking_plot(res: dict, path: Path, title: str) -> None:
     ax = axes[0, 0]
     ax.plot(qr[:, 0], qr[:, 1], "k--", lw=1, label="reference")
     ax.plot(q[:, 0], q[:, 1], lw=1.5, label="payload (true)")
-    ax.plot(q[:, 2], np.full_like(q[:, 2], 1.0), lw=3, alpha=0.4, label="robot on its rail")
+    ax.plot(q[:, 2], np.full_like(q[:, 2], CRANE.params["h0"]), lw=3, alpha=0.4, label="robot on its rail")
     ax.set_xlabel("x [m]"); ax.set_ylabel("y [m]"); ax.set_title("payload path"); ax.legend(loc="lower right")
     ax.set_aspect("equal", adjustable="datalim")
     ax = axes[0, 1]

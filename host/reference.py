@@ -9,15 +9,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from codegen.models import CRANE
+
+from . import protocol as proto
+
+_RX, _RY, _N, _TPER, _R0 = proto.Configure().reference  # CONFIGURE's defaults
+
 
 @dataclass(frozen=True)
 class Superellipse:
-    rx: float = 0.5  # half-width [m]
-    ry: float = 0.125  # half-height [m]
-    n: float = 2.5  # power
-    tper: float = 10.0  # period [s]
-    r0: float = 1.0  # initial string length [m]
-    h0: float = 1.0  # height of the robot's rail [m]
+    rx: float = _RX  # half-width [m]
+    ry: float = _RY  # half-height [m]
+    n: float = _N  # power
+    tper: float = _TPER  # period [s]
+    r0: float = _R0  # initial string length [m]
+    h0: float = CRANE.params["h0"]  # height of the robot's rail [m] (the model's)
 
     def payload(self, t) -> np.ndarray:
         """Payload reference (xm, ym) at time(s) t; shape (..., 2)."""

@@ -24,6 +24,8 @@ import time
 
 import numpy as np
 
+from codegen.models import CRANE
+
 from . import protocol as proto
 from .link import LinkError
 from .metrics import normed_cost, reference_configs, stats, tracking_errors
@@ -31,7 +33,7 @@ from .plant import SCENARIOS, CranePlant
 from .reference import Superellipse
 from .settings import RunSettings
 
-H0 = 1.0
+H0 = CRANE.params["h0"]  # the real plant's rail height (the controller's may be set otherwise: --param)
 
 
 class _Records:
@@ -182,7 +184,7 @@ class ReferenceAt:
 
     def __init__(self, settings: RunSettings, streamer: ReferenceStreamer):
         self.settings, self.streamer = settings, streamer
-        self.shape = Superellipse(*settings.superellipse)
+        self.shape = Superellipse(*settings.superellipse, h0=settings.h0)
 
     def __call__(self, t: float) -> np.ndarray:
         s = self.streamer

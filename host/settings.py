@@ -82,6 +82,16 @@ class RunSettings:
                              f"got {self.budget_us}")
 
     @property
+    def model_params(self) -> dict:
+        """The controller's model parameters by name: the model's, with ``params`` over them."""
+        return {name: float(self.params.get(name, v)) for name, v in CRANE.params.items()}
+
+    @property
+    def h0(self) -> float:
+        """The rail height the controller (and so its reference) assumes [m]."""
+        return self.model_params["h0"]
+
+    @property
     def dt(self) -> float:
         return 1.0 / self.rate_hz
 
@@ -102,7 +112,7 @@ class RunSettings:
             tolerance=self.tolerance, duration_s=self.duration_s, q_diag=self.q_diag, r_diag=self.r_diag,
             p_diag=self.p_diag, limits=self.limits, reference=self.superellipse, meas_std=self.meas_std,
             proc_std=self.proc_std, watchdog_s=self.watchdog_s,
-            params=tuple(self.params.get(n, v) for n, v in zip(PARAM_NAMES, _DEFAULT.params)))
+            params=tuple(self.model_params.values()))
 
     def weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.diag(self.q_diag), np.diag(self.r_diag), np.diag(self.p_diag)

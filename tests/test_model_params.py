@@ -74,9 +74,20 @@ def test_host_param_option_reaches_the_firmware(built, tmp_path):
                           capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["firmware"]["params"] == {"m": 0.2, "g": 9.81, "c": 0.05, "h0": 1.0}
+    assert summary["firmware"]["params"] == {**CRANE.params, "m": 0.2}
 
 
 def test_unknown_parameter_is_refused_by_the_host_naming_the_known_ones():
     with pytest.raises(ValueError, match="unknown model parameter 'mass'; the model has m, g, c, h0"):
         RunSettings(params={"mass": 1.0}).validate()
+
+
+def test_the_host_reference_follows_the_controllers_rail_height():
+    """Metrics compare with what the firmware tracks: its reference moves with its h0."""
+    from host.metrics import reference_configs
+
+    times = [0.0, 2.5, 5.0]
+    base = reference_configs(RunSettings(), times)
+    raised = reference_configs(RunSettings(params={"h0": CRANE.params["h0"] + 0.05}), times)
+    assert abs((raised[:, 1] - base[:, 1]) - 0.05).max() < 1e-12  # the payload path moves up
+    assert abs(raised[:, 3] - base[:, 3]).max() < 1e-12  # the same string lengths
