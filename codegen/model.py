@@ -90,6 +90,9 @@ class MechanicalModel:
     workspace: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     units: Dict[str, str] = field(default_factory=dict)
     meanings: Dict[str, str] = field(default_factory=dict)
+    # Default controller tuning a client sends in CONFIGURE (not physics, so not in the hash):
+    # q_diag, p_diag, proc_std per state, r_diag per input, meas_std per configuration.
+    tuning: Dict[str, Tuple[float, ...]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or not self.name.islower():
@@ -111,6 +114,13 @@ class MechanicalModel:
             unknown = sorted(set(keys) - allowed)
             if unknown:
                 raise ValueError(f"{where}: {what} names unknown {unknown}; allowed: {sorted(allowed)}")
+        sizes = {"q_diag": self.nx, "p_diag": self.nx, "proc_std": self.nx, "r_diag": self.nk,
+                 "meas_std": self.nq}
+        for key, values in self.tuning.items():
+            if key not in sizes:
+                raise ValueError(f"{where}: tuning names unknown {key!r}; allowed: {sorted(sizes)}")
+            if len(values) != sizes[key] or not all(math.isfinite(v) and v >= 0 for v in values):
+                raise ValueError(f"{where}: tuning {key} needs {sizes[key]} finite values >= 0, got {values}")
         for n, std in (self.measured or {}).items():
             if not (math.isfinite(std) and std >= 0):
                 raise ValueError(f"{where}: measurement noise std of {n!r} must be finite and >= 0")
@@ -145,6 +155,11 @@ class MechanicalModel:
     @property
     def nk(self) -> int:
         return len(self.kinematic)
+
+    @property
+    def nx(self) -> int:
+        """State size: configurations, momenta of the dynamic ones, velocities of the kinematic ones."""
+        return self.nq + self.nd + self.nk
 
     @property
     def nq(self) -> int:

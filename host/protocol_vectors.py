@@ -279,7 +279,7 @@ def render_vectors() -> str:
 
 def render_layouts() -> str:
     """Markdown: one byte table per message payload, from the schema (codegen/protocol/emit_doc.py)."""
-    return emit_doc.render_layouts(p.SCHEMA, p.DIMS)
+    return emit_doc.render_layouts(p.SCHEMA, p.DIMS, p.MODEL_DEFAULTS)
 
 
 def render_vectors_md() -> str:

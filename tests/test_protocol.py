@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from codegen.models import CRANE
-from codegen.protocol import MODEL_DEFAULT
+from codegen.protocol import MODEL_DEFAULT, model_defaults
 from host import protocol as p
 from host import protocol_vectors
 
@@ -549,7 +549,7 @@ def test_defaults_are_the_schemas_and_accepted() -> None:
         for spec in cls.LAYOUT:
             default = spec.field.default
             if default == MODEL_DEFAULT:  # the model description's (CONFIGURE params)
-                want = tuple(CRANE.params.values())
+                want = model_defaults(CRANE)[spec.name]
             elif spec.array:  # a tuple per element, or one value for all
                 want = tuple(map(float, default)) if isinstance(default, tuple) else (float(default),) * spec.count
             else:

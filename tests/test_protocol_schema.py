@@ -27,7 +27,7 @@ from typing import Any
 import pytest
 
 from codegen.models import CRANE
-from codegen.protocol import MODEL_DEFAULT, SCHEMA, Field, Message, Range, Schema, with_field
+from codegen.protocol import MODEL_DEFAULT, SCHEMA, Field, Message, Range, Schema, model_defaults, with_field
 from codegen.protocol.emit_cpp import OUT_DIR, emit_protocol_cpp
 from codegen.protocol.schema import WIRE_TYPES, snake_to_camel
 from host import protocol as p
@@ -391,7 +391,7 @@ def test_defaults_are_accepted_by_the_generated_validators(grown_cpp: Path) -> N
     for spec in Configure.LAYOUT:
         d = spec.field.default
         if d == MODEL_DEFAULT:  # the model description's (CONFIGURE params)
-            want = tuple(CRANE.params.values())
+            want = model_defaults(CRANE)[spec.name]
         else:
             want = (tuple(map(float, d)) if isinstance(d, tuple) else (float(d),) * spec.count) if spec.array else d
         assert getattr(default, spec.name) == want, spec.name
@@ -446,3 +446,23 @@ def test_cpp_and_python_texts_agree_on_a_negative_nan(grown_cpp: Path) -> None:
     out = run_cpp(grown_cpp, "MEASUREMENT", p.encode_payload(msg))
     assert bytes.fromhex(out["HEX"]) == p.encode_payload(msg)  # the bits agree; only the text differs
     assert out["TEXT"] == p.message_text(msg)
+
+
+# --- another model: the codec follows its dimensions and defaults ------------------------------
+def test_the_codec_of_another_model_has_its_sizes_and_defaults() -> None:
+    """pendcart (nq 2, nx 4, nu 1, np 4): every array, length and default from its description."""
+    from codegen.models import PENDCART
+    from codegen.protocol import model_dims
+
+    dims, defaults = model_dims(PENDCART), model_defaults(PENDCART)
+    codec = p.build_codec(SCHEMA, dims, defaults)
+    Configure, Measurement = codec.classes["Configure"], codec.classes["Measurement"]
+    msg = Configure()
+    assert len(msg.q_diag) == 4 and len(msg.r_diag) == 1 and len(msg.limits) == 3 and len(msg.meas_std) == 2
+    assert msg.params == tuple(PENDCART.params.values())
+    assert msg.limits == (PENDCART.limit("xc").min, PENDCART.limit("xc").max, PENDCART.limit("xc").speed)
+    assert p.refusal(msg, codec) is None  # the model's defaults are within every range
+    back = codec.decode_payload(int(Configure.TYPE), codec.encode_payload(msg))
+    assert back == msg
+    assert codec.payload_size(Configure) == SCHEMA.message("CONFIGURE").size(dims) < p.payload_size(p.Configure)
+    assert codec.payload_size(Measurement) == 4 + 8 + 1 + 8 * 2

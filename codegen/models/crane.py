@@ -73,4 +73,13 @@ CRANE = MechanicalModel(
               "xr": "robot position on the rail", "r": "string length",
               "m": "payload mass", "g": "gravitational acceleration",
               "c": "linear damping on the payload velocity", "h0": "rail height"},
+    # The cost weights every experiment here uses (the paper used one Q, R, P for all its runs
+    # but does not print them): payload position weighs most, the robot and string follow it,
+    # momenta and velocities (whose reference, zero, is infeasible) little. The EKF assumes
+    # more measurement noise than the sensors' (margin for the tracker's latency).
+    tuning={"q_diag": (100.0, 100.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1),
+            "p_diag": (100.0, 100.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1),
+            "r_diag": (0.1, 0.1),
+            "meas_std": (3e-3, 3e-3, 1e-3, 1e-3),
+            "proc_std": (1e-3, 1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 1e-2, 1e-2)},
 )

@@ -6,7 +6,7 @@
 """
 from __future__ import annotations
 
-from .catalog import SCHEMA
+from .catalog import SCHEMA, WORKSPACE_M
 from .schema import MODEL_DEFAULT, EnumDef, Field, Member, Message, Range, Schema, resolve, with_field
 
 __all__ = ["MODEL_DEFAULT", "SCHEMA", "EnumDef", "Field", "Member", "Message", "Range", "Schema",
@@ -19,5 +19,19 @@ def model_dims(model) -> dict[str, int]:
 
 
 def model_defaults(model) -> dict[str, tuple[float, ...]]:
-    """The defaults of the fields whose default is the model's (MODEL_DEFAULT)."""
-    return {"params": tuple(float(v) for v in model.params.values())}
+    """The defaults of the fields whose default is the model's (MODEL_DEFAULT): its physical
+    parameters, its actuator limits (per input min, max, then per input the speed) and its
+    tuning; what the model leaves out gets a neutral value."""
+    dims = model_dims(model)
+    lim = [model.limit(n) for n in model.kinematic]
+    bound = WORKSPACE_M.value
+    limits = tuple(v for l in lim for v in (max(l.min, -bound), min(l.max, bound)))
+    limits += tuple(min(l.speed, 10.0) for l in lim)
+    measured = model.measured_std
+    neutral = {
+        "q_diag": (1.0,) * dims["nx"], "p_diag": (1.0,) * dims["nx"], "r_diag": (0.1,) * dims["nu"],
+        "proc_std": (1e-3,) * dims["nx"],
+        "meas_std": tuple(max(measured.get(n, 1e-3), 1e-9) for n in model.configs),
+    }
+    tuned = {key: tuple(float(v) for v in model.tuning.get(key, values)) for key, values in neutral.items()}
+    return {"params": tuple(float(v) for v in model.params.values()), "limits": limits, **tuned}

@@ -26,15 +26,11 @@ WORKSPACE = Range(-WORKSPACE_M.value, WORKSPACE_M.value)
 TIME = Range(0.0, MAX_TIME_S.value)
 WEIGHT = Range(0.0, 1e6)
 
-# What a client sends when it has no better value (host/settings.py uses these). The cost
-# weights are those of every experiment here: payload position weighs most, the robot and
-# string follow it, momenta and velocities (whose reference, zero, is infeasible) little.
-Q_DIAG = (100.0, 100.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1)
-R_DIAG = (0.1, 0.1)
-LIMITS = (-1.0, 1.0, 0.3, 1.5, 3.0, 2.0)
+# What a client sends when it has no better value (host/settings.py uses these). Arrays sized
+# by the model take their defaults from the model description (MODEL_DEFAULT: its limits,
+# params and tuning, see codegen.protocol.model_defaults); the built-in superellipse is the
+# paper's reference.
 SUPERELLIPSE = (0.5, 0.125, 2.5, 10.0, 1.0)
-MEAS_STD = (3e-3, 3e-3, 1e-3, 1e-3)  # a camera tracker
-PROC_STD = (1e-3, 1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 1e-2, 1e-2)
 
 
 def _m(name: str, value: int, doc: str = "") -> Member:
@@ -155,25 +151,25 @@ MESSAGES = (
               accepts="full_ff / full_fb: round(`duration_s` * `rate_hz`) in 1..`horizon_capacity`",
               default=10.0),
         Field("q_diag", "f64", "state cost weights, diagonal of Q, in state order", unit="1/state unit^2",
-              count="nx", range=WEIGHT, default=Q_DIAG),
+              count="nx", range=WEIGHT, default=MODEL_DEFAULT),
         Field("r_diag", "f64", "input cost weights, diagonal of R, in input order", unit="1/m^2", count="nu",
-              range=Range(1e-9, 1e6), default=R_DIAG),
+              range=Range(1e-9, 1e6), default=MODEL_DEFAULT),
         Field("p_diag", "f64", "terminal cost weights, diagonal of P", unit="1/state unit^2", count="nx",
-              range=WEIGHT, default=Q_DIAG),
+              range=WEIGHT, default=MODEL_DEFAULT),
         Field("limits", "f64", "per input: min, max position (crane: xr_min, xr_max, r_min, r_max), then per "
               "input the speed limit (v_xr_max, v_r_max)", unit="m, m/s", count="3*nu",
               segments=(("2*nu", WORKSPACE), ("nu", Range(0.0, 10.0, lo_open=True))),
-              accepts="min < max per input; crane: r_min > 0", default=LIMITS),
+              accepts="min < max per input; crane: r_min > 0", default=MODEL_DEFAULT),
         Field("reference", "f64", "built-in superellipse: rx, ry (half axes), n (power), tper (period), r0 "
               "(string length at the start)", unit="m, m, -, s, m", count=5,
               segments=((2, Range(0.0, WORKSPACE_M.value)), (1, Range(0.1, 100.0)), (1, Range(0.1, 3600.0)),
                         (1, Range(0.0, WORKSPACE_M.value, lo_open=True))),
               accepts="r0 in [r_min, r_max]", default=SUPERELLIPSE),
         Field("meas_std", "f64", "EKF measurement noise standard deviation per configuration", unit="m",
-              count="nq", range=Range(1e-9, 1.0), default=MEAS_STD),
+              count="nq", range=Range(1e-9, 1.0), default=MODEL_DEFAULT),
         Field("proc_std", "f64", "EKF process noise standard deviation per state and step, in the state's "
               "units (m for positions, kg m/s for momenta, m/s for velocities)", unit="state unit",
-              count="nx", range=Range(0.0, 10.0), default=PROC_STD),
+              count="nx", range=Range(0.0, 10.0), default=MODEL_DEFAULT),
         Field("watchdog_s", "f64", "measurement silence that stops the run", unit="s",
               range=Range(0.0, 60.0, lo_open=True), accepts="more than 1 / `rate_hz`, at most `duration_s`",
               default=1.0),

@@ -14,6 +14,7 @@ from typing import Callable, Mapping
 from .schema import MODEL_DEFAULT, WIRE_TYPES, EnumDef, Field, Message, Range, Schema, number_text, resolve
 
 Dims = Mapping[str, int]
+Defaults = Mapping[str, tuple]  # the model's values of MODEL_DEFAULT fields
 
 #: The enum ERROR `code` takes its values from: rendered by :func:`error_table`, not with
 #: the other codes.
@@ -124,16 +125,20 @@ def accepted_text(schema: Schema, m: Message, f: Field, dims: Dims) -> str:
     return "; ".join(t for t in (checked, f.accepts) if t)
 
 
-def default_value(f: Field, dims: Dims) -> object:
+def default_value(f: Field, dims: Dims, defaults: Defaults | None = None) -> object:
     """What the codecs put in a field nobody set (host/protocol.py's dataclass default); a
-    field whose default is the model's has none here (it differs per model)."""
-    return None if f.default == MODEL_DEFAULT else f.default_for(dims)
+    field whose default is the model's has one only with that model's ``defaults``."""
+    if f.default == MODEL_DEFAULT and defaults is None:
+        return None
+    return f.default_for(dims, defaults)
 
 
-def default_text(schema: Schema, f: Field, dims: Dims) -> str:
+def default_text(schema: Schema, f: Field, dims: Dims, defaults: Defaults | None = None) -> str:
+    v = default_value(f, dims, defaults)
+    if v is None:
+        return "the model description's"
     if f.default == MODEL_DEFAULT:
-        return "the model description's (`params` of codegen/models/<model>.py)"
-    v = default_value(f, dims)
+        return "the model's: (" + ", ".join(_num(x) for x in v) + ")"
     if f.is_text:
         return f'"{v}"'
     if isinstance(v, tuple):
@@ -211,8 +216,9 @@ def _sentence(text: str) -> str:
     return (text[:1].upper() + text[1:] + ("" if text.endswith(".") else ".")) if text else ""
 
 
-def render_layouts(schema: Schema, dims: Dims) -> str:
-    """Section 7: one byte table per payload, with unit, accepted range and default."""
+def render_layouts(schema: Schema, dims: Dims, defaults: Defaults | None = None) -> str:
+    """Section 7: one byte table per payload, with unit, accepted range and default (a model's
+    defaults, from codegen.protocol.model_defaults, where the schema leaves them to the model)."""
     out: list[str] = []
     for m in sorted(schema.messages, key=lambda m: m.code):
         size = m.size(dims)
@@ -236,7 +242,7 @@ def render_layouts(schema: Schema, dims: Dims) -> str:
             label = f"{f.name} (field {index})" if m.to_device else f.name
             size_cell = f"0..{f.size(dims)}" if f.variable else str(f.size(dims))
             out.append(_row(offset, size_cell, label, _type_cell(f, dims), f.unit or "-",
-                            accepted_text(schema, m, f, dims), default_text(schema, f, dims), f.doc))
+                            accepted_text(schema, m, f, dims), default_text(schema, f, dims, defaults), f.doc))
             offset += f.size(dims)
         out.append("")
     return "\n".join(out).rstrip() + "\n"
