@@ -438,7 +438,7 @@ def _results(settings, target, started, trace: Trace, plant, faults, book: LoopB
         "target": target.name,
         "firmware": {"model": target.info.model_name, "model_hash": f"{target.info.model_hash:016x}",
                      "horizon_capacity": target.info.horizon_capacity, "board": target.info.target == proto.Target.BOARD,
-                     "params": dict(zip(target.info.param_names.split(","), settings.configure_message().params))},
+                     "params": settings.model_params},
     }
     if target.name == "qemu":
         from .board_figures import board_summary

@@ -6,7 +6,7 @@
 """
 from __future__ import annotations
 
-from .catalog import SCHEMA, WORKSPACE_M
+from .catalog import SCHEMA
 from .schema import MODEL_DEFAULT, EnumDef, Field, Member, Message, Range, Schema, resolve, with_field
 
 __all__ = ["MODEL_DEFAULT", "SCHEMA", "EnumDef", "Field", "Member", "Message", "Range", "Schema",
@@ -24,9 +24,10 @@ def model_defaults(model) -> dict[str, tuple[float, ...]]:
     tuning; what the model leaves out gets a neutral value."""
     dims = model_dims(model)
     lim = [model.limit(n) for n in model.kinematic]
-    bound = WORKSPACE_M.value
-    limits = tuple(v for l in lim for v in (max(l.min, -bound), min(l.max, bound)))
-    limits += tuple(min(l.speed, 10.0) for l in lim)
+    # An unlimited actuator gets the widest limits CONFIGURE accepts (the schema's segments).
+    (_, position), (_, speed) = SCHEMA.message("CONFIGURE").field("limits").segments
+    limits = tuple(v for l in lim for v in (max(l.min, position.lo), min(l.max, position.hi)))
+    limits += tuple(min(l.speed, speed.hi) for l in lim)
     measured = model.measured_std
     neutral = {
         "q_diag": (1.0,) * dims["nx"], "p_diag": (1.0,) * dims["nx"], "r_diag": (0.1,) * dims["nu"],

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Callable, Mapping
 
-from .schema import MODEL_DEFAULT, WIRE_TYPES, EnumDef, Field, Message, Range, Schema, number_text, resolve
+from .schema import MODEL_DEFAULT, WIRE_TYPES, EnumDef, Field, Message, Schema, number_text, resolve
 
 Dims = Mapping[str, int]
 Defaults = Mapping[str, tuple]  # the model's values of MODEL_DEFAULT fields
@@ -33,10 +33,6 @@ def _row(*cells: object) -> str:
 
 
 _num = number_text
-
-
-def _range_text(r: Range) -> str:
-    return r.text()
 
 
 def _direction(m: Message) -> str:
@@ -90,7 +86,7 @@ def _segments_text(f: Field, dims: Dims) -> str:
     parts, at = [], 0
     for count, rng in f.segments:
         n = resolve(count, dims)
-        parts.append(f"[{at}..{at + n - 1}] in {_range_text(rng)}" if n > 1 else f"[{at}] in {_range_text(rng)}")
+        parts.append(f"[{at}..{at + n - 1}] in {rng.text()}" if n > 1 else f"[{at}] in {rng.text()}")
         at += n
     return "; ".join(parts)
 
@@ -107,7 +103,7 @@ def checked_text(schema: Schema, f: Field, dims: Dims) -> str:
     if f.segments:
         return "element " + _segments_text(f, dims)
     if f.range is not None:
-        return ("each element in " if f.is_array else "") + _range_text(f.range)
+        return ("each element in " if f.is_array else "") + f.range.text()
     return ""
 
 
