@@ -2,7 +2,6 @@ cmake_minimum_required(VERSION 3.16)
 project(virhc LANGUAGES C CXX)
 
 # One build for the host (POSIX) and, with cmake/arm-none-eabi.cmake, the board.
-set(VIRHC_MODELS crane pendcart)
 option(VIRHC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -17,7 +16,15 @@ if(VIRHC_SANITIZE)
 endif()
 
 # --- generated C: the model's VI, never edited by hand ------------------------
-set(VIRHC_GENERATED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/generated_c)
+# Every model generated into the directory (python -m codegen [--model FILE.py --out DIR]).
+set(VIRHC_GENERATED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/generated_c CACHE PATH
+    "directory of the generated model code (default: the shipped models' generated_c/)")
+file(GLOB model_dims RELATIVE ${VIRHC_GENERATED_DIR} CONFIGURE_DEPENDS ${VIRHC_GENERATED_DIR}/*_dims.h)
+set(VIRHC_MODELS "")
+foreach(dims ${model_dims})
+  string(REGEX REPLACE "_dims\\.h$" "" model ${dims})
+  list(APPEND VIRHC_MODELS ${model})
+endforeach()
 set(generated_sources "")
 foreach(model ${VIRHC_MODELS})
   list(APPEND generated_sources ${VIRHC_GENERATED_DIR}/${model}_vi.c)
@@ -40,7 +47,9 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(VIRHC_CXX_WARNINGS -Wall -Wextra -Werror)
 enable_testing()
 add_subdirectory(runtime)
-if(NOT CMAKE_CROSSCOMPILING)
+# The C++ unit tests exercise the crane (the protocol vectors and the core's tests use its
+# sizes and names); a build for another model builds its firmware and the VI drivers.
+if(NOT CMAKE_CROSSCOMPILING AND VIRHC_MODEL STREQUAL "crane")
   add_subdirectory(tests/cpp)
 endif()
 

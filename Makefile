@@ -100,4 +100,4 @@ fig1: build
 	$(VPY) -m host fig1 --out out/fig1
 
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) $(BOARD_BUILD) build-fuzz build-fuzz-cov out
+	rm -rf $(BUILD) $(ASAN_BUILD) $(BOARD_BUILD) build-* out  # build-<model>, build-board-<model>, fuzz builds

@@ -32,7 +32,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
                     help=f"output directory of the VI (default {DEFAULT_OUT}); with another one the protocol "
                          "files (written at their places in the tree) are left alone")
-    ap.add_argument("--model", action="append", help="only this model (repeatable); default: all")
+    ap.add_argument("--model", action="append", metavar="NAME|FILE.py",
+                    help="only this model (repeatable): a shipped model's name or the path of a model "
+                         "file defining MODEL = MechanicalModel(...); default: all shipped models")
     ap.add_argument("--calls", type=int, default=20000, help="bench: calls per function (default 20000)")
     return ap
 

@@ -14,7 +14,6 @@ reference the map cannot reach raises :class:`ReferenceMapError`.
 """
 from __future__ import annotations
 
-from functools import lru_cache
 
 import numpy as np
 
@@ -55,9 +54,17 @@ class ReferenceMapError(RuntimeError):
             f"residual {residual:.3g}, at y_ref={np.array2string(np.asarray(y), precision=4)}")
 
 
-@lru_cache(maxsize=None)
-def _functions(name: str) -> VIFunctions:
-    return build_vi(get_model(name))
+_BUILT: dict[str, VIFunctions] = {}
+
+
+def _functions(model: MechanicalModel | str) -> VIFunctions:
+    """The model's CasADi functions, built once per model content (its fingerprint), so a
+    model file edited and loaded again gets new ones."""
+    model = get_model(model) if isinstance(model, str) else model
+    key = model.fingerprint()
+    if key not in _BUILT:
+        _BUILT[key] = build_vi(model)
+    return _BUILT[key]
 
 
 def _vec(value, n: int, what: str) -> np.ndarray:
@@ -78,7 +85,7 @@ class DiscreteModel:
             raise ValueError(f"unknown parameter(s) {sorted(unknown)} for model {model.name!r}; "
                              f"known: {list(model.params)}")
         self.model = model
-        self.fn = _functions(model.name)
+        self.fn = _functions(model)
         self.dt = float(dt)
         values = {**model.params, **params}
         self.params = {"dt": self.dt, **{k: float(values[k]) for k in model.params}}
@@ -184,6 +191,16 @@ class DiscreteModel:
     def rest_output(self) -> np.ndarray:
         """The output at rest (for LQR) at these parameters."""
         return np.asarray(self.fn.rest_output(self.prm)).reshape(-1)
+
+    def builtin_reference(self, t, r=None) -> np.ndarray:
+        """The model's built-in output reference at time(s) ``t`` (rows), with reference
+        parameters ``r`` (default: the model's)."""
+        rd = self.model.reference_defaults
+        r = np.array([v.default for v in rd.values()]) if r is None else _vec(r, len(rd), "r")
+        ts = np.atleast_1d(np.asarray(t, dtype=float))
+        fn = self.fn.builtin_reference.map(ts.size)
+        ys = np.asarray(fn(ts.reshape(1, -1), r, self.prm)).T.reshape(ts.size, self.ny)
+        return ys[0] if np.ndim(t) == 0 else ys
 
     def rest_configuration(self) -> np.ndarray:
         """The rest configuration for LQR: the reference map at :meth:`rest_output`."""

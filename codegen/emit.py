@@ -142,6 +142,15 @@ def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
            "default measurement noise std, per configuration (0 if not measured)")
     define("PLAUSIBLE_MIN", _array(_c_double(b[0]) for b in bounds), "plausibility bounds, per configuration")
     define("PLAUSIBLE_MAX", _array(_c_double(b[1]) for b in bounds))
+    refs = model.reference_defaults
+    define("NR", len(refs), "parameters of the built-in reference")
+    for i, n in enumerate(refs):
+        define(f"IR_{_macro(n)}", i)
+    define("REF_PARAM_NAMES", _array(_c_string(n) for n in refs))
+    define("REF_PARAM_UNITS", _array(_c_string(v.unit) for v in refs.values()))
+    define("REF_PARAM_DEFAULT", _array(_c_double(v.default) for v in refs.values()))
+    define("REF_PARAM_MIN", _array(_c_double(v.min) for v in refs.values()), "accepted range, per parameter")
+    define("REF_PARAM_MAX", _array(_c_double(v.max) for v in refs.values()))
     define("REFERENCE_TOL", _c_double(REFERENCE_TOL), "2-norm of the reference map's KKT residual")
     define("REFERENCE_MAX_ITER", REFERENCE_MAX_ITER)
     lines += ["", f"#endif /* {guard} */", ""]

@@ -27,8 +27,12 @@ model still works; docs/models.md explains each one):
   subject to ``output(q) = y_ref`` and ``constraints(q) = 0``; Newton on its KKT
   system starts from ``reference_guess(y_ref, prm)`` (defaults: ``|q|^2 / 2`` and
   ``q = 0``);
-* ``rest_output``: the output at which the system rests for LQR, as a function of
-  the parameters; the rest configuration is the reference map there (default 0);
+* ``rest_output``: the output at which the system rests, as a function of the
+  parameters; the rest configuration is the reference map there (default 0);
+* ``builtin_reference`` / ``reference_params``: the model's built-in reference of the
+  output, ``y(t) = builtin_reference(t, r, prm)`` with named reference parameters ``r``
+  (:class:`ReferenceParam`: default and accepted range, CONFIGURE ``reference`` carries
+  them). Default: hold ``rest_output`` plus an offset per output (``offset_<y>``, 0);
 * ``workspace``: plausibility bounds per configuration (default: a kinematic
   configuration's position limits, else unbounded);
 * ``units`` / ``meanings``: unit and one-line meaning of every configuration and
@@ -47,6 +51,16 @@ Expr = ca.SX
 ParamDict = Dict[str, ca.SX]
 
 
+def _info_text_size(field: str) -> int:
+    from .protocol.catalog import SCHEMA
+
+    return int(SCHEMA.message("INFO").field(field).count)
+
+
+INFO_NAME_CHARS = _info_text_size("model_name")
+INFO_PARAM_NAMES_CHARS = _info_text_size("param_names")
+
+
 @dataclass(frozen=True)
 class KinematicLimits:
     """What an actuator can do with one kinematic configuration (in its units)."""
@@ -63,6 +77,23 @@ class KinematicLimits:
             raise ValueError(f"limits need min < max, got [{self.min}, {self.max}]")
         if not (self.speed > 0 and self.accel > 0):
             raise ValueError("speed and acceleration limits must be positive")
+
+
+@dataclass(frozen=True)
+class ReferenceParam:
+    """One parameter of the built-in reference: its default and the range CONFIGURE accepts."""
+
+    default: float
+    min: float
+    max: float
+    unit: str = ""
+    meaning: str = ""
+
+    def __post_init__(self) -> None:
+        if not all(math.isfinite(v) for v in (self.default, self.min, self.max)):
+            raise ValueError(f"reference parameter bounds and default must be finite, got {self}")
+        if not self.min <= self.default <= self.max:
+            raise ValueError(f"reference parameter default {self.default} outside [{self.min}, {self.max}]")
 
 
 @dataclass(frozen=True)
@@ -87,6 +118,8 @@ class MechanicalModel:
     reference_cost: Optional[Callable[[Expr, ParamDict], Expr]] = None
     reference_guess: Optional[Callable[[Expr, ParamDict], Expr]] = None
     rest_output: Optional[Callable[[ParamDict], Expr]] = None
+    builtin_reference: Optional[Callable[[Expr, ParamDict, ParamDict], Expr]] = None
+    reference_params: Dict[str, ReferenceParam] = field(default_factory=dict)
     workspace: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     units: Dict[str, str] = field(default_factory=dict)
     meanings: Dict[str, str] = field(default_factory=dict)
@@ -97,6 +130,14 @@ class MechanicalModel:
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or not self.name.islower():
             raise ValueError(f"model name {self.name!r} must be a lower-case C identifier")
+        # INFO carries the name and the parameter names in fixed-size text fields.
+        if len(self.name) > INFO_NAME_CHARS:
+            raise ValueError(f"model name {self.name!r} has {len(self.name)} characters; INFO carries at most "
+                             f"{INFO_NAME_CHARS}")
+        joined = ",".join(self.params)
+        if len(joined) > INFO_PARAM_NAMES_CHARS:
+            raise ValueError(f"model {self.name!r}: parameter names {joined!r} take {len(joined)} characters "
+                             f"comma-separated; INFO carries at most {INFO_PARAM_NAMES_CHARS}")
         names = list(self.dynamic) + list(self.kinematic) + list(self.params)
         if len(set(names)) != len(names):
             raise ValueError(f"model {self.name!r}: configuration and parameter names must be unique")
@@ -109,8 +150,8 @@ class MechanicalModel:
         for what, keys, allowed in (("limits", self.limits, set(self.kinematic)),
                                     ("measured", self.measured or {}, configs),
                                     ("workspace", self.workspace, configs),
-                                    ("units", self.units, configs | set(self.params)),
-                                    ("meanings", self.meanings, configs | set(self.params))):
+                                    ("units", self.units, configs | set(self.params) | set(self.outputs)),
+                                    ("meanings", self.meanings, configs | set(self.params) | set(self.outputs))):
             unknown = sorted(set(keys) - allowed)
             if unknown:
                 raise ValueError(f"{where}: {what} names unknown {unknown}; allowed: {sorted(allowed)}")
@@ -138,6 +179,11 @@ class MechanicalModel:
             if self.output_fn_size() != len(names):
                 raise ValueError(f"{where}: output has {self.output_fn_size()} entries "
                                  f"but {len(names)} names")
+        if (self.builtin_reference is None) != (not self.reference_params):
+            raise ValueError(f"{where}: give builtin_reference and reference_params together")
+        for n in self.reference_params:
+            if not n.isidentifier():
+                raise ValueError(f"{where}: reference parameter name {n!r} must be an identifier")
         for s_ in list(self.units.values()) + list(self.meanings.values()) + [self.description]:
             if "\n" in s_ or '"' in s_ or "\\" in s_ or "*/" in s_:
                 raise ValueError(f"{where}: units, meanings and description are one line "
@@ -219,6 +265,27 @@ class MechanicalModel:
             return ca.SX.zeros(self.ny)
         return ca.vec(ca.SX(self.rest_output(p)))
 
+    @property
+    def reference_defaults(self) -> Dict[str, ReferenceParam]:
+        """The built-in reference's parameters (default: an offset per output, 0)."""
+        if self.builtin_reference is not None:
+            return dict(self.reference_params)
+        return {f"offset_{n}": ReferenceParam(0.0, -1e3, 1e3, self.units.get(n, ""),
+                                              f"offset of {n} from its rest value")
+                for n in self.outputs}
+
+    def symbolic_reference_params(self) -> tuple[ca.SX, ParamDict]:
+        """The reference parameter vector symbol and its name -> element dict."""
+        names = list(self.reference_defaults)
+        r = ca.SX.sym("r", len(names))
+        return r, {n: r[i] for i, n in enumerate(names)}
+
+    def builtin_reference_expr(self, t: Expr, r: ParamDict, p: ParamDict) -> Expr:
+        """The built-in output reference at time ``t``."""
+        if self.builtin_reference is None:
+            return self.rest_output_expr(p) + ca.vertcat(*[r[f"offset_{n}"] for n in self.outputs])
+        return ca.vec(ca.SX(self.builtin_reference(t, r, p)))
+
     def limit(self, name: str) -> KinematicLimits:
         """The limits of kinematic configuration ``name`` (unlimited if not given)."""
         if name not in self.kinematic:
@@ -242,6 +309,16 @@ class MechanicalModel:
         if name not in self.dynamic:
             raise KeyError(f"{name!r} is not a configuration of {self.name!r}")
         return -math.inf, math.inf
+
+    def _described_names(self) -> list[str]:
+        """Names that may carry a unit and a meaning: configurations, parameters, outputs."""
+        return self.configs + list(self.params) + [n for n in self.outputs if n not in self.configs]
+
+    def _builtin_reference_text(self, p: ParamDict) -> str:
+        t = ca.SX.sym("t")
+        _, r = self.symbolic_reference_params()
+        params = ",".join(f"{n}={v!r}" for n, v in self.reference_defaults.items())
+        return params + "=" + str(self.builtin_reference_expr(t, r, p))
 
     def fingerprint(self) -> str:
         """A hash of the model's symbolic content, names, defaults and controller facts.
@@ -270,9 +347,10 @@ class MechanicalModel:
             "reference_cost:" + str(self.reference_cost_expr(q, p)),
             "reference_guess:" + str(self.reference_guess_expr(y, p)),
             "rest_output:" + str(self.rest_output_expr(p)),
+            "builtin_reference:" + self._builtin_reference_text(p),
             "workspace:" + ",".join(f"{n}={self.plausible_bounds(n)!r}" for n in self.configs),
-            "units:" + ",".join(f"{n}={self.units.get(n, '')}" for n in self.configs + list(self.params)),
+            "units:" + ",".join(f"{n}={self.units.get(n, '')}" for n in self._described_names()),
             "meanings:" + "|".join(f"{n}={self.meanings.get(n, '')}"
-                                   for n in self.configs + list(self.params)),
+                                   for n in self._described_names()),
         ])
         return hashlib.sha256(text.encode()).hexdigest()[:16]

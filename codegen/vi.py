@@ -51,6 +51,7 @@ class Dims:
     nc: int  # holonomic constraints
     nprm: int  # run-time parameters, dt first
     ny: int = 0  # tracked outputs
+    nr: int = 0  # parameters of the built-in reference
 
     @property
     def nref(self) -> int:
@@ -96,13 +97,14 @@ class VIFunctions:
     reference_guess: ca.Function  # (y, prm) -> z0 = [q0, 0, 0]
     reference_kkt: ca.Function  # (y, z, prm) -> R: the KKT residual of the reference map
     reference_newton: ca.Function  # (y, z, prm) -> (z_next, res): one correction, 2-norm of R at z
-    rest_output: ca.Function  # (prm) -> y_rest: the output at rest for LQR
+    rest_output: ca.Function  # (prm) -> y_rest: the output at rest
+    builtin_reference: ca.Function  # (t, r, prm) -> y_ref: the model's built-in output reference
 
     def emitted(self) -> list[ca.Function]:
         """The functions that go into generated C, in file order."""
         return [self.guess, self.newton, self.state, self.linearize, self.hessian_z,
                 self.rest_state, self.output, self.output_jacobian, self.reference_guess,
-                self.reference_kkt, self.reference_newton, self.rest_output]
+                self.reference_kkt, self.reference_newton, self.rest_output, self.builtin_reference]
 
 
 def _sym(name: str, n: int) -> ca.SX:
@@ -125,7 +127,8 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
         return ca.vec(model.constraints(q, p))
 
     nc = int(constraints(q1).numel())
-    dims = Dims(nd=nd, nk=nk, nc=nc, nprm=prm.numel(), ny=model.ny)
+    dims = Dims(nd=nd, nk=nk, nc=nc, nprm=prm.numel(), ny=model.ny,
+                nr=len(model.reference_defaults))
     w = _sym("w", dims.nw)
     q2 = ca.vertcat(w[:nd], u)
     lam = w[nd:] if nc else ca.SX(0, 1)
@@ -212,7 +215,8 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
 
 
 def _reference_functions(model: MechanicalModel, dims: Dims, prm: ca.SX, p, constraints):
-    """output, output_jacobian, reference_guess, reference_kkt, reference_newton, rest_output."""
+    """output, output_jacobian, reference_guess, reference_kkt, reference_newton, rest_output,
+    builtin_reference."""
     name, nq, ny, nc = model.name, dims.nq, dims.ny, dims.nc
     dense = ca.densify
     q = _sym("q", nq)
@@ -242,4 +246,8 @@ def _reference_functions(model: MechanicalModel, dims: Dims, prm: ca.SX, p, cons
         ["y", "z", "prm"], ["z_next", "res"])
     rest_output = ca.Function(f"{name}_vi_rest_output", [prm], [dense(model.rest_output_expr(p))],
                               ["prm"], ["y"])
-    return output, output_jacobian, reference_guess, reference_kkt, reference_newton, rest_output
+    t = _sym("t", 1)
+    r, r_named = model.symbolic_reference_params()
+    builtin = ca.Function(f"{name}_vi_builtin_reference", [t, r, prm],
+                          [dense(model.builtin_reference_expr(t, r_named, p))], ["t", "r", "prm"], ["y"])
+    return output, output_jacobian, reference_guess, reference_kkt, reference_newton, rest_output, builtin

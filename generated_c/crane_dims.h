@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT.
  * Written by virhc codegen (generator version 1, CasADi 3.8.2)
- * from model "crane" (hash d354c9812bcb9e8e).
+ * from model "crane" (hash b2638d15f30ee2ba).
  * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.
  */
 
@@ -9,8 +9,8 @@
 
 #define CRANE_GENERATOR_VERSION 1  /* emitted interface version */
 #define CRANE_MODEL_NAME "crane"
-#define CRANE_MODEL_HASH "d354c9812bcb9e8e"  /* hash of the symbolic model */
-#define CRANE_MODEL_HASH_U64 0xd354c9812bcb9e8eULL
+#define CRANE_MODEL_HASH "b2638d15f30ee2ba"  /* hash of the symbolic model */
+#define CRANE_MODEL_HASH_U64 0xb2638d15f30ee2baULL
 
 #define CRANE_NQ 4  /* configurations, dynamic first */
 #define CRANE_ND 2  /* dynamic configurations */
@@ -62,8 +62,19 @@
 #define CRANE_NMEAS 4  /* measured configurations */
 #define CRANE_MEASURED {1, 1, 1, 1}  /* per configuration */
 #define CRANE_MEAS_STD_DEFAULT {0.002, 0.002, 0.0005, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */
-#define CRANE_PLAUSIBLE_MIN {-5.0, -5.0, -1.25, 0.05}  /* plausibility bounds, per configuration */
+#define CRANE_PLAUSIBLE_MIN {-5.0, -5.0, -1.25, 0.001}  /* plausibility bounds, per configuration */
 #define CRANE_PLAUSIBLE_MAX {5.0, 5.0, 1.25, 1.75}
+#define CRANE_NR 5  /* parameters of the built-in reference */
+#define CRANE_IR_RX 0
+#define CRANE_IR_RY 1
+#define CRANE_IR_N 2
+#define CRANE_IR_TPER 3
+#define CRANE_IR_R0 4
+#define CRANE_REF_PARAM_NAMES {"rx", "ry", "n", "tper", "r0"}
+#define CRANE_REF_PARAM_UNITS {"m", "m", "-", "s", "m"}
+#define CRANE_REF_PARAM_DEFAULT {0.5, 0.125, 2.5, 10.0, 1.0}
+#define CRANE_REF_PARAM_MIN {0.0, 0.0, 0.1, 0.1, 0.001}  /* accepted range, per parameter */
+#define CRANE_REF_PARAM_MAX {5.0, 5.0, 100.0, 3600.0, 5.0}
 #define CRANE_REFERENCE_TOL 1e-12  /* 2-norm of the reference map's KKT residual */
 #define CRANE_REFERENCE_MAX_ITER 30
 

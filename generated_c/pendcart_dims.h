@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT.
  * Written by virhc codegen (generator version 1, CasADi 3.8.2)
- * from model "pendcart" (hash 3c927d8d14980d45).
+ * from model "pendcart" (hash f1f6731e57f4ee16).
  * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.
  */
 
@@ -9,8 +9,8 @@
 
 #define PENDCART_GENERATOR_VERSION 1  /* emitted interface version */
 #define PENDCART_MODEL_NAME "pendcart"
-#define PENDCART_MODEL_HASH "3c927d8d14980d45"  /* hash of the symbolic model */
-#define PENDCART_MODEL_HASH_U64 0x3c927d8d14980d45ULL
+#define PENDCART_MODEL_HASH "f1f6731e57f4ee16"  /* hash of the symbolic model */
+#define PENDCART_MODEL_HASH_U64 0xf1f6731e57f4ee16ULL
 
 #define PENDCART_NQ 2  /* configurations, dynamic first */
 #define PENDCART_ND 1  /* dynamic configurations */
@@ -58,6 +58,14 @@
 #define PENDCART_MEAS_STD_DEFAULT {0.002, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */
 #define PENDCART_PLAUSIBLE_MIN {-6.283185307179586, -1.25}  /* plausibility bounds, per configuration */
 #define PENDCART_PLAUSIBLE_MAX {6.283185307179586, 1.25}
+#define PENDCART_NR 2  /* parameters of the built-in reference */
+#define PENDCART_IR_A 0
+#define PENDCART_IR_T 1
+#define PENDCART_REF_PARAM_NAMES {"a", "T"}
+#define PENDCART_REF_PARAM_UNITS {"m", "s"}
+#define PENDCART_REF_PARAM_DEFAULT {0.3, 4.0}
+#define PENDCART_REF_PARAM_MIN {0.0, 0.5}  /* accepted range, per parameter */
+#define PENDCART_REF_PARAM_MAX {1.0, 3600.0}
 #define PENDCART_REFERENCE_TOL 1e-12  /* 2-norm of the reference map's KKT residual */
 #define PENDCART_REFERENCE_MAX_ITER 30
 

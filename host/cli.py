@@ -47,8 +47,12 @@ def _param(text: str) -> tuple[str, float]:
 
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", default="crane", metavar="NAME|FILE.py",
+                   help="the system: a shipped model (crane, pendcart, crane3d) or the path of a model file "
+                        "(MODEL = MechanicalModel(...)); its firmware is built when missing (default crane)")
     p.add_argument("--controller", choices=list(CONTROLLERS), default="rhc",
-                   help="ik: open-loop inverse kinematics; lqr: LQR about the hanging equilibrium; rhc: "
+                   help="ik: the reference map, open loop (the crane's inverse kinematics); lqr: LQR about rest where "
+                        "the reference starts; rhc: "
                         "receding horizon; full-ff / full-fb: full-horizon plan without / with feedback "
                         "(default rhc)")
     p.add_argument("--rate", type=_positive_float, default=10.0, metavar="HZ", help="control rate (default 10)")
@@ -95,6 +99,8 @@ def _settings(args):
 
 
 def cmd_run(args) -> int:
+    if args.model != "crane":
+        return _run_generic_model(args)
     from .experiment import run_one
 
     settings = _settings(args)
@@ -106,6 +112,22 @@ def cmd_run(args) -> int:
     from .report import format_summary
 
     print(format_summary(res["summary"], paths))
+    return 0
+
+
+def _run_generic_model(args) -> int:
+    from codegen.models import get_model
+
+    from .model_run import check_generic_options, format_model_summary, run_model, settings_from_args
+
+    try:
+        model = get_model(args.model)
+    except KeyError as err:
+        raise ValueError(err.args[0]) from None
+    check_generic_options(args)
+    res = run_model(args.model, args.target, Path(args.out), settings_from_args(args, model), args.scenario,
+                    progress=not args.no_progress)
+    print(format_model_summary(res["summary"], res["paths"]))
     return 0
 
 
@@ -133,15 +155,18 @@ def cmd_bench(args) -> int:
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="python -m host",
-        description="Drive the virhc crane firmware (host build, emulated board, or a real board) against a "
-                    "simulated plant through the serial protocol, and reproduce the paper's experiments.",
+        description="Drive a virhc model's firmware (host build, emulated board, or a real board) against a "
+                    "simulated plant through the serial protocol, and reproduce the paper's experiments "
+                    "(the planar crane's).",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="examples:\n"
                "  python -m host run --controller rhc --rate 10 --horizon 15 --out out/rhc10\n"
                "  python -m host run --target qemu --rate 30 --out out/board30\n"
+               "  python -m host run --model pendcart --controller lqr --out out/pendcart\n"
                "  python -m host table1 --out out/table1\n"
                "  python -m host fig1 --out out/fig1\n"
-               "  python -m host soak --ticks 100000 --out out/soak")
+               "  python -m host soak --ticks 100000 --out out/soak\n"
+               "  python -m host models --out out/models")
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="one closed-loop run: summary.json, trace.csv, tracking.png")
     _add_run_options(p)
@@ -170,6 +195,15 @@ def parser() -> argparse.ArgumentParser:
                                    "soak.png (RSS against tick).")
     add_soak_arguments(k)
     k.set_defaults(func=cmd_soak)
+    from .model_table import add_arguments as add_models_arguments, cmd_models
+
+    m = sub.add_parser("models", help="every shipped model under IK, LQR and RHC (host and board): one table",
+                       description="Run every shipped model's built-in reference under IK, LQR and RHC at "
+                                   "10 Hz on its host firmware (RHC also on the emulated board), building "
+                                   "firmware as needed; prints the README's table, writes models.json, "
+                                   "models.md and models.png.")
+    add_models_arguments(m)
+    m.set_defaults(func=cmd_models)
     b = sub.add_parser("bench", help="benchmark: C++ solver, board, Python reference, CasADi/IPOPT")
     b.add_argument("--out", default="out/bench", metavar="DIR")
     b.add_argument("--quick", action="store_true", help="a smoke run: small N, few steps")

@@ -201,11 +201,17 @@ def open_port(url: str, timeout: float = 0.05) -> serial.SerialBase:
 
 
 class Link:
-    """Send messages, wait for replies; keeps what arrived out of order for later."""
+    """Send messages, wait for replies; keeps what arrived out of order for later.
+
+    ``codec`` is the protocol codec of the target's model (default: the crane's,
+    ``proto.CODEC``; another model's from ``proto.build_codec``): messages are encoded and
+    decoded with it, and replies are its message classes.
+    """
 
     def __init__(self, port: serial.SerialBase, faults: FaultInjection | None = None,
-                 process: ProcessWatch | None = None):
+                 process: ProcessWatch | None = None, codec: proto.Codec | None = None):
         self.port = port
+        self.codec = proto.CODEC if codec is None else codec
         self.decoder = proto.FrameDecoder()
         self.faults = faults
         self.process = process
@@ -249,7 +255,8 @@ class Link:
     # -- sending and receiving -----------------------------------------------------------
     def send(self, msg, seq: int | None = None) -> int:
         seq = self.next_seq() if seq is None else seq
-        data = proto.encode_frame(msg, seq)
+        payload = self.codec.encode_payload(msg)  # proto.encode_frame, with this link's codec
+        data = proto.cobs_encode(proto.encode_packet_raw(int(type(msg).TYPE), seq, payload)) + b"\x00"
         if self.faults is not None:
             data = self.faults.apply(type(msg).TYPE.name, data)
             if data is None:
@@ -270,9 +277,16 @@ class Link:
         except _PORT_ERRORS as err:
             raise self._port_failed(err, "reading") from err
         for packet in self.decoder.feed(chunk):
+            if self.codec is not proto.CODEC and packet.version == proto.VERSION:
+                # The decoder decodes with the crane's codec: decode again with this link's.
+                try:
+                    packet.message = self.codec.decode_payload(packet.type, packet.payload)
+                    packet.error, packet.detail = None, ""
+                except proto.ProtocolError as e:
+                    packet.message, packet.error, packet.detail = None, e.kind, str(e)
             if not packet.ok:
                 self.bad_packets += 1
-            elif isinstance(packet.message, proto.Log):
+            elif isinstance(packet.message, self.codec.classes["Log"]):
                 self.logs.append(packet.message.text)
             else:
                 self.pending.append(packet)
@@ -288,7 +302,7 @@ class Link:
         while True:
             for i, packet in enumerate(self.pending):
                 m = packet.message
-                if (isinstance(m, types) or isinstance(m, proto.Error)) and (seq is None or packet.seq == seq):
+                if isinstance(m, (*types, self.codec.classes["Error"])) and (seq is None or packet.seq == seq):
                     del self.pending[i]
                     return m
             remaining = deadline - time.monotonic()
@@ -323,9 +337,10 @@ class Link:
             state = self.peer_state()
             raise LinkError(f"no reply to {type(msg).__name__} within {attempts} attempts of {per_try:g} s"
                             + (f"; {state}" if state else ""))
-        if isinstance(reply, proto.Error):
-            code = proto.ErrorCode(reply.code).name.lower() if reply.code in set(proto.ErrorCode) else str(reply.code)
-            name = proto.CODEC.field_name(reply.request_type, reply.field)
+        if isinstance(reply, self.codec.classes["Error"]):
+            codes = self.codec.enums["ErrorCode"]
+            code = codes(reply.code).name.lower() if reply.code in set(codes) else str(reply.code)
+            name = self.codec.field_name(reply.request_type, reply.field)
             field = f", field {name}" if name else ""
             raise LinkError(f"{type(msg).__name__} refused: {code}{field}: {reply.message}")
         return reply

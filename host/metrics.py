@@ -20,15 +20,15 @@ import numpy as np
 
 
 def reference_configs(settings, times, points=None) -> np.ndarray:
-    """Reference [xm, ym, xr, r] at ``times``: the superellipse, or the streamed points."""
+    """Reference configurations at ``times``: the built-in reference, or the streamed points
+    (linearly interpolated, held at the ends), through the model's reference map."""
     from .reference import Superellipse
 
     ref = Superellipse(*settings.superellipse, h0=settings.h0)
     if points is None:
         return ref.configs(times)
-    xm = np.interp(times, points[:, 0], points[:, 1])
-    ym = np.interp(times, points[:, 0], points[:, 2])
-    return np.stack([xm, ym, xm, ref.h0 - ym], axis=-1)
+    ys = np.stack([np.interp(times, points[:, 0], points[:, 1 + i]) for i in range(points.shape[1] - 1)], axis=-1)
+    return ref.configs_of(ys)
 
 
 def normed_cost(settings, x_true: np.ndarray, u_cmd: np.ndarray, q_ref: np.ndarray) -> float:

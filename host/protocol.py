@@ -42,7 +42,7 @@ HEADER_SIZE = SCHEMA.header_size  # version, type, seq
 CRC_SIZE = SCHEMA.crc_size
 MIN_PACKET = SCHEMA.min_packet
 MAX_PACKET = SCHEMA.max_packet
-MAX_PAYLOAD = SCHEMA.max_payload  # 507
+MAX_PAYLOAD = SCHEMA.max_payload  # MAX_PACKET - MIN_PACKET
 NO_FIELD = SCHEMA.no_field
 # The schema's shared numbers (WORKSPACE_M, MAX_TIME_S, ...).
 for _c in SCHEMA.constants:
@@ -54,8 +54,8 @@ def cobs_max_encoded(n: int) -> int:
     return n + n // 254 + 1
 
 
-MAX_ENCODED = cobs_max_encoded(MAX_PACKET)  # 515: longest frame before its delimiter
-MAX_FRAME = MAX_ENCODED + 1  # 516 with the 0x00 delimiter
+MAX_ENCODED = cobs_max_encoded(MAX_PACKET)  # longest frame before its delimiter
+MAX_FRAME = MAX_ENCODED + 1  # with the 0x00 delimiter
 
 DIMS: dict[str, int] = model_dims(CRANE)
 MODEL_DEFAULTS = model_defaults(CRANE)

@@ -58,8 +58,8 @@ def good_messages() -> list[tuple[str, int, Any]]:
         proc_std=(0.73, 0.79, 0.83, 0.89, 0.97, 0.05, 0.15, 0.35), watchdog_s=0.45)
     return [
         ("hello", 1, p.Hello()),
-        ("info", 1, p.Info(protocol_version=p.VERSION, generator_version=1, model_name="crane",
-                           model_hash=0xB94BB8712EC8D863, nq=4, nx=8, nu=2,
+        ("info", 1, p.Info(protocol_version=p.VERSION, generator_version=1, model_name="example",
+                           model_hash=0xB94BB8712EC8D863, nq=4, nx=8, nu=2, ny=2, nr=5,
                            horizon_capacity=64, reference_capacity=1024, target=1,
                            workspace_m=5.0, plausible_margin_m=0.25)),
         ("configure", 2, p.Configure(
@@ -89,7 +89,7 @@ def good_messages() -> list[tuple[str, int, Any]]:
                                          q=(0.1234, -0.5678, 0.25, 0.75))),
         ("measurement_missing", 10, p.Measurement(tick=123457, time=12.4456, flags=0,
                                                   q=(0.0, 0.0, 0.0, 0.0))),
-        ("reference_point", 11, p.ReferencePoint(time=1.5, xm=0.125, ym=-0.0625)),
+        ("reference_point", 11, p.ReferencePoint(time=1.5, y=(0.125, -0.0625))),
         ("command", 9, p.Command(tick=123456, mode=1, flags=5, velocity=(0.1, -0.2),
                                  target=(0.31, 0.72))),
         ("telemetry", 9, p.Telemetry(
@@ -157,8 +157,8 @@ def build_vectors() -> list[Vector]:
                 "reserved MEASUREMENT flag bit 7 set: ERROR bad_value, field 2 (flags)"),
         _refuse("refuse_configure_rate", 13, p.Configure(rate_hz=0.5),
                 "CONFIGURE rate_hz 0.5 below [1, 200]: ERROR bad_value, field 4 (rate_hz)"),
-        _refuse("refuse_reference_point_far", 14, p.ReferencePoint(time=1.0, xm=5.5, ym=0.0),
-                "REFERENCE_POINT xm 5.5 outside [-5, 5]: ERROR bad_value, field 1 (xm)"),
+        _refuse("refuse_reference_point_far", 14, p.ReferencePoint(time=1.0, y=(5.5, 0.0)),
+                "REFERENCE_POINT y[0] 5.5 outside [-5, 5]: ERROR bad_value, field 1 (y)"),
     ]
 
     ack = p.encode_packet(p.Ack(acked_type=int(p.MsgType.STOP), acked_seq=4), 4)
@@ -181,10 +181,12 @@ def build_vectors() -> list[Vector]:
         _bad("bad_cobs_noncanonical", p.cobs_encode(bytes(range(1, 255))) + b"\x01\x00",
              "cobs_errors", "a full 0xFF block followed by an empty final block (01): "
              "decodes like the canonical form without it, so it is rejected"),
-        _bad("bad_oversize", b"\x41" * 600 + b"\x00", "oversize_frames",
-             "600 non-zero bytes before the delimiter: longer than any frame (515)"),
+        _bad("bad_oversize", b"\x41" * (3 * p.MAX_PACKET // 2) + b"\x00", "oversize_frames",
+             f"{3 * p.MAX_PACKET // 2} non-zero bytes before the delimiter: longer than any frame "
+             f"({p.MAX_ENCODED})"),
         _bad("bad_oversize_decoded", b"\x01" * p.MAX_ENCODED + b"\x00", "oversize_frames",
-             "515 bytes of 0x01 decode to 514 zeros: more than kMaxPacket (512)"),
+             f"{p.MAX_ENCODED} bytes of 0x01 decode to {p.MAX_ENCODED - 1} zeros: more than kMaxPacket "
+             f"({p.MAX_PACKET})"),
     ]
     for v in vectors:
         _self_check(v)
@@ -210,7 +212,7 @@ def _self_check(v: Vector) -> None:
 
 def render_example() -> str:
     """Markdown: the reference_point vector taken apart byte by byte."""
-    msg = p.ReferencePoint(time=1.5, xm=0.125, ym=-0.0625)
+    msg = p.ReferencePoint(time=1.5, y=(0.125, -0.0625))
     seq = 11
     packet = p.encode_packet(msg, seq)
     frame = p.encode_frame(msg, seq)

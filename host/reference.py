@@ -1,40 +1,63 @@
-"""The paper's reference: a superellipse traced by the payload, kinematics by IK.
+"""A model's built-in reference on the host: the same generated functions the firmware runs.
 
-Mirrors the firmware's built-in reference (runtime/reference.*) so host-side
-metrics and plots use exactly what the controller tracked.
+The output reference is the model's ``builtin_reference`` (for the crane, the paper's
+superellipse traced by the payload), and the configurations follow by the model's reference
+map (for the crane, the inverse kinematics ``xr = xm, r = h0 - ym``), so host-side metrics and
+plots use exactly what the controller tracked.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Mapping, Sequence
 
 import numpy as np
 
+from codegen.api import DiscreteModel, ReferenceMapError
+from codegen.model import MechanicalModel
 from codegen.models import CRANE
 
-from . import protocol as proto
 
-_RX, _RY, _N, _TPER, _R0 = proto.Configure().reference  # CONFIGURE's defaults
+class BuiltinReference:
+    """The built-in reference of ``model`` at parameters ``params`` and reference parameters
+    ``reference`` (defaults: the model's)."""
 
+    def __init__(self, model: MechanicalModel = CRANE, reference: Sequence[float] | None = None,
+                 params: Mapping[str, float] | None = None):
+        self.model = model
+        self._dm = DiscreteModel(model, 0.1, **dict(params or {}))  # the reference does not depend on dt
+        defaults = [p.default for p in model.reference_defaults.values()]
+        self.reference = np.asarray(defaults if reference is None else reference, dtype=float)
 
-@dataclass(frozen=True)
-class Superellipse:
-    rx: float = _RX  # half-width [m]
-    ry: float = _RY  # half-height [m]
-    n: float = _N  # power
-    tper: float = _TPER  # period [s]
-    r0: float = _R0  # initial string length [m]
-    h0: float = CRANE.params["h0"]  # height of the robot's rail [m] (the model's)
-
-    def payload(self, t) -> np.ndarray:
-        """Payload reference (xm, ym) at time(s) t; shape (..., 2)."""
+    def output(self, t) -> np.ndarray:
+        """Output reference at time(s) ``t``; shape (..., ny)."""
         t = np.asarray(t, dtype=float)
-        th = 2 * np.pi * np.minimum(t, self.tper) / self.tper + np.pi / 2
-        c, s = np.cos(th), np.sin(th)
-        xm = np.abs(c) ** (2 / self.n) * self.rx * np.sign(c)
-        ym = np.abs(s) ** (2 / self.n) * self.ry * np.sign(s) + (self.h0 - self.r0) - self.ry
-        return np.stack([xm, ym], axis=-1)
+        ys = np.asarray(self._dm.builtin_reference(t.reshape(-1), self.reference)).reshape(-1, self.model.ny)
+        return ys.reshape(*t.shape, self.model.ny)
 
     def configs(self, t) -> np.ndarray:
-        """Reference configurations [xm, ym, xr, r] by inverse kinematics."""
-        pm = self.payload(t)
-        return np.concatenate([pm, pm[..., :1], self.h0 - pm[..., 1:2]], axis=-1)
+        """Reference configurations at time(s) ``t`` by the reference map; shape (..., nq)."""
+        return self.configs_of(self.output(t))
+
+    def configs_of(self, ys) -> np.ndarray:
+        """The reference map of outputs ``ys`` (..., ny); shape (..., nq)."""
+        ys = np.asarray(ys, dtype=float)
+        flat = ys.reshape(-1, self.model.ny)
+        qs, guess = np.empty((len(flat), self.model.nq)), None
+        for i, y in enumerate(flat):  # each from the model's guess, else from its neighbour
+            try:
+                qs[i] = self._dm.reference_configuration(y)
+            except ReferenceMapError:
+                if guess is None:
+                    raise
+                qs[i] = self._dm.reference_configuration(y, guess)
+            guess = qs[i]
+        return qs.reshape(*ys.shape[:-1], self.model.nq)
+
+    # The crane's names for the same: its output is the payload position.
+    payload = output
+
+
+def Superellipse(rx=None, ry=None, n=None, tper=None, r0=None, h0=None) -> BuiltinReference:
+    """The crane's built-in reference with the given superellipse parameters and rail height."""
+    given = dict(zip(CRANE.reference_defaults, (rx, ry, n, tper, r0)))
+    reference = [given[k] if given[k] is not None else p.default for k, p in CRANE.reference_defaults.items()]
+    return BuiltinReference(CRANE, reference, None if h0 is None else {"h0": h0})

@@ -155,11 +155,11 @@ class ReferenceStreamer:
             return
         while self.sent < len(self.points) and self.points[self.sent, 0] <= t_now + self.lookahead:
             tt, xm, ym = self.points[self.sent]
-            self.link.send(proto.ReferencePoint(time=float(tt), xm=float(xm), ym=float(ym)))
+            self.link.send(proto.ReferencePoint(time=float(tt), y=(float(xm), float(ym))))
             self.sent += 1
 
     def push_live(self, t: float, xm: float, ym: float) -> None:
-        self.link.send(proto.ReferencePoint(time=float(t), xm=float(xm), ym=float(ym)))
+        self.link.send(proto.ReferencePoint(time=float(t), y=(float(xm), float(ym))))
         if self._n_extra == len(self._extra):
             self._extra = np.vstack([self._extra, np.empty((max(64, len(self._extra)), 3))])
         self._extra[self._n_extra] = (t, xm, ym)

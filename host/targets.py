@@ -67,7 +67,7 @@ def _hello(link: Link, timeout: float) -> proto.Info:
 
     info = link.request(proto.Hello(), [proto.Info], timeout=timeout)
     dims = {"nq": info.nq, "nx": info.nx, "nu": info.nu,
-            "np": len(info.param_names.split(",")) if info.param_names else 0}
+            "np": len(info.param_names.split(",")) if info.param_names else 0, "ny": info.ny, "nr": info.nr}
     if info.protocol_version != proto.VERSION or dims != proto.DIMS:
         raise LinkError(f"target speaks protocol v{info.protocol_version} with model sizes {dims}; this host "
                         f"speaks v{proto.VERSION} with {proto.DIMS}: rebuild the firmware (make build)")
@@ -78,11 +78,11 @@ def _hello(link: Link, timeout: float) -> proto.Info:
     return info
 
 
-def start_host_firmware(faults: FaultInjection | None = None, timeout: float = 10.0) -> Target:
-    exe = firmware_path()
-    if not exe.is_file():
-        raise FileNotFoundError(f"host firmware {exe} not found: build it with `make build`")
-    # --pty makes crane_fw exit when this process is gone (even if it is SIGKILLed and
+def start_on_pty(exe: Path, hello, faults: FaultInjection | None = None, codec=None,
+                 timeout: float = 10.0) -> Target:
+    """Start a host build ``exe`` of a firmware on a pty, open its link (with ``codec``, default
+    the crane's) and check it with ``hello(link, timeout) -> INFO``."""
+    # --pty makes the firmware exit when this process is gone (even if it is SIGKILLed and
     # cannot clean up): nobody else knows the pty's path.
     proc = subprocess.Popen([str(exe), "--pty"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -90,11 +90,18 @@ def start_host_firmware(faults: FaultInjection | None = None, timeout: float = 1
         line = proc.stdout.readline() if ready else ""
         if not line.startswith("PTY "):
             raise LinkError(f"{exe} did not announce its pty (got {line!r}, stderr {proc.stderr.read() if proc.poll() is not None else ''!r})")
-        link = Link(open_port(line.split()[1]), faults, ProcessWatch(exe.name, proc))
-        return Target("host", link, _hello(link, timeout), process=proc)
+        link = Link(open_port(line.split()[1]), faults, ProcessWatch(Path(exe).name, proc), codec=codec)
+        return Target("host", link, hello(link, timeout), process=proc)
     except BaseException:
         stop_process(proc)
         raise
+
+
+def start_host_firmware(faults: FaultInjection | None = None, timeout: float = 10.0) -> Target:
+    exe = firmware_path()
+    if not exe.is_file():
+        raise FileNotFoundError(f"host firmware {exe} not found: build it with `make build`")
+    return start_on_pty(exe, _hello, faults, timeout=timeout)
 
 
 def start_qemu_board(faults: FaultInjection | None = None, timeout: float = 30.0) -> Target:

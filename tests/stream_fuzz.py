@@ -6,7 +6,7 @@ keep the firmware predictable), valid CRCs over garbage payloads, wrong version 
 unknown and device -> host types, every message type with wrong lengths, zero-length
 frames, runs of 0x00, short packets, bit flips (1..3 bits, delimiter included),
 truncations (with and without the delimiter, so frames merge), splices of two frames,
-length extremes around the 512-byte packet / 515-byte frame limits and beyond them,
+length extremes around the packet (proto.MAX_PACKET) / frame (proto.MAX_ENCODED) limits and beyond them,
 non-canonical and overrunning COBS, and random bytes.
 
 How it is checked, after every batch (which ends with 0x00, HELLO, GET_FAULTS):
@@ -513,12 +513,12 @@ class FrameGenerator:
         if r < 0.4:  # not finite somewhere: always refused
             vals = [self.ref_t + 1.0, rng.uniform(-0.5, 0.5), rng.uniform(-0.3, 0.3)]
             vals[rng.randrange(3)] = rng.choice((math.nan, math.inf, -math.inf))
-            return msg_frame(proto.ReferencePoint(*vals), self.seq())
+            return msg_frame(proto.ReferencePoint(time=vals[0], y=tuple(vals[1:])), self.seq())
         self.ref_t += 0.01
-        pt = proto.ReferencePoint(time=self.ref_t, xm=rng.uniform(-0.5, 0.5), ym=rng.uniform(-0.3, 0.3))
+        pt = proto.ReferencePoint(time=self.ref_t, y=(rng.uniform(-0.5, 0.5), rng.uniform(-0.3, 0.3)))
         out = msg_frame(pt, self.seq())
         if r < 0.6:  # the same time again, at once: not later than the previous point, refused
-            out += msg_frame(proto.ReferencePoint(time=pt.time, xm=pt.xm, ym=pt.ym), self.seq())
+            out += msg_frame(proto.ReferencePoint(time=pt.time, y=pt.y), self.seq())
         return out
 
     def bad_configure(self) -> bytes:
@@ -542,7 +542,7 @@ class FrameGenerator:
             return msg_frame(self.measurement(), self.seq())
         if r < 0.70:
             return self.reference_chunk() if not for_damage else msg_frame(
-                proto.ReferencePoint(time=math.nan, xm=0.0, ym=0.0), self.seq())
+                proto.ReferencePoint(time=math.nan, y=(0.0, 0.0)), self.seq())
         if r < 0.80:
             return self.bad_configure()
         if r < 0.88:  # device -> host messages sent to the device: unknown_type
@@ -565,7 +565,8 @@ class FrameGenerator:
 
     def length(self, expected: int | None = None) -> int:
         rng = self.rng
-        choices = [0, 1, 2, 3, 8, 24, 45, HOST_LEN[0x02], 506, 507, rng.randrange(0, 508), rng.randrange(0, 64)]
+        choices = [0, 1, 2, 3, 8, 24, 45, HOST_LEN[0x02], 506, 507, proto.MAX_PAYLOAD - 1, proto.MAX_PAYLOAD,
+                   rng.randrange(0, proto.MAX_PAYLOAD + 1), rng.randrange(0, 64)]
         if expected is not None:
             choices += [max(0, expected - 1), expected + 1, expected + 2, max(0, expected - 8)]
         n = rng.choice(choices)
@@ -598,7 +599,7 @@ class FrameGenerator:
                                 0x9F, 0xEE, 0xFF] + [rng.getrandbits(8)])
             while type_ in HOST_LEN:
                 type_ = rng.getrandbits(8)
-            n = rng.choice((0, 1, 2, 33, 38, 52, 76, 101, 121, 122, rng.randrange(0, 508)))
+            n = rng.choice((0, 1, 2, 33, 38, 52, 76, 101, 121, 122, rng.randrange(0, proto.MAX_PAYLOAD + 1)))
             return frame(type_, self.seq(), rng.randbytes(n))
         if kind == "wrong_length":
             type_ = rng.choice(list(HOST_LEN))
@@ -626,17 +627,20 @@ class FrameGenerator:
         if kind == "oversize":
             r = rng.random()
             if r < 0.3:  # a run of non-zero bytes longer than any frame
-                n = rng.choice((516, 517, 600, 1024, 2000, rng.randrange(516, 3000)))
+                over = proto.MAX_ENCODED + 1
+                n = rng.choice((over, over + 1, over + 85, 2 * proto.MAX_PACKET, rng.randrange(over, 3 * over)))
                 return nonzero(rng.randbytes(n)) + b"\x00"
-            if r < 0.5:  # decodes to 512 bytes (a CRC error) or more (oversize)
-                return b"\x01" * rng.choice((512, 513, 514, 515)) + b"\x00"  # 511..514 zeros
-            # a CRC-good packet longer than 512 bytes
-            body = bytes((1, rng.choice(list(HOST_LEN)), self.seq())) + rng.randbytes(rng.randrange(508, 700))
+            if r < 0.5:  # decodes to up to MAX_PACKET bytes (a CRC error) or more (oversize)
+                # MAX_PACKET..MAX_ENCODED bytes of 0x01: one zero fewer each
+                return b"\x01" * rng.randrange(proto.MAX_PACKET, proto.MAX_ENCODED + 1) + b"\x00"
+            # a CRC-good packet longer than MAX_PACKET bytes
+            body = (bytes((1, rng.choice(list(HOST_LEN)), self.seq()))
+                    + rng.randbytes(rng.randrange(proto.MAX_PAYLOAD + 1, proto.MAX_PAYLOAD + 200)))
             pk = body + binascii.crc_hqx(body, 0xFFFF).to_bytes(2, "little")
             return proto.cobs_encode(pk) + b"\x00"
-        if kind == "max_size":  # exactly 512-byte packets (the longest valid frame): refused by type/length
+        if kind == "max_size":  # exactly MAX_PACKET-byte packets (the longest valid frame): refused by type/length
             type_ = rng.choice((0x01, 0x02, 0x10, 0x11, 0x33, 0x9F))
-            payload = rng.randbytes(507) if rng.random() < 0.5 else bytes(507)
+            payload = rng.randbytes(proto.MAX_PAYLOAD) if rng.random() < 0.5 else bytes(proto.MAX_PAYLOAD)
             return frame(type_, self.seq(), payload)
         if kind == "cobs_bad":
             r = rng.random()
@@ -675,10 +679,12 @@ def is_estop(p: SentPacket) -> bool:
     return p.version == proto.VERSION and p.type == T.ESTOP and len(p.payload) == 0
 
 
-# The firmware acts on an ESTOP as soon as its bytes are read into its 2048-byte input
-# buffer, before the frames ahead of it are handled (protocol.md section 9): a frame
-# handled while an ESTOP lies at most this many bytes further on may see mode ESTOP.
-ESTOP_LOOKAHEAD_BYTES = 2048 + 516
+# The firmware acts on an ESTOP as soon as its bytes are read into its input ring
+# (firmware.cpp kPendingSize), before the frames ahead of it are handled (protocol.md
+# section 9): a frame handled while an ESTOP lies at most this many bytes further on may see
+# mode ESTOP.
+FIRMWARE_PENDING_BYTES = 2048  # firmware.cpp kPendingSize
+ESTOP_LOOKAHEAD_BYTES = FIRMWARE_PENDING_BYTES + proto.MAX_FRAME
 
 
 @dataclass
@@ -1008,16 +1014,14 @@ class Replay:
         elif t == T.REFERENCE_POINT:
             # protocol.md sections 5 and 10: refused when not finite, time outside [0, 1e6] s, a position
             # outside +-5 m, or not later than the last point kept; RESET and an accepted CONFIGURE forget them.
-            # ERROR.field: the first field out of its range in wire order (time 0, xm 1, ym 2), else
+            # ERROR.field: the first field out of its range in wire order (time 0, y 1), else
             # time (0) for a point not later than the last.
             pt = proto.decode_payload(t, p.payload)
             F = proto.ReferencePointField
             if not 0.0 <= pt.time <= MAX_TIME_S:  # NaN included
                 field = F.TIME
-            elif not abs(pt.xm) <= WORKSPACE:
-                field = F.XM
-            elif not abs(pt.ym) <= WORKSPACE:
-                field = F.YM
+            elif not all(abs(v) <= WORKSPACE for v in pt.y):
+                field = F.Y
             elif self.ref_last is not None and not pt.time > self.ref_last:
                 field = F.TIME
             else:

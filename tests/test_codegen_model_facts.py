@@ -15,7 +15,7 @@ from codegen.model import KinematicLimits, MechanicalModel
 from codegen.vi import build_vi
 from model_cases import CASES, crane_inverse_kinematics
 
-MODELS = ["crane", "pendcart"]
+MODELS = ["crane", "pendcart", "crane3d"]
 
 
 def _minimal(**overrides) -> MechanicalModel:
@@ -124,7 +124,7 @@ def test_crane_facts_are_those_the_runtime_retypes_today():
     assert (m.limit("r").min, m.limit("r").max, m.limit("r").speed) == (0.3, 1.5, 2.0)
     assert m.measured_std == {"xm": 0.002, "ym": 0.002, "xr": 0.0005, "r": 0.0005}
     assert m.outputs == ["xm", "ym"] and m.ny == 2
-    assert m.plausible_bounds("xr") == (-1.25, 1.25) and m.plausible_bounds("r") == (0.05, 1.75)
+    assert m.plausible_bounds("xr") == (-1.25, 1.25) and m.plausible_bounds("r") == (0.001, 1.75)
     assert m.units["h0"] == "m" and m.meanings["h0"] == "rail height"
 
 

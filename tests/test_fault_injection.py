@@ -42,7 +42,7 @@ def _messages():
     for k in range(50):
         q = tuple(rng.normal(size=4) * rng.choice([0.0, 1e-3, 1.0]))  # zeros give long COBS runs
         yield proto.Measurement(tick=k, time=k / 30.0, flags=int(rng.integers(2)), q=q)
-        yield proto.ReferencePoint(time=k / 30.0, xm=float(q[0]), ym=float(q[1]))
+        yield proto.ReferencePoint(time=k / 30.0, y=(float(q[0]), float(q[1])))
 
 
 def test_one_corrupted_frame_is_exactly_one_crc_error():

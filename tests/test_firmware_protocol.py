@@ -33,11 +33,12 @@ def test_hello_reports_model_hash_and_capacity(fw):
     assert (info.nq, info.nx, info.nu) == (4, 8, 2)
     assert info.horizon_capacity >= 300  # the full horizon at 30 Hz over 10 s
     assert info.generator_version == codegen.GENERATOR_VERSION
-    # Protocol v2: the version, the streamed-reference ring and the plausibility bounds
+    # Protocol v3: the version, the streamed-reference ring and the plausibility bounds
     # (protocol.md section 9: +-5 m workspace, xr / r at most 0.25 m outside their limits).
-    assert info.protocol_version == proto.VERSION == 2
+    assert info.protocol_version == proto.VERSION == 3
+    assert (info.nq, info.nx, info.nu, info.ny, info.nr) == (4, 8, 2, 2, 5)
     assert info.reference_capacity == 1024
-    workspace = SCHEMA.message("REFERENCE_POINT").field("xm").range
+    workspace = SCHEMA.message("REFERENCE_POINT").field("y").range
     assert info.workspace_m == workspace.hi == -workspace.lo == 5.0
     assert info.plausible_margin_m == 0.25
 
@@ -118,7 +119,7 @@ def test_bad_frames_are_dropped_and_counted_and_the_link_survives(fw):
     corrupted[3] ^= 0x10
     link.port.write(bytes(corrupted))  # CRC error
     link.port.write(b"\x05\x01\x02\x03\x00")  # COBS says 5 bytes, CRC garbage
-    link.port.write(b"\x01" * 600 + b"\x00")  # oversize
+    link.port.write(b"\x01" * (proto.MAX_ENCODED + 85) + b"\x00")  # oversize
     link.port.write(proto.encode_frame_raw(0x33, 8, b""))  # unknown type
     link.port.write(proto.encode_frame_raw(int(proto.MsgType.STOP), 9, b"\x01"))  # bad length
     link.port.write(proto.encode_frame_raw(int(proto.MsgType.HELLO), 10, b"", version=proto.VERSION + 1))

@@ -33,7 +33,6 @@ from host import protocol as proto
 
 E = proto.ErrorCode
 CONFIGURE = SCHEMA.message("CONFIGURE")
-TINY = math.nextafter(0.0, 1.0)  # 5e-324: the first double inside (0, ...)
 UP, DOWN = math.inf, -math.inf
 
 
@@ -125,28 +124,40 @@ RELATIONS: dict[tuple[str, int | None, str], tuple[int, float | None, dict, str]
         F.WATCHDOG_S, NEXT_AFTER_200HZ_PERIOD, {"rate_hz": 200.0, "watchdog_s": NEXT_AFTER_200HZ_PERIOD},
         "watchdog_s must be in (1/rate_hz, duration_s]: a duration of 5e-324 s leaves no watchdog; the "
         "shortest duration possible is just over the shortest period (1/200 s)"),
+    # The crane's limits: within its plausibility bounds (xr in [-1.25, 1.25] m, r in
+    # [0.001, 1.75] m, docs/models.md), min < max, and the built-in path's start (xr = 0,
+    # r = r0 = 1 m by default) within them.
+    ("limits", 0, "in_lo"): (
+        F.LIMITS, -1.25, {}, "xr_min is at least the model's bound -1.25 m"),
     ("limits", 0, "in_hi"): (
-        F.LIMITS, math.nextafter(5.0, DOWN), {"limits__1": 5.0},
-        "xr_min < xr_max, and xr_max is at most 5 m: xr_min = 5 is never accepted"),
+        F.LIMITS, 0.0, {}, "xr_min <= the path's start at xr = 0: the largest xr_min is 0"),
     ("limits", 1, "in_lo"): (
-        F.LIMITS, math.nextafter(-5.0, UP), {"limits__0": -5.0},
-        "xr_min < xr_max, and xr_min is at least -5 m: xr_max = -5 is never accepted"),
+        F.LIMITS, 0.01, {}, "xr_max > the path's start at xr = 0 (5e-14 m)"),
+    ("limits", 1, "in_hi"): (
+        F.LIMITS, 1.25, {}, "xr_max is at most the model's bound 1.25 m"),
     ("limits", 2, "in_lo"): (
-        F.LIMITS, TINY, {},
-        "r_min > 0 (a string has a length): r_min = -5 is never accepted; the smallest is 5e-324"),
+        F.LIMITS, 0.001, {}, "r_min is at least the model's bound 1 mm (a string has a length)"),
     ("limits", 2, "in_hi"): (
-        F.LIMITS, math.nextafter(5.0, DOWN), {"limits__3": 5.0, "reference__4": 5.0},
-        "r_min < r_max <= 5 m: r_min = 5 is never accepted (r0 must stay within [r_min, r_max])"),
+        F.LIMITS, 1.5, {"limits__3": 1.75, "reference__4": 1.5},
+        "r_min < r_max <= 1.75 m, and r0 within [r_min, r_max]"),
     ("limits", 3, "in_lo"): (
-        F.LIMITS, 2 * TINY, {"limits__2": TINY, "reference__4": 2 * TINY},
-        "r_max > r_min > 0: r_max = -5 is never accepted; the smallest is the second double above 0 "
-        "(r0 must stay within [r_min, r_max])"),
+        F.LIMITS, 0.5, {"limits__2": 0.25, "reference__4": 0.5},
+        "r_max > r_min >= 1 mm, and r0 within [r_min, r_max]"),
+    ("limits", 3, "in_hi"): (
+        F.LIMITS, 1.75, {}, "r_max is at most the model's bound 1.75 m"),
+    # The superellipse's parameters: each within the crane's range for it (docs/models.md).
+    ("reference", 0, "in_lo"): (F.REFERENCE, 0.0, {}, "rx is in [0, 5] m"),
+    ("reference", 0, "in_hi"): (F.REFERENCE, 5.0, {}, "rx is in [0, 5] m"),
+    ("reference", 1, "in_lo"): (F.REFERENCE, 0.0, {}, "ry is in [0, 5] m"),
+    ("reference", 1, "in_hi"): (F.REFERENCE, 5.0, {}, "ry is in [0, 5] m"),
+    ("reference", 2, "in_lo"): (F.REFERENCE, 0.1, {}, "n is in [0.1, 100]"),
+    ("reference", 2, "in_hi"): (F.REFERENCE, 100.0, {}, "n is in [0.1, 100]"),
+    ("reference", 3, "in_lo"): (F.REFERENCE, 0.1, {}, "tper is in [0.1, 3600] s"),
+    ("reference", 3, "in_hi"): (F.REFERENCE, 3600.0, {}, "tper is in [0.1, 3600] s"),
     ("reference", 4, "in_lo"): (
-        F.REFERENCE, None, {"limits__2": TINY},
-        "r0 must be within [r_min, r_max] (default r_min 0.3 m)"),
+        F.REFERENCE, 0.25, {"limits__2": 0.25}, "r0 >= 1 mm and within [r_min, r_max] (default r_min 0.3 m)"),
     ("reference", 4, "in_hi"): (
-        F.REFERENCE, None, {"limits__3": 5.0},
-        "r0 must be within [r_min, r_max] (default r_max 1.5 m)"),
+        F.REFERENCE, 1.5, {}, "r0 within [r_min, r_max] (default r_max 1.5 m)"),
     ("watchdog_s", None, "in_lo"): (
         F.WATCHDOG_S, NEXT_AFTER_200HZ_PERIOD, {"rate_hz": 200.0},
         "watchdog_s must be longer than the period (at most 200 Hz): 5e-324 s is never accepted"),
@@ -357,26 +368,32 @@ def quiet_or_refused(link, msg):
 def test_reference_point_bounds(fw):
     link = fw.link
     rp = SCHEMA.message("REFERENCE_POINT")
-    assert [rp.index(n) for n in ("time", "xm", "ym")] == [0, 1, 2]
+    assert [rp.index(n) for n in ("time", "y")] == [0, 1]
     assert isinstance(reply(link, proto.Reset()), proto.Ack)  # no points kept
     time_range = rp.field("time").range
-    pos = {n: rp.field(n).range for n in ("xm", "ym")}
+    y_range = rp.field("y").range
+    ny = proto.DIMS["ny"]
     # time below its range (and not finite): refused naming time, for its range.
     for t in (math.nextafter(time_range.lo, DOWN), -1.0, math.nan, UP, DOWN):
-        got = quiet_or_refused(link, proto.ReferencePoint(time=t, xm=0.0, ym=0.0))
+        got = quiet_or_refused(link, proto.ReferencePoint(time=t, y=(0.0,) * ny))
         assert got is not None, t
         assert_refused(got, 0, time_range.text())
-    assert quiet_or_refused(link, proto.ReferencePoint(time=time_range.lo, xm=0.0, ym=0.0)) is None
+    assert quiet_or_refused(link, proto.ReferencePoint(time=time_range.lo, y=(0.0,) * ny)) is None
     t = 1.0
-    for name, rng in pos.items():
-        index = rp.index(name)
-        for v in (math.nextafter(rng.lo, DOWN), math.nextafter(rng.hi, UP), math.nan, UP, DOWN):
-            got = quiet_or_refused(link, replace(proto.ReferencePoint(time=t), **{name: v}))
-            assert got is not None, (name, v)
-            assert_refused(got, index, rng.text())
-        for v in (rng.lo, rng.hi):
+    index = rp.index("y")
+
+    def point(t, i, v):
+        y = [0.0] * ny
+        y[i] = v
+        return proto.ReferencePoint(time=t, y=tuple(y))
+    for i in range(ny):  # every element of the output, each bound
+        for v in (math.nextafter(y_range.lo, DOWN), math.nextafter(y_range.hi, UP), math.nan, UP, DOWN):
+            got = quiet_or_refused(link, point(t, i, v))
+            assert got is not None, (i, v)
+            assert_refused(got, index, y_range.text())
+        for v in (y_range.lo, y_range.hi):
             t += 1.0
-            assert quiet_or_refused(link, replace(proto.ReferencePoint(time=t), **{name: v})) is None, (name, v)
+            assert quiet_or_refused(link, point(t, i, v)) is None, (i, v)
     # Not later than the last point kept: refused naming time (not for its range).
     for same_or_earlier in (t, t - 0.5, 0.0):
         got = quiet_or_refused(link, proto.ReferencePoint(time=same_or_earlier))

@@ -168,8 +168,8 @@ def send_case(fw, name: str):
     msgs = {"HELLO": proto.Hello(), "GET_FAULTS": proto.GetFaults(), "START": proto.Start(), "STOP": proto.Stop(),
             "ESTOP": proto.Estop(), "RESET": proto.Reset(), "CONFIGURE": configure("ik"),
             "MEASUREMENT": proto.Measurement(tick=3, time=0.3, flags=1, q=(0.0, 0.0, 0.0, 1.0)),
-            "REFERENCE_POINT": proto.ReferencePoint(time=1.0, xm=0.1, ym=0.0),
-            "REFERENCE_POINT_NAN": proto.ReferencePoint(time=math.nan, xm=0.1, ym=0.0)}
+            "REFERENCE_POINT": proto.ReferencePoint(time=1.0, y=(0.1, 0.0)),
+            "REFERENCE_POINT_NAN": proto.ReferencePoint(time=math.nan, y=(0.1, 0.0))}
     if name in msgs:
         fw.send(msgs[name], seq)
     elif name == "BAD_VERSION":
@@ -351,8 +351,8 @@ def test_d6_values_that_cannot_work_are_refused(fw):
     # Reference points of 1e300 are refused.
     ok(fw.request(proto.Reset()))
     ok(fw.request(configure("ik", flags=proto.CFG_STREAMED_REFERENCE)))
-    for pt in (proto.ReferencePoint(time=1e300, xm=0.0, ym=0.0), proto.ReferencePoint(time=0.5, xm=1e300, ym=0.0),
-               proto.ReferencePoint(time=0.6, xm=0.0, ym=-1e300), proto.ReferencePoint(time=-1.0, xm=0.0, ym=0.0)):
+    for pt in (proto.ReferencePoint(time=1e300, y=(0.0, 0.0)), proto.ReferencePoint(time=0.5, y=(1e300, 0.0)),
+               proto.ReferencePoint(time=0.6, y=(0.0, -1e300)), proto.ReferencePoint(time=-1.0, y=(0.0, 0.0))):
         err = fw.request(pt, types=())
         refused(err, E.BAD_VALUE)
         assert err.request_type == proto.MsgType.REFERENCE_POINT
@@ -604,7 +604,7 @@ def test_estop_read_during_rhc_start_is_not_undone(fw, delay_s):
 def _stream(fw, xm, t_end=3.0, dt=0.1):
     n = int(round(t_end / dt)) + 1
     for i in range(n):
-        fw.send(proto.ReferencePoint(time=i * dt, xm=xm, ym=0.0))
+        fw.send(proto.ReferencePoint(time=i * dt, y=(xm, 0.0)))
     errors = [m for m in fw.quiet(0.3) if isinstance(m, proto.Error)]
     assert errors == [], f"reference points refused: {errors[:3]!r}"
 

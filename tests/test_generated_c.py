@@ -14,7 +14,7 @@ from vi_driver import VIDriver
 
 ROOT = Path(__file__).resolve().parent.parent
 GEN = ROOT / "generated_c"
-MODELS = ["crane", "pendcart"]
+MODELS = ["crane", "pendcart", "crane3d"]
 RATES_HZ = [6.0, 10.0, 30.0]
 
 
@@ -82,7 +82,7 @@ def test_generated_c_is_plain_c99_without_heap_or_mutable_state(tmp_path, model)
     external = [r[2] for r in rows if len(r) == 3 and r[1].isupper() and r[1] != "U"]
     assert external and all(s.startswith(f"{model}_vi_") for s in external), external
     undefined = sorted(r[1] for r in rows if len(r) == 2 and r[0] == "U")
-    assert set(undefined) <= {"sqrt", "sin", "cos", "sincos", "fmax", "fabs", "tan", "atan2", "exp", "log", "pow"}
+    assert set(undefined) <= {"sqrt", "sin", "cos", "sincos", "fmax", "fmin", "fabs", "tan", "atan2", "exp", "log", "pow"}
 
 
 @pytest.mark.parametrize("name", sorted(p.name for p in GEN.iterdir()))
@@ -164,19 +164,21 @@ def test_compiled_reference_map_and_output_match_casadi_on_200_points(built, mod
         assert err <= 1e-12, f"{model} {name}: relative difference {err:.3g}"
 
 
-def test_compiled_crane_reference_map_is_the_closed_form_ik(built):
-    from model_cases import crane_inverse_kinematics
+@pytest.mark.parametrize("model", ["crane", "crane3d"])
+def test_compiled_crane_reference_map_is_the_closed_form_ik(built, model):
+    from model_cases import crane3d_inverse_kinematics, crane_inverse_kinematics
+    ik = {"crane": crane_inverse_kinematics, "crane3d": crane3d_inverse_kinematics}[model]
     rng = np.random.default_rng(6)
-    drv = VIDriver(built, "crane")
+    drv = VIDriver(built, model)
     worst = 0.0
     try:
         for i in range(500):
-            mdl = codegen.load_model("crane", h0=1.0 if i % 2 else rng.uniform(0.8, 2.0))
-            y = CASES["crane"].sample_y(rng, mdl.params)
+            mdl = codegen.load_model(model, h0=1.0 if i % 2 else rng.uniform(0.8, 2.0))
+            y = CASES[model].sample_y(rng, mdl.params)
             tokens = drv.request("refsolve", y, mdl.prm)
             assert tokens[0] == "ok", tokens
             q = np.array([float(t) for t in tokens[2:2 + mdl.nq]])
-            worst = max(worst, float(np.max(np.abs(q - crane_inverse_kinematics(y, mdl.params)))))
+            worst = max(worst, float(np.max(np.abs(q - ik(y, mdl.params)))))
     finally:
         drv.close()
     assert worst <= 1e-12, f"C reference map vs closed-form IK: {worst:.3g}"

@@ -102,7 +102,9 @@ def test_cobs_known_encodings(data: str, encoded: str) -> None:
     assert p.cobs_decode(bytes.fromhex(encoded)) == bytes.fromhex(data)
 
 
-@pytest.mark.parametrize("n", [0, 1, 2, 253, 254, 255, 256, 507, 508, 509, 512, 1000])
+@pytest.mark.parametrize("n", [0, 1, 2, 253, 254, 255, 256, 507, 508, 509, 512, 1000, 1016, 1017,
+                               p.MAX_PAYLOAD, p.MAX_PAYLOAD + 1, p.MAX_PACKET - 1, p.MAX_PACKET,
+                               p.MAX_PACKET + 1, p.MAX_ENCODED, 2000])
 def test_cobs_round_trip(n: int) -> None:
     rng = random.Random(n)
     patterns = [
@@ -131,9 +133,9 @@ def test_cobs_decode_rejects(frame: str, why: str) -> None:
 
 
 def test_max_sizes() -> None:
-    assert (p.MAX_PACKET, p.MAX_PAYLOAD, p.MAX_ENCODED, p.MAX_FRAME) == (512, 507, 515, 516)
-    # The worst case is reached: 512 non-zero bytes need 3 code bytes.
-    assert len(p.cobs_encode(b"\x01" * 512)) == p.MAX_ENCODED
+    assert (p.MAX_PACKET, p.MAX_PAYLOAD, p.MAX_ENCODED, p.MAX_FRAME) == (1024, 1019, 1029, 1030)
+    # The worst case is reached: 1024 non-zero bytes need 5 code bytes (4 full blocks + 8 bytes).
+    assert len(p.cobs_encode(b"\x01" * p.MAX_PACKET)) == p.MAX_ENCODED
 
 
 # --- the shared vectors -----------------------------------------------------------------
@@ -273,7 +275,7 @@ def test_chunking_does_not_matter() -> None:
     stream = b"".join(frames_of(GOOD) + frames_of(BAD) + frames_of(REJECT))
     whole = p.FrameDecoder()
     expected = whole.feed(stream)
-    for chunk in (1, 2, 7, 64, 515, 516):
+    for chunk in (1, 2, 7, 64, p.MAX_ENCODED, p.MAX_FRAME):
         dec = p.FrameDecoder()
         got = []
         for i in range(0, len(stream), chunk):
@@ -290,7 +292,7 @@ def test_resync_after_garbage() -> None:
         garbage = bytes(rng.randrange(1, 256) for _ in range(rng.randrange(1, 40)))
         stream += garbage + b"\x00" + frame  # garbage is cut off by its own delimiter
         runs += 1
-    stream += bytes(rng.randrange(1, 256) for _ in range(700)) + b"\x00" + frames[0]
+    stream += bytes(rng.randrange(1, 256) for _ in range(p.MAX_FRAME + 200)) + b"\x00" + frames[0]  # oversize
     runs += 1
     dec = p.FrameDecoder()
     packets = dec.feed(bytes(stream))
@@ -343,9 +345,9 @@ def test_oversize_stream() -> None:
 
 
 def largest_zero_free_packet() -> bytes:
-    """A 512-byte packet without any 0x00 (CRC included): its frame is the longest."""
+    """A MAX_PACKET-byte packet without any 0x00 (CRC included): its frame is the longest."""
     for last in range(1, 256):
-        packet = p.encode_packet_raw(0x3E, 1, b"\x5a" * 506 + bytes([last]))
+        packet = p.encode_packet_raw(0x3E, 1, b"\x5a" * (p.MAX_PAYLOAD - 1) + bytes([last]))
         if 0 not in packet:
             return packet
     raise AssertionError("no zero-free packet")
@@ -363,11 +365,11 @@ def test_longest_frame_is_accepted_and_one_more_byte_is_not() -> None:
 
 
 def test_max_payload_limits() -> None:
-    assert len(p.encode_packet_raw(0x3E, 0, bytes(507))) == 512
+    assert len(p.encode_packet_raw(0x3E, 0, bytes(p.MAX_PAYLOAD))) == p.MAX_PACKET
     with pytest.raises(ValueError, match="payload"):
-        p.encode_packet_raw(0x3E, 0, bytes(508))
+        p.encode_packet_raw(0x3E, 0, bytes(p.MAX_PAYLOAD + 1))
     dec = p.FrameDecoder()
-    body = bytes([p.VERSION, 0x3E, 0]) + bytes(508)
+    body = bytes([p.VERSION, 0x3E, 0]) + bytes(p.MAX_PAYLOAD + 1)
     assert dec.feed(p.cobs_encode(body + p.crc16(body).to_bytes(2, "little")) + b"\x00") == []
     assert dec.counters.oversize_frames == 1
 
@@ -451,12 +453,12 @@ def test_field_layout_bytes() -> None:
     """Spot-check the byte layout against a hand-built struct (offsets of protocol.md)."""
     msg = p.Command(tick=0x01020304, mode=3, flags=6, velocity=(1.5, -2.0), target=(0.25, 4.0))
     assert p.encode_payload(msg) == struct.pack("<IBB4d", 0x01020304, 3, 6, 1.5, -2.0, 0.25, 4.0)
-    info = p.Info(protocol_version=2, generator_version=0x0102, model_name="crane",
-                  model_hash=0x1122334455667788, nq=4, nx=8, nu=2, horizon_capacity=0x0304,
+    info = p.Info(protocol_version=3, generator_version=0x0102, model_name="crane",
+                  model_hash=0x1122334455667788, nq=4, nx=8, nu=2, ny=2, nr=5, horizon_capacity=0x0304,
                   reference_capacity=0x0506, target=1, workspace_m=5.0, plausible_margin_m=0.25,
                   param_names="m,g")
-    assert p.encode_payload(info) == (b"\x02\x02\x01" + b"crane" + bytes(11)
-                                      + bytes.fromhex("8877665544332211") + b"\x04\x08\x02"
+    assert p.encode_payload(info) == (b"\x03\x02\x01" + b"crane" + bytes(11)
+                                      + bytes.fromhex("8877665544332211") + b"\x04\x08\x02\x02\x05"
                                       + b"\x04\x03" + b"\x06\x05" + b"\x01"
                                       + struct.pack("<dd", 5.0, 0.25) + b"m,g" + bytes(45))
 
@@ -503,7 +505,7 @@ def test_decode_packet_errors() -> None:
     cases = {
         "short_frames": good[:4],
         "crc_errors": good[:-1] + bytes([good[-1] ^ 1]),
-        "oversize_frames": bytes(513),
+        "oversize_frames": bytes(p.MAX_PACKET + 1),
         "version_errors": p.encode_packet_raw(1, 1, b"", version=0),
         "unknown_type": p.encode_packet_raw(0x7F, 1, b""),
         "bad_length": p.encode_packet_raw(int(p.MsgType.HELLO), 1, b"\x00"),
@@ -523,20 +525,21 @@ def test_catalog_matches_the_brief() -> None:
     sizes = {cls.__name__: p.payload_size(cls) for cls in p.MESSAGE_CLASSES}
     assert sizes == {"Hello": 0, "Configure": 402, "Start": 0, "Stop": 0, "Estop": 0,
                      "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
-                     "Ack": 2, "Info": 99, "Started": 24, "Command": 38, "Telemetry": 101,
+                     "Ack": 2, "Info": 101, "Started": 24, "Command": 38, "Telemetry": 101,
                      "Faults": 92, "Log": 121, "Error": 52}
     assert [f.name for f in dataclasses.fields(p.Faults)][:5] == LINK_COUNTERS
     assert list(p.ConfigureField.__members__) == [
         spec.name.upper() for spec in p.Configure.LAYOUT]
 
 
-# --- protocol version 2: what the schema says a receiver accepts ---------------------------
-def test_version_2_header_and_info() -> None:
-    assert p.VERSION == 2
-    assert p.encode_packet(p.Hello(), 1)[0] == 2
+# --- protocol version 3: what the schema says a receiver accepts ---------------------------
+def test_version_3_header_and_info() -> None:
+    assert p.VERSION == 3
+    assert p.encode_packet(p.Hello(), 1)[0] == 3
     assert [s.name for s in p.Info.LAYOUT][-5:] == ["reference_capacity", "target", "workspace_m",
                                                      "plausible_margin_m", "param_names"]
-    assert p.Info().protocol_version == 2
+    assert p.Info().protocol_version == 3
+    assert [s.name for s in p.Info.LAYOUT][4:9] == ["nq", "nx", "nu", "ny", "nr"]
     assert p.FAULT_COUNTERS == tuple(f.name for f in dataclasses.fields(p.Faults))
     assert all(isinstance(name, str) for name in p.FAULT_COUNTERS)
 
@@ -571,14 +574,20 @@ def test_measurement_reserved_flag_bits_are_refused(bit: int) -> None:
 
 @pytest.mark.parametrize("field, value, refused", [
     ("time", 0.0, False), ("time", 1e6, False), ("time", -1e-9, True), ("time", 1e6 * (1 + 1e-15), True),
-    ("time", math.nan, True), ("xm", 5.0, False), ("xm", -5.0, False), ("xm", 5.0000001, True),
-    ("xm", math.inf, True), ("ym", -5.0000001, True), ("ym", math.nan, True), ("ym", 5.0, False),
+    ("time", math.nan, True), ("y0", 5.0, False), ("y0", -5.0, False), ("y0", 5.0000001, True),
+    ("y0", math.inf, True), ("y1", -5.0000001, True), ("y1", math.nan, True), ("y1", 5.0, False),
 ])
 def test_reference_point_ranges(field: str, value: float, refused: bool) -> None:
-    msg = dataclasses.replace(p.ReferencePoint(time=1.0), **{field: value})
-    index = {"time": 0, "xm": 1, "ym": 2}[field]
-    assert int(getattr(p.ReferencePointField, field.upper())) == index
-    assert p.refusal(msg) == ((index, field) if refused else None)
+    if field == "time":
+        msg = p.ReferencePoint(time=value)
+    else:  # one element of the tracked output y
+        y = [0.0] * p.DIMS["ny"]
+        y[int(field[1:])] = value
+        msg = p.ReferencePoint(time=1.0, y=tuple(y))
+    name = "time" if field == "time" else "y"
+    index = {"time": 0, "y": 1}[name]
+    assert int(getattr(p.ReferencePointField, name.upper())) == index
+    assert p.refusal(msg) == ((index, name) if refused else None)
 
 
 def test_configure_refusal_is_the_first_field_in_wire_order() -> None:
@@ -595,8 +604,8 @@ def test_message_text_format() -> None:
     in decimal, doubles as %.17g, arrays comma-separated, texts as hex bytes."""
     assert p.message_text(p.Hello()) == ""
     assert p.message_text(p.Ack(acked_type=4, acked_seq=255)) == "acked_type=4 acked_seq=255"
-    assert p.message_text(p.ReferencePoint(time=0.1, xm=-0.0, ym=math.inf)) == \
-        "time=0.10000000000000001 xm=-0 ym=inf"
+    assert p.message_text(p.ReferencePoint(time=0.1, y=(-0.0, math.inf))) == \
+        "time=0.10000000000000001 y=-0,inf"
     assert p.message_text(p.Log(level=2, text="ok")) == "level=2 text=6f6b"
     text = p.message_text(p.Command(tick=7, mode=1, flags=5, velocity=(1e-300, 2.5), target=(1.0, -1.0)))
     assert text == "tick=7 mode=1 flags=5 velocity=1e-300,2.5 target=1,-1"

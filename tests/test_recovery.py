@@ -89,7 +89,7 @@ def test_two_configurations_and_runs_in_one_firmware_session(fw):
         link.request(msg, [proto.Ack])
         # Each run streams its own reference from t = 0 (before the fix the second was refused).
         for i in range(30):
-            link.send(proto.ReferencePoint(time=0.1 * i, xm=0.01 * i * (run + 1), ym=0.0))
+            link.send(proto.ReferencePoint(time=0.1 * i, y=(0.01 * i * (run + 1), 0.0)))
         assert link.request(proto.GetFaults(), [proto.Faults]).bad_value == 0  # every point accepted
         link.request(proto.Start(), [proto.Started])
         seq = link.send(proto.Measurement(tick=0, time=2.0, flags=proto.MEAS_VALID, q=(0.0, 0.0, 0.0, 1.0)))

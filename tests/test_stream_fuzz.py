@@ -47,8 +47,8 @@ def test_stream_fuzz_1e5_frames_against_asan_firmware(asan_fw):
     # The run phase happened: measurements were answered by TELEMETRY.
     assert report.replies.get("Telemetry", 0) > 100
     # Every refusal the protocol names a field for was seen: MEASUREMENT reserved flag bits,
-    # REFERENCE_POINT time / xm / ym, CONFIGURE reserved flag bits (and unknown controllers).
-    for key in ("MEASUREMENT.flags", "REFERENCE_POINT.time", "REFERENCE_POINT.xm", "REFERENCE_POINT.ym",
+    # REFERENCE_POINT time / y, CONFIGURE reserved flag bits (and unknown controllers).
+    for key in ("MEASUREMENT.flags", "REFERENCE_POINT.time", "REFERENCE_POINT.y",
                 "CONFIGURE.flags"):
         assert report.refusals.get(key, 0) > 0, (key, report.refusals)
 

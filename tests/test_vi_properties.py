@@ -10,16 +10,23 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import codegen
-from model_cases import CASES
+from model_cases import CASES, initial_angles
 from vi_driver import VIDriver
 
-MODELS = ["crane", "pendcart"]
+MODELS = ["crane", "pendcart", "crane3d"]
 STEPS = 10_000
 
 
-def _initial_state(mdl, case, th0=0.4, om0=0.0, t0=0.0):
+def _angles(s: np.ndarray):
+    """The angle (scalar) of a one-angle case, the angles (array) of a several-angle one."""
+    return s[0] if s.size == 1 else s
+
+
+def _initial_state(mdl, case, th0=0.4, t0=0.0):
     prm = mdl.params
-    return mdl.state_from_continuous(case.angle_to_q(t0, th0, prm), case.angle_to_qdot(t0, th0, om0, prm))
+    th, om = initial_angles(case, th0)
+    return mdl.state_from_continuous(case.angle_to_q(t0, _angles(th), prm),
+                                     case.angle_to_qdot(t0, _angles(th), _angles(om), prm))
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -84,7 +91,9 @@ def _order(model: str, damping_scale: float) -> tuple[float, list[float]]:
     horizon = 3.0
     th0 = 0.4
     prm = {**base.params, "c": c}
-    ref = solve_ivp(lambda t, s: case.angle_ode(t, s, prm), (0, horizon), [th0, 0.0],
+    th, om = initial_angles(case, th0)
+    n = th.size
+    ref = solve_ivp(lambda t, s: case.angle_ode(t, s, prm), (0, horizon), np.r_[th, om],
                     method="DOP853", rtol=1e-13, atol=1e-13, dense_output=True)
     nd = base.model.nd
     errors = []
@@ -95,7 +104,7 @@ def _order(model: str, damping_scale: float) -> tuple[float, list[float]]:
         for k in range(round(horizon / dt)):
             t = (k + 1) * dt
             x = mdl.step(x, case.rho(t))
-            err = max(err, np.linalg.norm(x[:nd] - case.angle_to_q(t, ref.sol(t)[0], prm)[:nd]))
+            err = max(err, np.linalg.norm(x[:nd] - case.angle_to_q(t, _angles(ref.sol(t)[:n]), prm)[:nd]))
         errors.append(err)
     slope = float(np.polyfit(np.log(DTS), np.log(errors), 1)[0])
     return slope, errors
@@ -104,11 +113,14 @@ def _order(model: str, damping_scale: float) -> tuple[float, list[float]]:
 @pytest.mark.parametrize("model", MODELS)
 def test_observed_order_is_two_against_continuous_reference(model):
     slope, errors = _order(model, damping_scale=0.0)
+    print(f"{model}: undamped order {slope:.3f}, errors {errors}")
     assert abs(slope - 2.0) <= 0.1, f"observed order {slope:.3f}, errors {errors}"
 
 
-def test_trep_forcing_makes_the_damped_crane_first_order():
+@pytest.mark.parametrize("model", ["crane", "crane3d"])
+def test_trep_forcing_makes_the_damped_crane_first_order(model):
     # trep puts the whole force impulse on the left (f^- = dt f, f^+ = 0): with
     # damping the global error is O(dt). This documents that choice.
-    slope, errors = _order("crane", damping_scale=1.0)
+    slope, errors = _order(model, damping_scale=1.0)
+    print(f"{model}: damped order {slope:.3f}, errors {errors}")
     assert 0.8 <= slope <= 1.2, f"observed order {slope:.3f}, errors {errors}"

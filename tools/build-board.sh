@@ -4,7 +4,8 @@
 #   tools/build-board.sh [target...]   (default: all targets)
 # Environment: BOARD_BUILD (build
 # directory, default build-board), JOBS (default 2), VPY (python with cmeel-eigen,
-# default .venv/bin/python).
+# default .venv/bin/python), VIRHC_MODEL (the model, default crane) and VIRHC_GENERATED_DIR
+# (its generated code, default generated_c/), used when the build directory is configured.
 set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
@@ -32,7 +33,9 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
   cmake -S . -B "$BUILD" -G "$generator" \
     -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
     -DCMAKE_BUILD_TYPE=Release \
-    ${prefix:+"-DCMAKE_PREFIX_PATH=$prefix"}
+    ${prefix:+"-DCMAKE_PREFIX_PATH=$prefix"} \
+    ${VIRHC_MODEL:+"-DVIRHC_MODEL=$VIRHC_MODEL"} \
+    ${VIRHC_GENERATED_DIR:+"-DVIRHC_GENERATED_DIR=$VIRHC_GENERATED_DIR"}
 fi
 if [ "$#" -gt 0 ]; then
   cmake --build "$BUILD" -j "$JOBS" --target "$@"

@@ -57,7 +57,7 @@ for h in $HARNESSES; do
   [ -x "$bin" ] || { echo "$h: no such harness ($bin)"; exit 2; }
   case $h in
     fuzz_firmware) max_len=4096 ;;
-    *) max_len=2048 ;;
+    *) max_len=4096 ;;
   esac
 
   # --- replay: every checked-in seed and regression input, once ---------------------------

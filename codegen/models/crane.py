@@ -10,11 +10,13 @@ Controller facts: the robot runs on x in [-1, 1] m at up to 3 m/s, the winch hol
 measures all four configurations; the tracked output is the payload position, and
 a payload reference maps to the robot straight above it (cost (xr - xm)^2), i.e.
 the closed-form inverse kinematics xr = xm, r = h0 - ym. At rest the payload hangs
-1 m below the robot at x = 0.
+1 m below the robot at x = 0. The built-in reference is the paper's superellipse.
 """
+import math
+
 import casadi as ca
 
-from ..model import KinematicLimits, MechanicalModel
+from ..model import KinematicLimits, MechanicalModel, ReferenceParam
 
 
 def _lagrangian(q, qdot, p):
@@ -43,6 +45,23 @@ def _reference_cost(q, p):
     return (q[2] - q[0]) ** 2
 
 
+def _reference_guess(y, p):
+    # The closed-form inverse kinematics is the map's solution: Newton starts there.
+    return ca.vertcat(y[0], y[1], y[0], p["h0"] - y[1])
+
+
+def _superellipse(t, r, p):
+    # The paper's payload path: a superellipse |x/rx|^n + |y/ry|^n = 1 run once in tper
+    # seconds from its top, then held; its top is where a string of length r0 hangs.
+    tt = ca.fmin(t, r["tper"])
+    th = 2.0 * math.pi * tt / r["tper"] + math.pi / 2.0
+    e = 2.0 / r["n"]
+    c, s = ca.cos(th), ca.sin(th)
+    xm = ca.sign(c) * ca.fabs(c) ** e * r["rx"]
+    ym = ca.sign(s) * ca.fabs(s) ** e * r["ry"] + (p["h0"] - r["r0"]) - r["ry"]
+    return ca.vertcat(xm, ym)
+
+
 def _rest_output(p):
     # Hanging at rest 1 m below the robot at x = 0.
     return ca.vertcat(0.0, p["h0"] - 1.0)
@@ -64,9 +83,19 @@ CRANE = MechanicalModel(
     output=_output,
     output_names=("xm", "ym"),
     reference_cost=_reference_cost,
+    reference_guess=_reference_guess,
     rest_output=_rest_output,
-    # The firmware's workspace (+-5 m) and the actuator limits widened by 0.25 m.
-    workspace={"xm": (-5.0, 5.0), "ym": (-5.0, 5.0), "xr": (-1.25, 1.25), "r": (0.05, 1.75)},
+    builtin_reference=_superellipse,
+    reference_params={
+        "rx": ReferenceParam(0.5, 0.0, 5.0, "m", "half-width"),
+        "ry": ReferenceParam(0.125, 0.0, 5.0, "m", "half-height"),
+        "n": ReferenceParam(2.5, 0.1, 100.0, "-", "power"),
+        "tper": ReferenceParam(10.0, 0.1, 3600.0, "s", "period; the path holds its end point afterwards"),
+        "r0": ReferenceParam(1.0, 1e-3, 5.0, "m", "string length at the start (top of the path)"),
+    },
+    # The firmware's workspace (+-5 m), the rail widened by 0.25 m, and a string of 1 mm to
+    # 1.75 m (the measured configurations are also held within 0.25 m of the configured limits).
+    workspace={"xm": (-5.0, 5.0), "ym": (-5.0, 5.0), "xr": (-1.25, 1.25), "r": (0.001, 1.75)},
     units={"xm": "m", "ym": "m", "xr": "m", "r": "m",
            "m": "kg", "g": "m/s^2", "c": "N s/m", "h0": "m"},
     meanings={"xm": "payload horizontal position", "ym": "payload height",

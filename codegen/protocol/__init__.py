@@ -15,13 +15,14 @@ __all__ = ["MODEL_DEFAULT", "SCHEMA", "EnumDef", "Field", "Member", "Message", "
 
 def model_dims(model) -> dict[str, int]:
     """The protocol's array dimensions of a mechanical model (no symbolic work needed)."""
-    return {"nq": model.nq, "nx": model.nq + model.nd + model.nk, "nu": model.nk, "np": len(model.params)}
+    return {"nq": model.nq, "nx": model.nq + model.nd + model.nk, "nu": model.nk, "np": len(model.params),
+            "ny": model.ny, "nr": len(model.reference_defaults)}
 
 
 def model_defaults(model) -> dict[str, tuple[float, ...]]:
     """The defaults of the fields whose default is the model's (MODEL_DEFAULT): its physical
-    parameters, its actuator limits (per input min, max, then per input the speed) and its
-    tuning; what the model leaves out gets a neutral value."""
+    parameters, its actuator limits (per input min, max, then per input the speed), its
+    built-in reference's parameters and its tuning; what the model leaves out gets a neutral value."""
     dims = model_dims(model)
     lim = [model.limit(n) for n in model.kinematic]
     # An unlimited actuator gets the widest limits CONFIGURE accepts (the schema's segments).
@@ -35,4 +36,6 @@ def model_defaults(model) -> dict[str, tuple[float, ...]]:
         "meas_std": tuple(max(measured.get(n, 1e-3), 1e-9) for n in model.configs),
     }
     tuned = {key: tuple(float(v) for v in model.tuning.get(key, values)) for key, values in neutral.items()}
-    return {"params": tuple(float(v) for v in model.params.values()), "limits": limits, **tuned}
+    reference = tuple(float(v.default) for v in model.reference_defaults.values())
+    return {"params": tuple(float(v) for v in model.params.values()), "limits": limits,
+            "reference": reference, **tuned}

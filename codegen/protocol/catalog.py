@@ -9,16 +9,21 @@ controller then uses the value through runtime/core/config_message.cpp, whose st
 on the field count fails the build until it does.
 
 Array counts name model dimensions: nq configurations, nx states, nu inputs, np physical
-parameters (INFO reports them). State order is [q, p_dynamic, v_kinematic]; input order is the kinematic
-configurations. The crane's: q = (xm, ym, xr, r), x = (xm, ym, xr, r, p_xm, p_ym, v_xr, v_r),
-u = (xr, r).
+parameters, ny tracked outputs, nr parameters of the model's built-in reference (INFO reports
+them). State order is [q, p_dynamic, v_kinematic]; input order is the kinematic configurations.
+The crane's: q = (xm, ym, xr, r), x = (xm, ym, xr, r, p_xm, p_ym, v_xr, v_r), u = (xr, r),
+y = (xm, ym). Field documentation stays model-neutral: it is emitted into the runtime.
 """
 from __future__ import annotations
 
 from .schema import MODEL_DEFAULT, Constant, EnumDef, Field, Member, Message, Range, Schema
 
-VERSION = 2
+VERSION = 3
 NO_FIELD = 255  # ERROR.field when no field is to blame
+MAX_PACKET = 1024  # bytes of header + payload + CRC; the longest CONFIGURE of any model must fit
+# Its worst-case COBS size (before the 0x00 delimiter): one code byte per started 254-byte run,
+# as cobs_max_encoded() in runtime/protocol/cobs.hpp and host/protocol.py.
+MAX_ENCODED = MAX_PACKET + MAX_PACKET // 254 + 1
 WORKSPACE_M = Constant("workspace_m", 5.0, "m", "bound of every position the firmware accepts, measured or "
                        "referenced: abs(value) <= workspace_m")
 MAX_TIME_S = Constant("max_time_s", 1e6, "s", "largest run time a MEASUREMENT or REFERENCE_POINT may carry")
@@ -28,9 +33,7 @@ WEIGHT = Range(0.0, 1e6)
 
 # What a client sends when it has no better value (host/settings.py uses these). Arrays sized
 # by the model take their defaults from the model description (MODEL_DEFAULT: its limits,
-# params and tuning, see codegen.protocol.model_defaults); the built-in superellipse is the
-# paper's reference.
-SUPERELLIPSE = (0.5, 0.125, 2.5, 10.0, 1.0)
+# params, tuning and built-in reference, see codegen.protocol.model_defaults).
 
 
 def _m(name: str, value: int, doc: str = "") -> Member:
@@ -92,7 +95,7 @@ ENUMS = (
     EnumDef("ConfigureFlags", "CONFIGURE `flags`", (
         _m("cold_start", 0x01, "RHC initial guess by rolling out the reference inputs instead of "
                                "shifting the previous solution"),
-        _m("streamed_reference", 0x02, "follow REFERENCE_POINT messages instead of the built-in superellipse"),
+        _m("streamed_reference", 0x02, "follow REFERENCE_POINT messages instead of the model's built-in reference"),
     ), flags=True, prefix="cfg"),
     EnumDef("MeasurementFlags", "MEASUREMENT `flags`", (
         _m("valid", 0x01, "the sample is valid; 0 = missing this tick: the EKF predicts only, `q` is ignored"),
@@ -117,7 +120,7 @@ FAULT_COUNTERS = (
     ("cobs_errors", "frames that are not canonical COBS"),
     ("crc_errors", "packets with a CRC mismatch"),
     ("short_frames", "packets shorter than 5 bytes"),
-    ("oversize_frames", "frames over 515 COBS bytes or packets over 512 bytes"),
+    ("oversize_frames", f"frames over {MAX_ENCODED} COBS bytes or packets over {MAX_PACKET} bytes"),
     ("version_errors", "CRC-good packets of another protocol version"),
     ("unknown_type", "CRC-good packets with a type the firmware does not accept"),
     ("bad_length", "requests with a payload length wrong for the type"),
@@ -156,15 +159,15 @@ MESSAGES = (
               range=Range(1e-9, 1e6), default=MODEL_DEFAULT),
         Field("p_diag", "f64", "terminal cost weights, diagonal of P", unit="1/state unit^2", count="nx",
               range=WEIGHT, default=MODEL_DEFAULT),
-        Field("limits", "f64", "per input: min, max position (crane: xr_min, xr_max, r_min, r_max), then per "
-              "input the speed limit (v_xr_max, v_r_max)", unit="m, m/s", count="3*nu",
+        Field("limits", "f64", "per input: min, max position, then per input the speed limit",
+              unit="input units, per s", count="3*nu",
               segments=(("2*nu", WORKSPACE), ("nu", Range(0.0, 10.0, lo_open=True))),
-              accepts="min < max per input; crane: r_min > 0", default=MODEL_DEFAULT),
-        Field("reference", "f64", "built-in superellipse: rx, ry (half axes), n (power), tper (period), r0 "
-              "(string length at the start)", unit="m, m, -, s, m", count=5,
-              segments=((2, Range(0.0, WORKSPACE_M.value)), (1, Range(0.1, 100.0)), (1, Range(0.1, 3600.0)),
-                        (1, Range(0.0, WORKSPACE_M.value, lo_open=True))),
-              accepts="r0 in [r_min, r_max]", default=SUPERELLIPSE),
+              accepts="min < max per input, both within the model's plausibility bounds", default=MODEL_DEFAULT),
+        Field("reference", "f64", "parameters of the model's built-in reference of the tracked output "
+              "(docs/models.md lists each model's)", unit="reference units", count="nr",
+              range=Range(-1e6, 1e6),
+              accepts="each within the model's range for it; the reference's start within `limits`",
+              default=MODEL_DEFAULT),
         Field("meas_std", "f64", "EKF measurement noise standard deviation per configuration", unit="m",
               count="nq", range=Range(1e-9, 1.0), default=MODEL_DEFAULT),
         Field("proc_std", "f64", "EKF process noise standard deviation per state and step, in the state's "
@@ -174,7 +177,7 @@ MESSAGES = (
               range=Range(0.0, 60.0, lo_open=True), accepts="more than 1 / `rate_hz`, at most `duration_s`",
               default=1.0),
         Field("params", "f64", "the model's physical parameters the controller, the estimator and the "
-              "reference use, in INFO `param_names` order (crane: m, g, c, h0): calibrates the model "
+              "reference use, in INFO `param_names` order: calibrates the model "
               "without a rebuild", unit="param units", count="np", range=Range(-1e6, 1e6),
               accepts="a model the VI can step (else START is refused)", default=MODEL_DEFAULT),
     )),
@@ -193,15 +196,14 @@ MESSAGES = (
               "the built-in and streamed references are evaluated at it", unit="s",
               accepts=f"{TIME.text()}; outside (or NaN) the sample is rejected, not refused"),
         Field("flags", "u8", "sample flags", flags="MeasurementFlags", default=1),
-        Field("q", "f64", "measured configuration (crane: xm, ym, xr, r)", unit="m", count="nq",
+        Field("q", "f64", "measured configuration", unit="configuration units", count="nq",
               accepts="plausible (section 9) or the sample is rejected, not refused"),
     )),
     Message("REFERENCE_POINT", 0x11, True, "one point of a streamed reference (no ACK)",
             reply="nothing, or ERROR", fields=(
         Field("time", "f64", "run time of the point", unit="s", range=TIME,
               accepts="strictly later than the previous point"),
-        Field("xm", "f64", "payload x", unit="m", range=WORKSPACE),
-        Field("ym", "f64", "payload y", unit="m", range=WORKSPACE),
+        Field("y", "f64", "the tracked output at `time`", unit="output units", count="ny", range=WORKSPACE),
     )),
     Message("ACK", 0x80, False, "a request without a specific reply was accepted", fields=(
         Field("acked_type", "u8", "type of the accepted request", unit="-"),
@@ -215,6 +217,8 @@ MESSAGES = (
         Field("nq", "u8", "configurations of the model", unit="-"),
         Field("nx", "u8", "states of the model", unit="-"),
         Field("nu", "u8", "inputs of the model", unit="-"),
+        Field("ny", "u8", "tracked outputs of the model", unit="-"),
+        Field("nr", "u8", "parameters of the model's built-in reference", unit="-"),
         Field("horizon_capacity", "u16", "largest RHC horizon and full-horizon plan", unit="steps"),
         Field("reference_capacity", "u16", "streamed reference points held", unit="points"),
         Field("target", "u8", "what the firmware runs on", enum="Target"),
@@ -236,9 +240,9 @@ MESSAGES = (
         Field("tick", "u32", "tick of the MEASUREMENT this answers", unit="periods"),
         Field("mode", "u8", "the firmware's mode after this tick", enum="Mode"),
         Field("flags", "u8", "what shaped the command", flags="CommandFlags"),
-        Field("velocity", "f64", "input velocity for the next period = (target - estimate) * rate_hz "
-              "(crane: v_xr, v_r)", unit="m/s", count="nu"),
-        Field("target", "f64", "inputs expected at the next tick (crane: xr, r)", unit="m", count="nu"),
+        Field("velocity", "f64", "input velocity for the next period = (target - estimate) * rate_hz",
+              unit="input units/s", count="nu"),
+        Field("target", "f64", "inputs expected at the next tick", unit="input units", count="nu"),
     )),
     Message("TELEMETRY", 0x91, False, "what the controller did this tick (after the COMMAND)", fields=(
         Field("tick", "u32", "tick of the MEASUREMENT this reports on", unit="periods"),
@@ -283,10 +287,12 @@ SCHEMA = Schema(
     version=VERSION,
     no_field=NO_FIELD,
     constants=(WORKSPACE_M, MAX_TIME_S),
-    max_packet=512,
+    max_packet=MAX_PACKET,
     header=("version", "type", "seq"),
     enums=ENUMS,
     messages=MESSAGES,
     dims=(("nq", "configurations"), ("nx", "states"), ("nu", "inputs"),
-          ("np", "physical parameters (CONFIGURE params, INFO param_names)")),
+          ("np", "physical parameters (CONFIGURE params, INFO param_names)"),
+          ("ny", "tracked outputs (REFERENCE_POINT y)"),
+          ("nr", "parameters of the built-in reference (CONFIGURE reference)")),
 )

@@ -2,7 +2,7 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 add_library(virhc_core STATIC
-  crane_model.cpp
+  model.cpp
   riccati.cpp
   optimizer.cpp
   reference.cpp

@@ -44,10 +44,17 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
       (plan_steps(c) < 1 || plan_steps(c) > kMaxHorizon))
     return refuse(err, ConfigureField::DurationS, "duration*rate over capacity", true);
   const Limits& l = c.limits;
-  if (!(l.xr_min < l.xr_max) || !(0.0 < l.r_min && l.r_min < l.r_max) || !(l.v_xr_max > 0.0) || !(l.v_r_max > 0.0))
-    return refuse(err, ConfigureField::Limits, "limits need min < max, r_min > 0, v > 0");
-  if (!(c.ellipse.r0 >= l.r_min && c.ellipse.r0 <= l.r_max))
-    return refuse(err, ConfigureField::Reference, "reference: r0 must be within r_min, r_max");
+  const Config plausible_lo = ModelFacts::plausible_min(), plausible_hi = ModelFacts::plausible_max();
+  for (int i = 0; i < kNu; ++i) {
+    const double lo = plausible_lo[kNd + i], hi = plausible_hi[kNd + i];
+    if (!(l.min[i] < l.max[i]) || !(l.min[i] >= lo && l.max[i] <= hi) || !(l.speed[i] > 0.0))
+      return refuse(err, ConfigureField::Limits, "limits need min < max within the model's bounds, speed > 0");
+  }
+  const ReferenceParams r_lo = ModelFacts::reference_min(), r_hi = ModelFacts::reference_max();
+  for (int i = 0; i < kNr; ++i) {
+    if (!(c.reference[i] >= r_lo[i] && c.reference[i] <= r_hi[i]))
+      return refuse(err, ConfigureField::Reference, "reference: a parameter outside the model's range");
+  }
   // Shorter than a period would trip between two measurements; longer than the run is no
   // watchdog at all.
   if (!(c.watchdog_s > 1.0 / c.rate_hz) || !(c.watchdog_s <= c.duration_s))

@@ -19,12 +19,11 @@ namespace virhc {
 /** @brief The controllers, as CONFIGURE names them (generated from the protocol schema). */
 using ControllerKind = proto::Controller;
 
-/** @brief Command limits of the reference setup (robot x within [-1, 1] m). */
+/** @brief Command limits per input (defaults: the model's actuator limits). */
 struct Limits {
-  double xr_min = -1.0, xr_max = 1.0;  ///< robot position [m]
-  double r_min = 0.3, r_max = 1.5;     ///< string length [m]
-  double v_xr_max = 3.0;               ///< robot speed [m/s]
-  double v_r_max = 2.0;                ///< winch speed [m/s]
+  Input min = ModelFacts::input_min();        ///< position [input units]
+  Input max = ModelFacts::input_max();
+  Input speed = ModelFacts::input_speed_max();  ///< |velocity| [input units/s]
 };
 
 struct ControllerConfig {
@@ -39,7 +38,7 @@ struct ControllerConfig {
   double duration_s = 10.0;
   CostWeights weights;
   Limits limits;
-  SuperellipseParams ellipse;
+  ReferenceParams reference = ModelFacts::default_reference();  ///< the built-in reference's parameters
   EkfNoise noise;
   double watchdog_s = 1.0;
   ModelParams params = default_params().tail<kNprm - 1>();  ///< the model's physical parameters (no dt)
@@ -59,7 +58,7 @@ struct ConfigError {
 
 /** @brief Every position the firmware accepts (measured or referenced) is within +-this [m]. */
 constexpr double kWorkspaceM = proto::kWorkspaceM;
-/** @brief A measured robot position or string length this far outside its limits is implausible [m]. */
+/** @brief A measured input configuration this far outside its limits is implausible [input units]. */
 constexpr double kPlausibleMarginM = 0.25;
 /** @brief Largest MEASUREMENT / REFERENCE_POINT time [s] (a run is at most an hour; this leaves room). */
 constexpr double kMaxTimeS = proto::kMaxTimeS;

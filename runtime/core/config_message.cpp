@@ -5,7 +5,8 @@ namespace virhc {
 // The wire layout of the arrays below is the schema's (codegen/protocol/catalog.py).
 static_assert(proto::Configure::kFieldCount == 17, "a CONFIGURE field was added: map it here");
 static_assert(proto::kNx == static_cast<std::size_t>(kNx) && proto::kNu == static_cast<std::size_t>(kNu) &&
-                  proto::kNq == static_cast<std::size_t>(kNq) && proto::kNp == static_cast<std::size_t>(kNprm - 1),
+                  proto::kNq == static_cast<std::size_t>(kNq) && proto::kNp == static_cast<std::size_t>(kNprm - 1) &&
+                  proto::kNy == static_cast<std::size_t>(kNy) && proto::kNr == static_cast<std::size_t>(kNr),
               "the protocol and the core are built for different models");
 
 namespace {
@@ -31,8 +32,13 @@ ControllerConfig from_message(const proto::Configure& m) {
   c.weights.q = State(m.q_diag);
   c.weights.r = Input(m.r_diag);
   c.weights.p = State(m.p_diag);
-  c.limits = Limits{m.limits[0], m.limits[1], m.limits[2], m.limits[3], m.limits[4], m.limits[5]};
-  c.ellipse = SuperellipseParams{m.reference[0], m.reference[1], m.reference[2], m.reference[3], m.reference[4]};
+  // limits: per input (min, max), then per input the speed.
+  for (int i = 0; i < kNu; ++i) {
+    c.limits.min[i] = m.limits[2 * i];
+    c.limits.max[i] = m.limits[2 * i + 1];
+    c.limits.speed[i] = m.limits[2 * kNu + i];
+  }
+  c.reference = ReferenceParams(m.reference);
   c.noise.meas_std = Config(m.meas_std);
   c.noise.proc_std = State(m.proc_std);
   c.watchdog_s = m.watchdog_s;
@@ -55,14 +61,13 @@ proto::Configure to_message(const ControllerConfig& c) {
   put(m.q_diag, c.weights.q);
   put(m.r_diag, c.weights.r);
   put(m.p_diag, c.weights.p);
-  const Limits& l = c.limits;
-  const double limits[] = {l.xr_min, l.xr_max, l.r_min, l.r_max, l.v_xr_max, l.v_r_max};
-  static_assert(sizeof limits == sizeof m.limits, "CONFIGURE limits and Limits differ");
-  for (std::size_t i = 0; i < sizeof limits / sizeof limits[0]; ++i) m.limits[i] = limits[i];
-  const SuperellipseParams& e = c.ellipse;
-  const double reference[] = {e.rx, e.ry, e.n, e.tper, e.r0};
-  static_assert(sizeof reference == sizeof m.reference, "CONFIGURE reference and SuperellipseParams differ");
-  for (std::size_t i = 0; i < sizeof reference / sizeof reference[0]; ++i) m.reference[i] = reference[i];
+  static_assert(sizeof m.limits == 3 * kNu * sizeof(double), "CONFIGURE limits and Limits differ");
+  for (int i = 0; i < kNu; ++i) {
+    m.limits[2 * i] = c.limits.min[i];
+    m.limits[2 * i + 1] = c.limits.max[i];
+    m.limits[2 * kNu + i] = c.limits.speed[i];
+  }
+  put(m.reference, c.reference);
   put(m.meas_std, c.noise.meas_std);
   put(m.proc_std, c.noise.proc_std);
   m.watchdog_s = c.watchdog_s;

@@ -18,31 +18,42 @@ double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi
 
 bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   if (!validate(c, err)) return false;
-  cfg_ = c;
-  dt_ = 1.0 / c.rate_hz;
-  budget_us_ = effective_budget_us(c);
   Params prm;
-  prm[CRANE_PRM_DT] = dt_;
+  prm[0] = 1.0 / c.rate_hz;
   prm.tail<kNprm - 1>() = c.params;  // dt first, then the model's parameters
-  static_assert(CRANE_PRM_DT == 0, "the runtime assumes dt is the first run-time parameter");
+  static_assert(VIRHC_FACT(PRM_DT) == 0, "the runtime assumes dt is the first run-time parameter");
+  // The reference must start where the actuators can go (the run starts there; a streamed
+  // reference starts where the built-in one does until its first point).
+  const ModelVi vi(prm);
+  Output y0;
+  Config q0;
+  if (vi.builtin_reference(0.0, c.reference, &y0) != Status::Ok ||
+      vi.reference_configuration(y0, nullptr, &q0) != Status::Ok ||
+      (q0.tail<kNu>().array() < c.limits.min.array()).any() || (q0.tail<kNu>().array() > c.limits.max.array()).any()) {
+    err->field = field_id(ConfigureField::Reference);
+    err->message = "reference: its start has no configuration within limits";
+    err->over_capacity = false;
+    return false;
+  }
+  cfg_ = c;
+  dt_ = prm[0];
+  budget_us_ = effective_budget_us(c);
   vi_.set_params(prm);
-  ref_.set_superellipse(c.ellipse, prm[CRANE_PRM_H0]);
+  ref_.set_builtin(c.reference);
   ref_.set_streamed(c.streamed_reference);
   ref_.clear_stream();  // a new configuration is a new run: its points start afresh
   time_ = 0.0;
   ekf_.set_noise(c.noise);
   // Without a usable measurement for as long as the watchdog allows silence, stop.
   unobserved_limit_ = static_cast<int>(std::ceil(c.watchdog_s * c.rate_hz));
-  hold_ = ref_.configs(0.0).tail<kNu>();
+  hold_ = q0.tail<kNu>();
   configured_ = true;
   return true;
 }
 
 Status ControlCore::compute_lqr_gain() {
-  // About the hanging equilibrium where the reference starts (string length r0).
-  const double h0 = vi_.params()[CRANE_PRM_H0];
-  Config q_eq;
-  q_eq << 0.0, h0 - cfg_.ellipse.r0, 0.0, cfg_.ellipse.r0;
+  // About rest where the reference starts.
+  const Config q_eq = ref_.configs(0.0);
   State x_eq, x_next;
   StepSolution w;
   MatA a, p;
@@ -242,7 +253,7 @@ CommandOut ControlCore::hold_command(std::uint32_t tick, const Input& at, std::u
   cmd.mode = mode_;
   cmd.flags = flags;
   cmd.target = at.allFinite() ? at : hold_;
-  cmd.target << clamp(cmd.target[CRANE_IU_XR], l.xr_min, l.xr_max), clamp(cmd.target[CRANE_IU_R], l.r_min, l.r_max);
+  cmd.target = cmd.target.cwiseMax(l.min).cwiseMin(l.max);
   hold_ = cmd.target;
   return cmd;
 }
@@ -251,9 +262,9 @@ CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, co
                                      std::uint8_t flags) {
   if (!wanted.allFinite()) return hold_command(tick, here, static_cast<std::uint8_t>(flags | kCmdSafe));
   const Limits& l = cfg_.limits;
-  const double lo[kNu] = {l.xr_min, l.r_min};
-  const double hi[kNu] = {l.xr_max, l.r_max};
-  const double vmax[kNu] = {l.v_xr_max, l.v_r_max};
+  const Input& lo = l.min;
+  const Input& hi = l.max;
+  const Input& vmax = l.speed;
   CommandOut cmd;
   cmd.tick = tick;
   cmd.mode = mode_;
@@ -278,15 +289,15 @@ CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, co
 }
 
 bool ControlCore::plausible(const Config& q) const {
-  // Finite, inside the workspace, and the kinematic configurations near their limits:
-  // a sample the actuators cannot have produced must never become the estimate.
-  const Limits& l = cfg_.limits;
+  // Finite, within the model's plausibility bounds, and the input configurations near
+  // their limits: a sample the actuators cannot have produced must never become the estimate.
+  const Config lo = ModelFacts::plausible_min(), hi = ModelFacts::plausible_max();
   for (int i = 0; i < kNq; ++i) {
-    if (!std::isfinite(q[i]) || std::fabs(q[i]) > kWorkspaceM) return false;
+    if (!std::isfinite(q[i]) || !(q[i] >= lo[i] && q[i] <= hi[i])) return false;
   }
-  const double xr = q[CRANE_IX_XR], r = q[CRANE_IX_R];
-  return xr >= l.xr_min - kPlausibleMarginM && xr <= l.xr_max + kPlausibleMarginM &&
-         r >= l.r_min - kPlausibleMarginM && r <= l.r_max + kPlausibleMarginM && r > 0.0;
+  const Limits& l = cfg_.limits;
+  const Input u = q.tail<kNu>();
+  return ((u - l.min).array() >= -kPlausibleMarginM).all() && ((l.max - u).array() >= -kPlausibleMarginM).all();
 }
 
 void ControlCore::catch_up(std::uint32_t skipped) {
@@ -434,10 +445,10 @@ bool ControlCore::check_watchdog(std::uint64_t now_us, CommandOut* cmd) {
   return true;
 }
 
-bool ControlCore::push_reference(double t, double xm, double ym) {
-  if (!(t >= 0.0 && t <= kMaxTimeS) || !(std::fabs(xm) <= kWorkspaceM) || !(std::fabs(ym) <= kWorkspaceM)) return false;
+bool ControlCore::push_reference(double t, const Output& y) {
+  if (!(t >= 0.0 && t <= kMaxTimeS) || !(y.cwiseAbs().array() <= kWorkspaceM).all()) return false;
   bool dropped_needed = false;
-  const bool ok = ref_.push(t, xm, ym, time_, &dropped_needed);
+  const bool ok = ref_.push(t, y, time_, &dropped_needed);
   if (dropped_needed) ++counters_.reference_overflow;
   return ok;
 }

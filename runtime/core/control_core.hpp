@@ -44,8 +44,8 @@ struct CommandOut {
   std::uint32_t tick = 0;
   Mode mode = Mode::Idle;
   std::uint8_t flags = 0;
-  Input velocity = Input::Zero();  ///< (v_xr, v_r) [m/s]
-  Input target = Input::Zero();    ///< (xr, r) expected at the next tick [m]
+  Input velocity = Input::Zero();  ///< input velocities [input units/s]
+  Input target = Input::Zero();    ///< inputs expected at the next tick [input units]
 };
 
 struct TelemetryOut {
@@ -82,7 +82,7 @@ struct CoreCounters {
 
 class ControlCore {
  public:
-  explicit ControlCore(ClockFn clock) : clock_(clock), opt_(&vi_), rhc_(&opt_, &ref_) {}
+  explicit ControlCore(ClockFn clock) : clock_(clock), opt_(&vi_), ref_(&vi_), rhc_(&opt_, &ref_) {}
 
   /** @brief Consulted inside long computations (START, the optimizer): stop them at once. */
   void set_preempt(PreemptFn f) { opt_.set_preempt(f); }
@@ -111,7 +111,7 @@ class ControlCore {
   bool check_watchdog(std::uint64_t now_us, CommandOut* cmd);
 
   /** @brief Append a streamed reference point; false if refused (outside the workspace / not increasing). */
-  bool push_reference(double t, double xm, double ym);
+  bool push_reference(double t, const Output& y);
 
   const CoreCounters& counters() const { return counters_; }
 
@@ -137,7 +137,7 @@ class ControlCore {
   bool configured_ = false;
   Mode mode_ = Mode::Idle;
   StopReason stop_reason_ = StopReason::None;
-  CraneVi vi_;
+  ModelVi vi_;
   Optimizer opt_;
   Reference ref_;
   RecedingHorizon rhc_;

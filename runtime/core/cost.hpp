@@ -4,7 +4,7 @@
  */
 #pragma once
 
-#include "crane_model.hpp"
+#include "model.hpp"
 
 namespace virhc {
 

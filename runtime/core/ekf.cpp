@@ -25,9 +25,9 @@ void Ekf::predict(const State& x_pred, const MatA& a) {
 
 bool Ekf::in_workspace(const Config& z) const {
   for (int i = 0; i < kNq; ++i) {
-    if (!std::isfinite(z[i]) || std::fabs(z[i]) > gates_.workspace) return false;
+    if (!std::isfinite(z[i]) || !(z[i] >= gates_.lo[i] && z[i] <= gates_.hi[i])) return false;
   }
-  return z[CRANE_IX_R] > 0.0;
+  return true;
 }
 
 bool Ekf::near_prediction(const Config& z) const {

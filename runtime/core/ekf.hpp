@@ -10,7 +10,7 @@
  */
 #pragma once
 
-#include "crane_model.hpp"
+#include "model.hpp"
 #include "protocol_enums.hpp"
 
 namespace virhc {
@@ -23,8 +23,9 @@ struct EkfNoise {
 
 /** @brief Plausibility gates for measurements. */
 struct EkfGates {
-  double workspace = 5.0;   ///< |xm|, |ym|, |xr|, r must be below this [m]
-  double innovation = 0.25; ///< largest accepted |z - H x_pred| component [m]
+  Config lo = ModelFacts::plausible_min();  ///< the model's plausibility bounds per configuration
+  Config hi = ModelFacts::plausible_max();
+  double innovation = 0.25; ///< largest accepted |z - H x_pred| component [configuration units]
   /// After this many consecutive measurements rejected only for their distance from the
   /// prediction, the filter trusts the sensor again and restarts around it: otherwise a
   /// prediction that drifted away would lock out every measurement that could correct it.

@@ -17,7 +17,7 @@
 #include <cstdint>
 
 #include "cost.hpp"
-#include "crane_model.hpp"
+#include "model.hpp"
 #include "preempt.hpp"
 
 #ifndef VIRHC_MAX_HORIZON
@@ -54,7 +54,7 @@ using ClockFn = std::uint64_t (*)();
 
 class Optimizer {
  public:
-  explicit Optimizer(const CraneVi* vi) : vi_(vi) {}
+  explicit Optimizer(const ModelVi* vi) : vi_(vi) {}
 
   /** @brief Horizon N <= kMaxHorizon; resets the iterate. */
   Status set_horizon(int n);
@@ -112,7 +112,7 @@ class Optimizer {
   Status project_trial(double lam, double* cost);
   bool preempted(int k) const { return preempt_due(preempt_, k); }
 
-  const CraneVi* vi_;
+  const ModelVi* vi_;
   PreemptFn preempt_ = nullptr;
   int n_ = 0;
   CostWeights weights_;

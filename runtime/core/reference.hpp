@@ -1,40 +1,41 @@
 /**
  * @file reference.hpp
- * @brief The payload reference: the built-in superellipse or streamed timestamped points.
+ * @brief The output reference: the model's built-in one or streamed timestamped points.
  *
- * Either way the kinematic part follows by inverse kinematics (robot above the
- * payload, string length = height difference); momenta and velocities are zero.
+ * Either way the configurations follow by the model's reference map (a generated Newton
+ * solve); momenta and velocities of the reference state are zero.
  */
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 
-#include "crane_model.hpp"
+#include "model.hpp"
 
 namespace virhc {
-
-/** @brief Superellipse parameters (reference code defaults). */
-struct SuperellipseParams {
-  double rx = 0.5;    ///< half-width [m]
-  double ry = 0.125;  ///< half-height [m]
-  double n = 2.5;     ///< power
-  double tper = 10.0; ///< period [s]; the path holds its end point afterwards
-  double r0 = 1.0;    ///< initial string length [m]
-};
 
 /** @brief Capacity of the streamed-point buffer. */
 constexpr int kMaxStreamPoints = 1024;
 
 class Reference {
  public:
-  void set_superellipse(const SuperellipseParams& p, double h0) {
-    ellipse_ = p;
-    h0_ = h0;
+  /** @brief The VI whose parameters and reference map the configurations come from. */
+  explicit Reference(const ModelVi* vi) : vi_(vi) {}
+
+  void set_builtin(const ReferenceParams& r) {
+    builtin_ = r;
+    note_change(-INFINITY);
   }
-  void set_streamed(bool on) { streamed_ = on; }
+  void set_streamed(bool on) {
+    streamed_ = on;
+    note_change(-INFINITY);
+  }
   bool streamed() const { return streamed_; }
-  void clear_stream() { count_ = head_ = 0; }
+  void clear_stream() {
+    count_ = head_ = 0;
+    note_change(-INFINITY);
+  }
 
   /**
    * @brief Append a streamed point; times must increase.
@@ -42,34 +43,54 @@ class Reference {
    * full the oldest point is dropped; @p dropped_needed is set only if the reference at
    * time @p now still depended on it (the normal reuse of the ring is no loss).
    */
-  bool push(double t, double xm, double ym, double now, bool* dropped_needed);
+  bool push(double t, const Output& y, double now, bool* dropped_needed);
 
   int stream_size() const { return count_; }
 
-  /** @brief Payload position (xm, ym) at time @p t. */
-  void payload(double t, double* xm, double* ym) const;
+  /** @brief The output reference at time @p t (NaN if the built-in one cannot be evaluated). */
+  Output output(double t) const;
 
-  /** @brief Reference configurations [xm, ym, xr, r] at time @p t (inverse kinematics). */
+  /**
+   * @brief Reference configurations at time @p t by the reference map (NaN where it has no
+   * solution), Newton warm-started from the last configuration found.
+   */
   Config configs(double t) const;
 
   /** @brief Reference state: configurations at @p t, zero momenta and velocities. */
-  State state(double t) const;
+  State state(double t) const { return state_of(configs(t)); }
+  static State state_of(const Config& q) {
+    State x = State::Zero();
+    x.head<kNq>() = q;
+    return x;
+  }
 
   /** @brief Reference input for the step from @p t: the kinematic configs at @p t + dt. */
   Input input(double t, double dt) const { return configs(t + dt).tail<kNu>(); }
 
+  /**
+   * @brief Times whose reference changed since the last call: at or after @p from, or before
+   * @p below (a cache of earlier values is stale there). Resets the record.
+   */
+  void take_changes(double* from, double* below);
+
  private:
   struct Point {
-    double t, xm, ym;
+    double t;
+    Eigen::Matrix<double, kNy, 1, Eigen::DontAlign> y;  // unaligned: no padding in the 1024-point ring
   };
   const Point& at(int i) const { return points_[(head_ + i) % kMaxStreamPoints]; }
+  void note_change(double from) { changed_from_ = std::fmin(changed_from_, from); }
 
-  SuperellipseParams ellipse_;
-  double h0_ = 1.0;
+  const ModelVi* vi_;
+  ReferenceParams builtin_ = ModelFacts::default_reference();
   bool streamed_ = false;
   std::array<Point, kMaxStreamPoints> points_{};
   int head_ = 0;
   int count_ = 0;
+  double changed_from_ = -INFINITY;
+  double changed_below_ = -INFINITY;
+  mutable bool have_warm_ = false;
+  mutable Config warm_ = Config::Zero();
 };
 
 }  // namespace virhc

@@ -1,5 +1,7 @@
 #include "rhc.hpp"
 
+#include <cmath>
+
 namespace virhc {
 
 Status RecedingHorizon::configure(const RhcSettings& s, const CostWeights& w, double dt) {
@@ -10,18 +12,45 @@ Status RecedingHorizon::configure(const RhcSettings& s, const CostWeights& w, do
   opt_->set_weights(w);
   opt_->set_tolerance(s.tolerance);
   have_solution_ = false;
+  have_window_ = false;
   predictor_.reset(s.budget_us / 3.0);  // the paper's start: a third of the period
   return Status::Ok;
 }
 
 bool RecedingHorizon::fill_reference(double t_start) {
   const int n = settings_.horizon;
-  for (int i = 0; i <= n; ++i) {
-    if (preempt_due(opt_->preempt(), i)) return false;
-    const double t = t_start + i * dt_;
-    opt_->xref(i) = ref_->state(t);
-    if (i < n) opt_->uref(i) = ref_->input(t, dt_);
+  double changed_from, changed_below;
+  ref_->take_changes(&changed_from, &changed_below);
+  // Reuse stage i + shift of the previous window as stage i when the window moved on by
+  // whole steps (to within 1 ns: times are sums of dt) and the reference there is unchanged.
+  int shift = 0;
+  if (have_window_) {
+    const double steps = (t_start - window_start_) / dt_;
+    const double rounded = std::nearbyint(steps);
+    if (rounded >= 1.0 && rounded <= n && std::fabs(t_start - (window_start_ + rounded * dt_)) < 1e-9)
+      shift = static_cast<int>(rounded);
   }
+  have_window_ = false;
+  int first_new = 0;
+  if (shift > 0) {
+    first_new = n + 1 - shift;
+    for (int i = 0; i < first_new; ++i) {
+      const double t = t_start + i * dt_;
+      if (t >= changed_from || t < changed_below) {
+        first_new = i;
+        break;
+      }
+      opt_->xref(i) = opt_->xref(i + shift);
+    }
+  }
+  for (int i = first_new; i <= n; ++i) {
+    if (preempt_due(opt_->preempt(), i)) return false;
+    opt_->xref(i) = ref_->state(t_start + i * dt_);
+  }
+  // Stage i's reference input is the kinematic part of stage i + 1's reference configuration.
+  for (int i = 0; i < n; ++i) opt_->uref(i) = opt_->xref(i + 1).segment<kNu>(kNd);
+  have_window_ = true;
+  window_start_ = t_start;
   return true;
 }
 

@@ -61,13 +61,16 @@ class IterationTimePredictor {
 
 class RecedingHorizon {
  public:
-  RecedingHorizon(Optimizer* opt, const Reference* ref) : opt_(opt), ref_(ref) {}
+  RecedingHorizon(Optimizer* opt, Reference* ref) : opt_(opt), ref_(ref) {}
 
   /** @brief Apply settings; forgets the previous solution. */
   Status configure(const RhcSettings& s, const CostWeights& w, double dt);
 
   /** @brief Forget the previous solution (next solve starts cold). */
-  void reset() { have_solution_ = false; }
+  void reset() {
+    have_solution_ = false;
+    have_window_ = false;
+  }
 
   /**
    * @brief Optimize the window that starts at time @p t_start from @p x_start.
@@ -83,11 +86,17 @@ class RecedingHorizon {
   int horizon() const { return settings_.horizon; }
 
  private:
-  /** @brief False if preempted. */
+  /**
+   * @brief The reference of the window from @p t_start; false if preempted. Stages the
+   * previous window already solved (it started whole steps earlier and the reference did
+   * not change there) are shifted instead of solving the reference map again.
+   */
   bool fill_reference(double t_start);
 
   Optimizer* opt_;
-  const Reference* ref_;
+  Reference* ref_;
+  bool have_window_ = false;  ///< the optimizer's xref holds the window from window_start_
+  double window_start_ = 0.0;
   RhcSettings settings_;
   double dt_ = 0.1;
   bool have_solution_ = false;

@@ -9,7 +9,7 @@
 
 #include <Eigen/Cholesky>
 
-#include "crane_model.hpp"
+#include "model.hpp"
 #include "preempt.hpp"
 
 namespace virhc {

@@ -33,8 +33,13 @@ struct LinkFaults {
 // consumes in order, and through g_lookahead, a second decoder over the same bytes that
 // only watches for ESTOP. The optimizer asks preempt_now() every few stages, so an ESTOP
 // that arrives during a long computation stops it at once instead of waiting behind it.
+// While a request is handled the ring holds only bytes behind it, so an ESTOP queued behind
+// even a longest frame is still read (and acted on) during that request: the ring holds a
+// whole frame plus the ESTOP's (7 bytes), and about 1 KiB to spare.
 constexpr std::uint32_t kPendingSize = 2048;  // power of two
 static_assert((kPendingSize & (kPendingSize - 1)) == 0, "pending size must be a power of two");
+static_assert(kPendingSize >= proto::kMaxFrame + proto::cobs_max_encoded(proto::kMinPacket) + 1,
+              "an ESTOP behind a longest frame must fit the pending ring");
 constexpr std::uint64_t kLookEveryUs = 100;  // how often a busy firmware reads its input
 std::uint8_t g_pending[kPendingSize];
 std::uint32_t g_pending_head = 0, g_pending_tail = 0;  // free-running indices
@@ -81,11 +86,14 @@ bool preempt_now() {
   return g_core.mode() == Mode::Estop;
 }
 
+// One transmit buffer for every message type (a static per instantiation of send<T> would
+// cost a frame each): a frame is encoded and written before the next one is started.
+std::uint8_t g_tx_frame[proto::kMaxFrame];
+
 template <class T>
 void send(const T& msg, std::uint8_t seq) {
-  static std::uint8_t frame[proto::kMaxFrame];
-  const std::size_t n = proto::encode_message(msg, seq, frame, sizeof frame);
-  if (n) hal::write(frame, n);
+  const std::size_t n = proto::encode_message(msg, seq, g_tx_frame, sizeof g_tx_frame);
+  if (n) hal::write(g_tx_frame, n);
 }
 
 void send_error(const proto::Packet& p, ErrorCode code, std::uint8_t field, const char* text) {
@@ -107,7 +115,7 @@ void refuse_value(const proto::Packet& p, const proto::Refusal& why) {
 void send_ack(const proto::Packet& p) { send(proto::Ack{static_cast<std::uint8_t>(p.type), p.seq}, p.seq); }
 
 // INFO: what a host needs to talk to this build (the message sizes follow from the dims).
-static_assert(proto::Info::kFieldCount == 13, "an INFO field was added: fill it in info()");
+static_assert(proto::Info::kFieldCount == 15, "an INFO field was added: fill it in info()");
 proto::Info info() {
   proto::Info i{};
   i.protocol_version = proto::kVersion;
@@ -117,12 +125,14 @@ proto::Info info() {
   i.nq = static_cast<std::uint8_t>(proto::kNq);
   i.nx = static_cast<std::uint8_t>(proto::kNx);
   i.nu = static_cast<std::uint8_t>(proto::kNu);
+  i.ny = static_cast<std::uint8_t>(proto::kNy);
+  i.nr = static_cast<std::uint8_t>(proto::kNr);
   i.horizon_capacity = static_cast<std::uint16_t>(kMaxHorizon);
   i.reference_capacity = static_cast<std::uint16_t>(kMaxStreamPoints);
   i.target = static_cast<std::uint8_t>(g_target);
   i.workspace_m = kWorkspaceM;
   i.plausible_margin_m = kPlausibleMarginM;
-  // "m,g,c,h0": the parameter names after dt, in CONFIGURE params order.
+  // The parameter names after dt, comma-separated, in CONFIGURE params order.
   static const char* const names[] = VIRHC_PARAM_NAMES;
   char* out = i.param_names;
   const char* const end = i.param_names + proto::Info::kParamNamesLen;
@@ -340,7 +350,7 @@ void handle(const proto::Packet& p, std::uint64_t received_us) {
       proto::Refusal why;
       if (!proto::validate(m, &why)) {
         refuse_value(p, why);
-      } else if (!g_core.push_reference(m.time, m.xm, m.ym)) {
+      } else if (!g_core.push_reference(m.time, Output(m.y))) {
         refuse_value(p, {static_cast<std::uint8_t>(proto::ReferencePointField::Time), "time: not later than the last point"});
       }
       break;

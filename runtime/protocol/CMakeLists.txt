@@ -18,18 +18,3 @@ target_include_directories(virhc_protocol PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/generated)
 target_link_libraries(virhc_protocol PUBLIC virhc_generated virhc_protocol_enums)
 target_compile_options(virhc_protocol PRIVATE ${VIRHC_CXX_WARNINGS} -fno-exceptions -fno-rtti)
-
-if(NOT CMAKE_CROSSCOMPILING)
-  # The text form of every message: only the tests compare it with the vectors.
-  add_library(virhc_protocol_text STATIC generated/message_text.cpp)
-  target_link_libraries(virhc_protocol_text PUBLIC virhc_protocol)
-  target_compile_options(virhc_protocol_text PRIVATE ${VIRHC_CXX_WARNINGS})
-
-  # Reads runtime/protocol/protocol_vectors.txt relative to the source root.
-  add_executable(test_protocol ${CMAKE_SOURCE_DIR}/tests/cpp/test_protocol.cpp)
-  target_include_directories(test_protocol PRIVATE ${CMAKE_SOURCE_DIR}/tests/cpp)
-  target_link_libraries(test_protocol PRIVATE virhc_protocol_text)
-  target_compile_options(test_protocol PRIVATE ${VIRHC_CXX_WARNINGS} -fno-exceptions -fno-rtti)
-  set_target_properties(test_protocol PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  add_test(NAME test_protocol COMMAND test_protocol WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-endif()

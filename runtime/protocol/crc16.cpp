@@ -2,8 +2,9 @@
 
 namespace virhc::proto {
 
-// Bitwise rather than a 256-entry table: at most 512 bytes per frame at a few hundred
-// frames per second costs microseconds, and it keeps 512 bytes out of flash.
+// Bitwise rather than a 256-entry table: at most kMaxPacket (1 KiB) per frame at a few
+// hundred frames per second costs microseconds, and it keeps the table's 512 bytes out of
+// flash.
 std::uint16_t crc16_update(std::uint16_t crc, std::uint8_t byte) {
   // Work in unsigned int so no shift ever happens on a (promoted) signed value.
   unsigned int c = static_cast<unsigned int>(crc) ^ (static_cast<unsigned int>(byte) << 8);

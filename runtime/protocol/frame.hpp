@@ -21,7 +21,7 @@ namespace virhc::proto {
 constexpr std::size_t kMaxEncoded = cobs_max_encoded(kMaxPacket);
 /** Largest frame on the wire: kMaxEncoded plus the 0x00 delimiter. */
 constexpr std::size_t kMaxFrame = kMaxEncoded + 1;
-static_assert(kMaxEncoded == 515, "512 bytes need at most 3 COBS code bytes");
+static_assert(kMaxEncoded == 1029, "1024 bytes need at most 5 COBS code bytes (protocol.md section 3)");
 
 /** A received packet whose CRC was good; the payload points into the decoder. */
 struct Packet {
@@ -61,7 +61,7 @@ std::size_t encode_frame_version(std::uint8_t version, MsgType type, std::uint8_
 
 /**
  * Streaming frame decoder: feed it every received byte; it returns each CRC-good packet
- * once, and counts everything else. Fixed buffers only (about 1 KiB), no heap.
+ * once, and counts everything else. Fixed buffers only (2 x kMaxEncoded bytes), no heap.
  */
 class FrameDecoder {
  public:

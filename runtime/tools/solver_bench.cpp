@@ -41,14 +41,13 @@ int main() {
   CostWeights weights;
   if (!read(weights.q.data(), kNx) || !read(weights.r.data(), kNu) || !read(weights.p.data(), kNx)) return 2;
   Params prm = default_params();
-  prm[CRANE_PRM_DT] = 1.0 / rate;
-  static CraneVi vi(prm);
+  prm[0] = 1.0 / rate;  // dt
+  static ModelVi vi(prm);
   static Optimizer opt(&vi);
   if (opt.set_horizon(n) != Status::Ok) return 2;
   opt.set_weights(weights);
   opt.set_tolerance(tol);
-  Reference ref;
-  ref.set_superellipse(SuperellipseParams{}, prm[CRANE_PRM_H0]);
+  static Reference ref(&vi);  // the model's built-in reference at its defaults
   const double dt = 1.0 / rate;
   static Input guess[kMaxHorizon];
   for (int w = 0; w < static_cast<int>(count); ++w) {

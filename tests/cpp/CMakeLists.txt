@@ -8,6 +8,14 @@ function(virhc_cpp_test name)
   add_test(NAME ${name} COMMAND ${name} WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 endfunction()
 
+# The protocol against the shared vectors (runtime/protocol/protocol_vectors.txt, read
+# relative to the source root), through the text form of every message (tests only).
+add_library(virhc_protocol_text STATIC ${CMAKE_SOURCE_DIR}/runtime/protocol/generated/message_text.cpp)
+target_link_libraries(virhc_protocol_text PUBLIC virhc_protocol)
+target_compile_options(virhc_protocol_text PRIVATE ${VIRHC_CXX_WARNINGS})
+virhc_cpp_test(test_protocol virhc_protocol_text)
+target_compile_options(test_protocol PRIVATE -fno-exceptions -fno-rtti)
+
 # Tools the Python tests drive (parity with the Python reference, Riccati vs SciPy).
 add_executable(optimizer_driver optimizer_driver.cpp)
 target_link_libraries(optimizer_driver PRIVATE virhc_core)

@@ -37,7 +37,7 @@ inline virhc::ControllerConfig default_config(virhc::ControllerKind kind, double
 
 /** @brief The plant: the VI at the controller's step, starting at rest where the reference starts. */
 struct VirtualPlant {
-  virhc::CraneVi vi;
+  virhc::ModelVi vi;
   virhc::State x;
   explicit VirtualPlant(double rate) {
     virhc::Params prm = virhc::default_params();

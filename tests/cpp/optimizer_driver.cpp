@@ -48,7 +48,7 @@ int optimize() {
   const int n = static_cast<int>(nd);
   Params prm = default_params();
   prm[CRANE_PRM_DT] = dt;
-  static CraneVi vi;
+  static ModelVi vi;
   vi.set_params(prm);
   static Optimizer opt(&vi);
   State x0;
@@ -101,7 +101,7 @@ int dare() {
   if (!read(&dt, 1) || !read_mat(&q) || !read_mat(&r) || !read_mat(&q_eq)) return 1;
   Params prm = default_params();
   prm[CRANE_PRM_DT] = dt;
-  const CraneVi vi(prm);
+  const ModelVi vi(prm);
   State x_eq, x_next;
   StepSolution w;
   Input u_eq = q_eq.tail<kNu>();

@@ -32,8 +32,12 @@ RunResult run(const ControllerConfig& cfg, int ticks) {
   const StartReport sr = c.start();
   CHECK(sr.ok);
   VirtualPlant plant(cfg.rate_hz);
-  Reference ref;
-  ref.set_superellipse(cfg.ellipse, 1.0);
+  Params prm = default_params();
+  prm[0] = 1.0 / cfg.rate_hz;
+  static ModelVi vi;
+  vi.set_params(prm);
+  static Reference ref(&vi);
+  ref.set_builtin(cfg.reference);
   const double dt = 1.0 / cfg.rate_hz;
   double sq = 0.0;
   for (int k = 0; k < ticks; ++k) {
@@ -41,8 +45,8 @@ RunResult run(const ControllerConfig& cfg, int ticks) {
     const CommandOut cmd = c.on_measurement(static_cast<std::uint32_t>(k), t, true, plant.q(), fake_clock());
     const TelemetryOut tel = c.finish_tick();
     const Limits& l = cfg.limits;
-    if (!cmd.target.allFinite() || !cmd.velocity.allFinite() || cmd.target[0] < l.xr_min - 1e-12 ||
-        cmd.target[0] > l.xr_max + 1e-12 || std::fabs(cmd.velocity[0]) > l.v_xr_max + 1e-12)
+    if (!cmd.target.allFinite() || !cmd.velocity.allFinite() || cmd.target[0] < l.min[0] - 1e-12 ||
+        cmd.target[0] > l.max[0] + 1e-12 || std::fabs(cmd.velocity[0]) > l.speed[0] + 1e-12)
       res.commands_ok = false;
     res.converged += tel.solve.status == SolveStatus::Converged;
     res.budget += tel.solve.status == SolveStatus::Budget;

@@ -29,9 +29,8 @@ bool start(const ControllerConfig& cfg) {
 /** The invariants of every command: finite, within the limits, zero velocity outside RUN. */
 bool command_safe(const CommandOut& cmd, const Limits& l) {
   if (!cmd.target.allFinite() || !cmd.velocity.allFinite()) return false;
-  if (cmd.target[0] < l.xr_min || cmd.target[0] > l.xr_max || cmd.target[1] < l.r_min || cmd.target[1] > l.r_max)
-    return false;
-  if (std::fabs(cmd.velocity[0]) > l.v_xr_max || std::fabs(cmd.velocity[1]) > l.v_r_max) return false;
+  if ((cmd.target.array() < l.min.array()).any() || (cmd.target.array() > l.max.array()).any()) return false;
+  if ((cmd.velocity.cwiseAbs().array() > l.speed.array()).any()) return false;
   return cmd.mode == Mode::Run || cmd.velocity.isZero();
 }
 
@@ -86,15 +85,15 @@ TEST(config_message_round_trips) {
   ControllerConfig cfg = default_config(ControllerKind::FullFb, 20.0, 30);
   cfg.cold_start = true;
   cfg.streamed_reference = true;
-  cfg.limits.v_r_max = 1.25;
-  cfg.ellipse.tper = 7.5;
+  cfg.limits.speed[CRANE_IU_R] = 1.25;
+  cfg.reference[CRANE_IR_TPER] = 7.5;
   cfg.noise.proc_std[5] = 0.125;
   const ControllerConfig back = from_message(to_message(cfg));
   CHECK(back.controller == cfg.controller && back.cold_start && back.streamed_reference);
   CHECK(back.horizon == cfg.horizon && back.rate_hz == cfg.rate_hz && back.watchdog_s == cfg.watchdog_s);
   CHECK(back.weights.q == cfg.weights.q && back.weights.r == cfg.weights.r && back.weights.p == cfg.weights.p);
-  CHECK(back.limits.v_r_max == 1.25 && back.limits.xr_min == cfg.limits.xr_min);
-  CHECK(back.ellipse.tper == 7.5 && back.ellipse.r0 == cfg.ellipse.r0);
+  CHECK(back.limits.speed[CRANE_IU_R] == 1.25 && back.limits.min == cfg.limits.min && back.limits.max == cfg.limits.max);
+  CHECK(back.reference[CRANE_IR_TPER] == 7.5 && back.reference == cfg.reference);
   CHECK(back.noise.meas_std == cfg.noise.meas_std && back.noise.proc_std == cfg.noise.proc_std);
 }
 
@@ -156,7 +155,7 @@ TEST(no_usable_measurement_for_the_watchdog_time_stops_the_run_with_a_reason) {
 
 TEST(lost_prediction_reinitializes_from_the_next_plausible_measurement) {
   ControllerConfig cfg = default_config(ControllerKind::Lqr, 30.0);
-  cfg.limits.r_min = 0.005;  // so that a 1 cm string is plausible and reaches the filter
+  cfg.limits.min[CRANE_IU_R] = 0.005;  // so that a 1 cm string is plausible and reaches the filter
   CHECK(start(cfg));
   ControlCore& c = core();
   VirtualPlant plant(30.0);
@@ -201,11 +200,11 @@ TEST(a_new_configuration_or_reset_forgets_the_streamed_points) {
   cfg.streamed_reference = true;
   for (int run = 0; run < 2; ++run) {
     CHECK(c.configure(cfg, &err));
-    for (int i = 0; i < 20; ++i) CHECK(c.push_reference(0.1 * i, 0.01 * i, 0.0));
+    for (int i = 0; i < 20; ++i) CHECK(c.push_reference(0.1 * i, Output(0.01 * i, 0.0)));
     c.stop();
   }
   c.reset();
-  CHECK(c.push_reference(0.0, 0.0, 0.0));
+  CHECK(c.push_reference(0.0, Output(0.0, 0.0)));
 }
 
 // D5: refilling the ring in a long run is its normal use, not an overflow.
@@ -220,14 +219,14 @@ TEST(reusing_the_reference_ring_is_not_an_overflow) {
   int pushed = 0;
   for (int k = 0; k < 2000; ++k) {
     const double t = k * 0.1;
-    for (; pushed * 0.05 <= t + 2.0; ++pushed) CHECK(c.push_reference(pushed * 0.05, 0.0, 0.0));
+    for (; pushed * 0.05 <= t + 2.0; ++pushed) CHECK(c.push_reference(pushed * 0.05, Output(0.0, 0.0)));
     c.on_measurement(static_cast<std::uint32_t>(k), t, true, plant.q(), fake_clock());
     c.finish_tick();
   }
   CHECK(pushed > 2 * kMaxStreamPoints);
   CHECK(c.counters().reference_overflow == before);
   // Points the reference still needs, pushed too far ahead, are an overflow.
-  for (int i = 0; i < kMaxStreamPoints + 10; ++i) c.push_reference(1000.0 + i, 0.0, 0.0);
+  for (int i = 0; i < kMaxStreamPoints + 10; ++i) c.push_reference(1000.0 + i, Output(0.0, 0.0));
   CHECK(c.counters().reference_overflow > before);
 }
 
@@ -244,10 +243,10 @@ TEST(meaningless_values_are_refused_naming_the_field) {
   cfg.watchdog_s = 0.05;  // shorter than a period
   CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::WatchdogS));
   cfg = default_config(ControllerKind::Ik, 10.0);
-  cfg.limits.xr_min = 2.0;  // inverted
+  cfg.limits.min[CRANE_IU_XR] = 2.0;  // inverted
   CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::Limits));
   cfg = default_config(ControllerKind::Ik, 10.0);
-  cfg.ellipse.r0 = 3.0;  // outside the string limits
+  cfg.reference[CRANE_IR_R0] = 3.0;  // the path starts outside the string limits
   CHECK(!c.configure(cfg, &err) && err.field == field_id(ConfigureField::Reference));
   // RHC at 1 Hz: no window has a VI solution, so START is refused and names the rate.
   cfg = default_config(ControllerKind::Rhc, 1.0);
@@ -255,9 +254,9 @@ TEST(meaningless_values_are_refused_naming_the_field) {
   CHECK(c.configure(cfg, &err));
   const StartReport sr = c.start();
   CHECK(!sr.ok && sr.field == field_id(ConfigureField::RateHz) && c.mode() != Mode::Run);
-  CHECK(!c.push_reference(0.0, 1e300, 0.0));
-  CHECK(!c.push_reference(NAN, 0.0, 0.0));
-  CHECK(!c.push_reference(-1.0, 0.0, 0.0));
+  CHECK(!c.push_reference(0.0, Output(1e300, 0.0)));
+  CHECK(!c.push_reference(NAN, Output(0.0, 0.0)));
+  CHECK(!c.push_reference(-1.0, Output(0.0, 0.0)));
 }
 
 TEST(outside_run_every_command_is_zero_velocity_and_within_the_limits) {

@@ -62,7 +62,7 @@ struct Vector {
   int refuse = -1;   // "refuse": {"field": N} of refuse_ vectors
   bool has_text = false;
   char text[4096];   // the `= name ...` line without "= name "
-  std::uint8_t frame[1400];
+  std::uint8_t frame[2 * kMaxFrame];  // the oversize vectors run past the longest frame
   std::size_t len = 0;
   bool exercised = false;
 };
@@ -275,11 +275,15 @@ TEST(cobs_known_encodings) {
 }
 
 TEST(cobs_round_trips) {
-  const std::size_t lengths[] = {0, 1, 2, 253, 254, 255, 256, 507, 508, 509, 512, 1000};
+  const std::size_t lengths[] = {0, 1, 2, 253, 254, 255, 256, 507, 508, 509, 512, 1000, 1016, 1017,
+                                 kMaxPayload, kMaxPayload + 1, kMaxPacket - 1, kMaxPacket,
+                                 kMaxPacket + 1, kMaxEncoded, 2000};
+  constexpr std::size_t kLongest = 2000;
   Rng rng(1);
   for (std::size_t n : lengths) {
+    CHECK(n <= kLongest);
     for (int pattern = 0; pattern < 4; ++pattern) {
-      static std::uint8_t in[1000], enc[1010], dec[1010];
+      static std::uint8_t in[kLongest], enc[cobs_max_encoded(kLongest)], dec[cobs_max_encoded(kLongest)];
       for (std::size_t i = 0; i < n; ++i) {
         switch (pattern) {
           case 0: in[i] = rng.byte(); break;                                      // random
@@ -550,7 +554,7 @@ TEST(oversize_stream) {
 }
 
 TEST(longest_frame_is_accepted_and_one_more_byte_is_not) {
-  // A 512-byte packet without any zero (CRC included) has the longest frame, 516 bytes.
+  // A kMaxPacket-byte packet without any zero (CRC included) has the longest frame, kMaxFrame bytes.
   const MsgType unknown = static_cast<MsgType>(0x3E);
   CHECK(!visit_message(unknown, [](auto) {}));
   std::uint8_t payload[kMaxPayload];
@@ -576,8 +580,9 @@ TEST(longest_frame_is_accepted_and_one_more_byte_is_not) {
   CHECK(encode_frame(MsgType::Log, 1, payload, kMaxPayload + 1, frame, sizeof frame) == 0);
 }
 
-TEST(decoded_packet_over_512_bytes_is_oversize) {
-  // 515 COBS bytes of 0x01 decode to 514 zeros: fits the frame limit, not the packet limit.
+TEST(decoded_packet_over_kmaxpacket_is_oversize) {
+  // kMaxEncoded COBS bytes of 0x01 decode to kMaxEncoded - 1 zeros: fits the frame limit, not
+  // the packet limit.
   FrameDecoder dec;
   Fed fed;
   std::uint8_t ones[kMaxEncoded + 1];
@@ -752,10 +757,22 @@ TEST(validate_configure_scalar_ranges) {
 TEST(validate_reference_point_ranges) {
   ReferencePoint base;
   if (!message_from("reference_point", &base)) return;
-  const ScalarRange<ReferencePoint> ranges[] = {VIRHC_RANGE(ReferencePoint, Time, time),
-                                                VIRHC_RANGE(ReferencePoint, Xm, xm),
-                                                VIRHC_RANGE(ReferencePoint, Ym, ym)};
+  const ScalarRange<ReferencePoint> ranges[] = {VIRHC_RANGE(ReferencePoint, Time, time)};
   check_ranges(base, ranges);
+  // Every element of y: within +-workspace_m, NaN and infinities refused, naming y.
+  for (std::size_t i = 0; i < kNy; ++i) {
+    for (double bad : {std::nextafter(kWorkspaceM, 1e300), -std::nextafter(kWorkspaceM, 1e300),
+                       std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+      ReferencePoint m = base;
+      m.y[i] = bad;
+      CHECK(verdict_is(m, ReferencePointField::Y));
+    }
+    for (double good : {kWorkspaceM, -kWorkspaceM}) {
+      ReferencePoint m = base;
+      m.y[i] = good;
+      CHECK(verdict_is(m, kAccepted));
+    }
+  }
 }
 
 TEST(validate_configure_refuses_nan_in_every_real_field) {
@@ -812,8 +829,8 @@ TEST(validate_names_the_first_failing_field_in_wire_order) {
   CHECK(verdict_is(m, ConfigureField::Controller));
   ReferencePoint rp;
   if (!message_from("reference_point", &rp)) return;
-  rp.ym = rp.xm = kReferencePointXmMax * 2;
-  CHECK(verdict_is(rp, ReferencePointField::Xm));
+  rp.y[kNy - 1] = rp.y[0] = kWorkspaceM * 2;
+  CHECK(verdict_is(rp, ReferencePointField::Y));
 }
 
 template <class T, class Field>
@@ -892,7 +909,7 @@ TEST(names) {
   int listed = 0;
   for_each_message([&](auto) { ++listed; });
   CHECK(types == listed);
-  CHECK(kMaxPacket == 512 && kMaxPayload == 507 && kMaxEncoded == 515 && kMaxFrame == 516);
+  CHECK(kMaxPacket == 1024 && kMaxPayload == 1019 && kMaxEncoded == 1029 && kMaxFrame == 1030);
 }
 
 TEST(every_vector_was_exercised) {

@@ -36,7 +36,8 @@
 
 #include "check.hpp"
 #include "fake_hal.hpp"
-#include "crane_model.hpp"
+#include "config_message.hpp"
+#include "model.hpp"
 #include "firmware.hpp"
 #include "program.hpp"
 #include "protocol/frame.hpp"
@@ -63,10 +64,10 @@ proto::Configure base_configure() {
   const double q[8] = {100.0, 100.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1};
   for (int i = 0; i < 8; ++i) c.q_diag[i] = c.p_diag[i] = q[i];
   c.r_diag[0] = c.r_diag[1] = 0.1;
-  const double lim[6] = {-1.0, 1.0, 0.3, 1.5, 3.0, 2.0};
-  std::memcpy(c.limits, lim, sizeof lim);
-  const double ref[5] = {0.5, 0.125, 2.5, 10.0, 1.0};
-  std::memcpy(c.reference, ref, sizeof ref);
+  // Limits and the built-in reference: the model's (ControllerConfig's defaults).
+  const proto::Configure model = virhc::to_message(virhc::ControllerConfig{});
+  std::memcpy(c.limits, model.limits, sizeof c.limits);
+  std::memcpy(c.reference, model.reference, sizeof c.reference);
   const double ms[4] = {3e-3, 3e-3, 1e-3, 1e-3};
   std::memcpy(c.meas_std, ms, sizeof ms);
   const double ps[8] = {1e-3, 1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 1e-2, 1e-2};
@@ -658,13 +659,13 @@ void run_program(Reader& r) {
         proto::ReferencePoint p{};
         if (ctl & 1) {
           p.time = r.f64();
-          p.xm = r.f64();
-          p.ym = r.f64();
+          p.y[0] = r.f64();
+          p.y[1] = r.f64();
         } else {
           ses.ref_t += 0.1 * (1 + (ctl >> 4));
           p.time = ses.ref_t;
-          p.xm = 0.3 * std::cos(ses.ref_t);
-          p.ym = 0.1 * std::sin(ses.ref_t);
+          p.y[0] = 0.3 * std::cos(ses.ref_t);
+          p.y[1] = 0.1 * std::sin(ses.ref_t);
         }
         if (!r.eof) ses.send(p);
         break;

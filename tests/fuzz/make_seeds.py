@@ -139,7 +139,7 @@ def firmware_seeds() -> dict[str, bytes]:
                                    .cfg_t(2).op(START).meas(2).op(STOP).bytes())
     # Requests validate() refuses: MEASUREMENTs with each reserved flag bit (ERROR bad_value
     # field 2, then the COMMAND of a missing sample), in IDLE and in RUN, and
-    # REFERENCE_POINTs out of range (field time / xm / ym) or not later than the last (time).
+    # REFERENCE_POINTs out of range (field time / y) or not later than the last (time).
     prog = Program().cfg_raw(settings_for("lqr")).message(p.Measurement(tick=0, time=0.0, flags=0x81,
                                                                        q=[0.0, 0.0, 0.0, 1.0]))
     prog.op(START).meas(2)
@@ -150,7 +150,7 @@ def firmware_seeds() -> dict[str, bytes]:
     prog = Program().cfg_raw(settings_for("rhc", reference="stream"))
     for point in ((1.0, 5.5, 0.0), (-1.0, 0.0, 0.0), (1.0, 0.0, float("nan")), (1e7, 0.0, 0.0),
                   (2.0, 0.1, 0.0), (2.0, 0.2, 0.0), (1.5, 0.2, 0.0)):
-        prog.message(p.ReferencePoint(time=point[0], xm=point[1], ym=point[2]))
+        prog.message(p.ReferencePoint(time=point[0], y=tuple(point[1:])))
     seeds["refused_reference_points"] = prog.op(GET_FAULTS).op(RESET).bytes()
     # Measurements the estimator has to reject: NaN, far away, missing.
     seeds["odd_measurements"] = (Program().cfg_t(1).op(START).meas(3)

@@ -23,7 +23,7 @@
 //   9 REFPT   ctl u8; [time, xm, ym 3 x f64 if ctl & 1, else the next point of a small circle]
 //  10 WAIT    ms u16: the link stays silent this long (polls advance the clock: the watchdog)
 //  11 RAW     len u8, len bytes: written to the link as they are, then a 0x00 delimiter
-//  12 FRAME   version u8, type u8, len u16 (% 508), len bytes: a frame with a good CRC
+//  12 FRAME   version u8, type u8, len u16 (% (kMaxPayload + 1)), len bytes: a frame with a good CRC
 //  13 CHUNK   u8: read() hands out 1 + u8 bytes per call from now on
 //  14 CLOCK   u8: call_us = 20 + 8*u8 from now on
 //  15 BATCH   u8: the next 1 + (u8 & 7) messages are queued without letting the firmware

@@ -1,4 +1,4 @@
-// crane_fw for the emulated Cortex-M7 board: the same firmware loop as the host build.
+// <model>_fw for the emulated Cortex-M7 board: the same firmware loop as the host build.
 #include <cstdint>
 
 #include "board/board.hpp"

@@ -1,7 +1,7 @@
-# crane_fw for a POSIX host.
-add_executable(crane_fw main.cpp hal_posix.cpp)
-target_link_libraries(crane_fw PRIVATE virhc_firmware)
-target_compile_options(crane_fw PRIVATE ${VIRHC_CXX_WARNINGS})
-set_target_properties(crane_fw PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-add_custom_command(TARGET crane_fw POST_BUILD
-  COMMAND ${CMAKE_COMMAND} -E echo "crane_fw: $<TARGET_FILE:crane_fw>")
+# <model>_fw for a POSIX host (VIRHC_MODEL picks the model).
+add_executable(${VIRHC_MODEL}_fw main.cpp hal_posix.cpp)
+target_link_libraries(${VIRHC_MODEL}_fw PRIVATE virhc_firmware)
+target_compile_options(${VIRHC_MODEL}_fw PRIVATE ${VIRHC_CXX_WARNINGS})
+set_target_properties(${VIRHC_MODEL}_fw PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+add_custom_command(TARGET ${VIRHC_MODEL}_fw POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -E echo "${VIRHC_MODEL}_fw: $<TARGET_FILE:${VIRHC_MODEL}_fw>")

@@ -1,4 +1,4 @@
-// crane_fw for a POSIX host: the firmware loop on a pty or an existing tty.
+// <model>_fw for a POSIX host: the firmware loop on a pty or an existing tty.
 #include <signal.h>
 #include <unistd.h>
 
@@ -16,14 +16,14 @@ volatile sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 const char kUsage[] =
-    "usage: crane_fw (--pty | --port PATH) [--exit-with-parent | --outlive-parent] [--version] [--help]\n"
+    "usage: " VIRHC_FIRMWARE_NAME " (--pty | --port PATH) [--exit-with-parent | --outlive-parent] [--version] [--help]\n"
     "\n"
-    "The virhc crane controller firmware, host (POSIX) build. It speaks the binary\n"
+    "The virhc controller firmware for the model \"" VIRHC_MODEL_NAME "\", host (POSIX) build. It speaks the binary\n"
     "protocol of runtime/protocol.md on a serial line:\n"
     "  --pty               create a pseudo-terminal and print its path as 'PTY /dev/pts/N'\n"
     "                      on stdout; the host opens that path (e.g. with pyserial)\n"
     "  --port PATH         use an existing tty (e.g. one end of a pty the host created)\n"
-    "  --exit-with-parent  exit when the process that started crane_fw is gone\n"
+    "  --exit-with-parent  exit when the process that started " VIRHC_FIRMWARE_NAME " is gone\n"
     "                      (the default with --pty: only the parent was told the pty's path)\n"
     "  --outlive-parent    keep running when the parent is gone (the default with --port:\n"
     "                      the firmware then stands for a board, whose watchdog stops the\n"
@@ -59,16 +59,16 @@ int main(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       return 0;
     } else if (std::strcmp(argv[i], "--version") == 0) {
-      std::printf("crane_fw model %s hash %s generator %d horizon capacity %d\n", CRANE_MODEL_NAME,
-                  CRANE_MODEL_HASH, CRANE_GENERATOR_VERSION, virhc::kMaxHorizon);
+      std::printf("%s model %s hash %s generator %d horizon capacity %d\n", VIRHC_FIRMWARE_NAME, VIRHC_MODEL_NAME,
+                  VIRHC_MODEL_HASH, VIRHC_GENERATOR_VERSION, virhc::kMaxHorizon);
       return 0;
     } else {
-      std::fprintf(stderr, "crane_fw: unknown argument '%s'\n\n%s", argv[i], kUsage);
+      std::fprintf(stderr, VIRHC_FIRMWARE_NAME ": unknown argument '%s'\n\n%s", argv[i], kUsage);
       return 2;
     }
   }
   if (pty == (port != nullptr)) {
-    std::fprintf(stderr, "crane_fw: give exactly one of --pty or --port PATH\n\n%s", kUsage);
+    std::fprintf(stderr, VIRHC_FIRMWARE_NAME ": give exactly one of --pty or --port PATH\n\n%s", kUsage);
     return 2;
   }
   if (exit_with_parent < 0) exit_with_parent = pty ? 1 : 0;
@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
     char path[128];
     fd = virhc::posix::open_pty(path, sizeof path);
     if (fd < 0) {
-      std::perror("crane_fw: cannot create a pty");
+      std::perror(VIRHC_FIRMWARE_NAME ": cannot create a pty");
       return 1;
     }
     std::printf("PTY %s\n", path);
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
   } else {
     fd = virhc::posix::open_tty(port);
     if (fd < 0) {
-      std::fprintf(stderr, "crane_fw: cannot open %s as a raw tty: %s\n", port, std::strerror(errno));
+      std::fprintf(stderr, VIRHC_FIRMWARE_NAME ": cannot open %s as a raw tty: %s\n", port, std::strerror(errno));
       return 1;
     }
   }
@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
   virhc::firmware::init(virhc::firmware::Target::Host);
   while (!g_stop) {
     if (parent_gone()) {
-      std::fprintf(stderr, "crane_fw: parent process %d is gone; exiting\n", static_cast<int>(g_parent));
+      std::fprintf(stderr, VIRHC_FIRMWARE_NAME ": parent process %d is gone; exiting\n", static_cast<int>(g_parent));
       break;
     }
     virhc::firmware::poll(20000);

@@ -61,7 +61,7 @@ void to_text(const Configure& m, char* out, std::size_t cap) {
   t.add(" limits=");
   for (std::size_t i = 0; i < 3 * kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.limits[i]);
   t.add(" reference=");
-  for (std::size_t i = 0; i < 5; ++i) t.add(i ? ",%.17g" : "%.17g", m.reference[i]);
+  for (std::size_t i = 0; i < kNr; ++i) t.add(i ? ",%.17g" : "%.17g", m.reference[i]);
   t.add(" meas_std=");
   for (std::size_t i = 0; i < kNq; ++i) t.add(i ? ",%.17g" : "%.17g", m.meas_std[i]);
   t.add(" proc_std=");
@@ -115,10 +115,8 @@ void to_text(const ReferencePoint& m, char* out, std::size_t cap) {
   Text t{out, cap};
   t.add("time=");
   t.add("%.17g", m.time);
-  t.add(" xm=");
-  t.add("%.17g", m.xm);
-  t.add(" ym=");
-  t.add("%.17g", m.ym);
+  t.add(" y=");
+  for (std::size_t i = 0; i < kNy; ++i) t.add(i ? ",%.17g" : "%.17g", m.y[i]);
 }
 
 void to_text(const Ack& m, char* out, std::size_t cap) {
@@ -147,6 +145,10 @@ void to_text(const Info& m, char* out, std::size_t cap) {
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.nx));
   t.add(" nu=");
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.nu));
+  t.add(" ny=");
+  t.add("%" PRIu64, static_cast<std::uint64_t>(m.ny));
+  t.add(" nr=");
+  t.add("%" PRIu64, static_cast<std::uint64_t>(m.nr));
   t.add(" horizon_capacity=");
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.horizon_capacity));
   t.add(" reference_capacity=");

@@ -62,7 +62,7 @@ std::size_t encode(const Configure& m, std::uint8_t* payload) {
   for (std::size_t i = 0; i < kNu; ++i) w.f64(m.r_diag[i]);
   for (std::size_t i = 0; i < kNx; ++i) w.f64(m.p_diag[i]);
   for (std::size_t i = 0; i < 3 * kNu; ++i) w.f64(m.limits[i]);
-  for (std::size_t i = 0; i < 5; ++i) w.f64(m.reference[i]);
+  for (std::size_t i = 0; i < kNr; ++i) w.f64(m.reference[i]);
   for (std::size_t i = 0; i < kNq; ++i) w.f64(m.meas_std[i]);
   for (std::size_t i = 0; i < kNx; ++i) w.f64(m.proc_std[i]);
   w.f64(m.watchdog_s);
@@ -85,7 +85,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Configure* out) {
   for (std::size_t i = 0; i < kNu; ++i) out->r_diag[i] = r.f64();
   for (std::size_t i = 0; i < kNx; ++i) out->p_diag[i] = r.f64();
   for (std::size_t i = 0; i < 3 * kNu; ++i) out->limits[i] = r.f64();
-  for (std::size_t i = 0; i < 5; ++i) out->reference[i] = r.f64();
+  for (std::size_t i = 0; i < kNr; ++i) out->reference[i] = r.f64();
   for (std::size_t i = 0; i < kNq; ++i) out->meas_std[i] = r.f64();
   for (std::size_t i = 0; i < kNx; ++i) out->proc_std[i] = r.f64();
   out->watchdog_s = r.f64();
@@ -162,8 +162,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Measurement* out) {
 std::size_t encode(const ReferencePoint& m, std::uint8_t* payload) {
   Writer w(payload, kMaxPayload);
   w.f64(m.time);
-  w.f64(m.xm);
-  w.f64(m.ym);
+  for (std::size_t i = 0; i < kNy; ++i) w.f64(m.y[i]);
   return finish(w, ReferencePoint::kSize);
 }
 
@@ -171,8 +170,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, ReferencePoint* out) {
   if (len != ReferencePoint::kSize) return false;
   Reader r(payload, len);
   out->time = r.f64();
-  out->xm = r.f64();
-  out->ym = r.f64();
+  for (std::size_t i = 0; i < kNy; ++i) out->y[i] = r.f64();
   return r.ok() && r.remaining() == 0;
 }
 
@@ -202,6 +200,8 @@ std::size_t encode(const Info& m, std::uint8_t* payload) {
   w.u8(m.nq);
   w.u8(m.nx);
   w.u8(m.nu);
+  w.u8(m.ny);
+  w.u8(m.nr);
   w.u16(m.horizon_capacity);
   w.u16(m.reference_capacity);
   w.u8(m.target);
@@ -221,6 +221,8 @@ bool decode(const std::uint8_t* payload, std::size_t len, Info* out) {
   out->nq = r.u8();
   out->nx = r.u8();
   out->nu = r.u8();
+  out->ny = r.u8();
+  out->nr = r.u8();
   out->horizon_capacity = r.u16();
   out->reference_capacity = r.u16();
   out->target = r.u8();
@@ -426,14 +428,8 @@ bool validate(const Configure& m, Refusal* why) {
     if (!within(m.limits[i], -5.0, 5.0, false, false)) return refuse(why, ConfigureField::Limits, "limits: a value is outside [-5, 5]");
   for (std::size_t i = 2 * kNu; i < 2 * kNu + kNu; ++i)
     if (!within(m.limits[i], 0.0, 10.0, true, false)) return refuse(why, ConfigureField::Limits, "limits: a value is outside (0, 10]");
-  for (std::size_t i = 0; i < 2; ++i)
-    if (!within(m.reference[i], 0.0, 5.0, false, false)) return refuse(why, ConfigureField::Reference, "reference: a value is outside [0, 5]");
-  for (std::size_t i = 2; i < 3; ++i)
-    if (!within(m.reference[i], 0.1, 100.0, false, false)) return refuse(why, ConfigureField::Reference, "reference: a value is outside [0.1, 100]");
-  for (std::size_t i = 3; i < 4; ++i)
-    if (!within(m.reference[i], 0.1, 3600.0, false, false)) return refuse(why, ConfigureField::Reference, "reference: a value is outside [0.1, 3600]");
-  for (std::size_t i = 4; i < 5; ++i)
-    if (!within(m.reference[i], 0.0, 5.0, true, false)) return refuse(why, ConfigureField::Reference, "reference: a value is outside (0, 5]");
+  for (std::size_t i = 0; i < kNr; ++i)
+    if (!within(m.reference[i], -1000000.0, 1000000.0, false, false)) return refuse(why, ConfigureField::Reference, "reference must be in [-1e6, 1e6]");
   for (std::size_t i = 0; i < kNq; ++i)
     if (!within(m.meas_std[i], 1e-09, 1.0, false, false)) return refuse(why, ConfigureField::MeasStd, "meas_std must be in [1e-9, 1] m");
   for (std::size_t i = 0; i < kNx; ++i)
@@ -451,8 +447,8 @@ bool validate(const Measurement& m, Refusal* why) {
 
 bool validate(const ReferencePoint& m, Refusal* why) {
   if (!within(m.time, 0.0, 1000000.0, false, false)) return refuse(why, ReferencePointField::Time, "time must be in [0, 1e6] s");
-  if (!within(m.xm, -5.0, 5.0, false, false)) return refuse(why, ReferencePointField::Xm, "xm must be in [-5, 5] m");
-  if (!within(m.ym, -5.0, 5.0, false, false)) return refuse(why, ReferencePointField::Ym, "ym must be in [-5, 5] m");
+  for (std::size_t i = 0; i < kNy; ++i)
+    if (!within(m.y[i], -5.0, 5.0, false, false)) return refuse(why, ReferencePointField::Y, "y must be in [-5, 5]");
   return true;
 }
 

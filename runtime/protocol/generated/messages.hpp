@@ -18,6 +18,8 @@ constexpr std::size_t kNq = VIRHC_NQ;  ///< configurations
 constexpr std::size_t kNx = VIRHC_NX;  ///< states
 constexpr std::size_t kNu = VIRHC_NU;  ///< inputs
 constexpr std::size_t kNp = VIRHC_NP;  ///< physical parameters (CONFIGURE params, INFO param_names)
+constexpr std::size_t kNy = VIRHC_NY;  ///< tracked outputs (REFERENCE_POINT y)
+constexpr std::size_t kNr = VIRHC_NR;  ///< parameters of the built-in reference (CONFIGURE reference)
 
 /** HELLO (host -> device): asks the device who it is; answered by INFO. */
 struct Hello {
@@ -33,7 +35,7 @@ static_assert(Hello::kSize <= kMaxPayload, "HELLO must fit a packet for this mod
 struct Configure {
   static constexpr MsgType kType = MsgType::Configure;
   static constexpr std::size_t kFieldCount = 17;  ///< fields in wire order
-  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * 5 + 8 * kNq + 8 * kNx + 8 + 8 * kNp;
+  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = true;  ///< validate() exists for it
   std::uint8_t controller;  ///< which controller runs
@@ -47,12 +49,12 @@ struct Configure {
   double q_diag[kNx];  ///< state cost weights, diagonal of Q, in state order [1/state unit^2]
   double r_diag[kNu];  ///< input cost weights, diagonal of R, in input order [1/m^2]
   double p_diag[kNx];  ///< terminal cost weights, diagonal of P [1/state unit^2]
-  double limits[3 * kNu];  ///< per input: min, max position (crane: xr_min, xr_max, r_min, r_max), then per input the speed limit (v_xr_max, v_r_max) [m, m/s]
-  double reference[5];  ///< built-in superellipse: rx, ry (half axes), n (power), tper (period), r0 (string length at the start) [m, m, -, s, m]
+  double limits[3 * kNu];  ///< per input: min, max position, then per input the speed limit [input units, per s]
+  double reference[kNr];  ///< parameters of the model's built-in reference of the tracked output (docs/models.md lists each model's) [reference units]
   double meas_std[kNq];  ///< EKF measurement noise standard deviation per configuration [m]
   double proc_std[kNx];  ///< EKF process noise standard deviation per state and step, in the state's units (m for positions, kg m/s for momenta, m/s for velocities) [state unit]
   double watchdog_s;  ///< measurement silence that stops the run [s]
-  double params[kNp];  ///< the model's physical parameters the controller, the estimator and the reference use, in INFO `param_names` order (crane: m, g, c, h0): calibrates the model without a rebuild [param units]
+  double params[kNp];  ///< the model's physical parameters the controller, the estimator and the reference use, in INFO `param_names` order: calibrates the model without a rebuild [param units]
 };
 static_assert(Configure::kSize <= kMaxPayload, "CONFIGURE must fit a packet for this model");
 
@@ -116,20 +118,19 @@ struct Measurement {
   std::uint32_t tick;  ///< control tick: counts periods from 0 at START; a gap of d says d - 1 measurements were lost [periods]
   double time;  ///< run time of the sample: tick / rate_hz for a host that keeps to the rate; the built-in and streamed references are evaluated at it [s]
   std::uint8_t flags;  ///< sample flags
-  double q[kNq];  ///< measured configuration (crane: xm, ym, xr, r) [m]
+  double q[kNq];  ///< measured configuration [configuration units]
 };
 static_assert(Measurement::kSize <= kMaxPayload, "MEASUREMENT must fit a packet for this model");
 
 /** REFERENCE_POINT (host -> device): one point of a streamed reference (no ACK); answered by nothing, or ERROR. */
 struct ReferencePoint {
   static constexpr MsgType kType = MsgType::ReferencePoint;
-  static constexpr std::size_t kFieldCount = 3;  ///< fields in wire order
-  static constexpr std::size_t kSize = 8 + 8 + 8;
+  static constexpr std::size_t kFieldCount = 2;  ///< fields in wire order
+  static constexpr std::size_t kSize = 8 + 8 * kNy;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = true;  ///< validate() exists for it
   double time;  ///< run time of the point [s]
-  double xm;  ///< payload x [m]
-  double ym;  ///< payload y [m]
+  double y[kNy];  ///< the tracked output at `time` [output units]
 };
 static_assert(ReferencePoint::kSize <= kMaxPayload, "REFERENCE_POINT must fit a packet for this model");
 
@@ -148,10 +149,10 @@ static_assert(Ack::kSize <= kMaxPayload, "ACK must fit a packet for this model")
 /** INFO (device -> host): who the firmware is: protocol, model, capacities and limits. */
 struct Info {
   static constexpr MsgType kType = MsgType::Info;
-  static constexpr std::size_t kFieldCount = 13;  ///< fields in wire order
+  static constexpr std::size_t kFieldCount = 15;  ///< fields in wire order
   static constexpr std::size_t kModelNameLen = 16;
   static constexpr std::size_t kParamNamesLen = 48;
-  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48;
+  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint8_t protocol_version;  ///< protocol version the firmware speaks
@@ -161,6 +162,8 @@ struct Info {
   std::uint8_t nq;  ///< configurations of the model
   std::uint8_t nx;  ///< states of the model
   std::uint8_t nu;  ///< inputs of the model
+  std::uint8_t ny;  ///< tracked outputs of the model
+  std::uint8_t nr;  ///< parameters of the model's built-in reference
   std::uint16_t horizon_capacity;  ///< largest RHC horizon and full-horizon plan [steps]
   std::uint16_t reference_capacity;  ///< streamed reference points held [points]
   std::uint8_t target;  ///< what the firmware runs on
@@ -196,8 +199,8 @@ struct Command {
   std::uint32_t tick;  ///< tick of the MEASUREMENT this answers [periods]
   std::uint8_t mode;  ///< the firmware's mode after this tick
   std::uint8_t flags;  ///< what shaped the command
-  double velocity[kNu];  ///< input velocity for the next period = (target - estimate) * rate_hz (crane: v_xr, v_r) [m/s]
-  double target[kNu];  ///< inputs expected at the next tick (crane: xr, r) [m]
+  double velocity[kNu];  ///< input velocity for the next period = (target - estimate) * rate_hz [input units/s]
+  double target[kNu];  ///< inputs expected at the next tick [input units]
 };
 static_assert(Command::kSize <= kMaxPayload, "COMMAND must fit a packet for this model");
 
@@ -233,7 +236,7 @@ struct Faults {
   std::uint32_t cobs_errors;  ///< frames that are not canonical COBS
   std::uint32_t crc_errors;  ///< packets with a CRC mismatch
   std::uint32_t short_frames;  ///< packets shorter than 5 bytes
-  std::uint32_t oversize_frames;  ///< frames over 515 COBS bytes or packets over 512 bytes
+  std::uint32_t oversize_frames;  ///< frames over 1029 COBS bytes or packets over 1024 bytes
   std::uint32_t version_errors;  ///< CRC-good packets of another protocol version
   std::uint32_t unknown_type;  ///< CRC-good packets with a type the firmware does not accept
   std::uint32_t bad_length;  ///< requests with a payload length wrong for the type

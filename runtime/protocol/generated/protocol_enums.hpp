@@ -10,9 +10,9 @@
 namespace virhc::proto {
 
 /** Protocol version carried in the first byte of every packet. */
-constexpr std::uint8_t kVersion = 2;
+constexpr std::uint8_t kVersion = 3;
 /** Largest packet before COBS: header, payload and CRC. */
-constexpr std::size_t kMaxPacket = 512;
+constexpr std::size_t kMaxPacket = 1024;
 /** Bytes of header (version, type, seq) in front of the payload. */
 constexpr std::size_t kHeaderSize = 3;
 /** Bytes of CRC-16 behind the payload. */
@@ -257,7 +257,7 @@ constexpr const char* to_string(Target v) {
 
 /** CONFIGURE `flags`. */
 constexpr std::uint8_t kCfgColdStart = 0x01;  ///< RHC initial guess by rolling out the reference inputs instead of shifting the previous solution
-constexpr std::uint8_t kCfgStreamedReference = 0x02;  ///< follow REFERENCE_POINT messages instead of the built-in superellipse
+constexpr std::uint8_t kCfgStreamedReference = 0x02;  ///< follow REFERENCE_POINT messages instead of the model's built-in reference
 /** Every bit ConfigureFlags defines; the others are reserved and must be 0. */
 constexpr std::uint8_t kConfigureFlagsMask = 0x03;
 
@@ -297,14 +297,6 @@ constexpr double kReferencePointTimeMin = 0.0;
 constexpr bool kReferencePointTimeMinOpen = false;  ///< true: the bound itself is refused
 constexpr double kReferencePointTimeMax = 1000000.0;
 constexpr bool kReferencePointTimeMaxOpen = false;  ///< true: the bound itself is refused
-constexpr double kReferencePointXmMin = -5.0;
-constexpr bool kReferencePointXmMinOpen = false;  ///< true: the bound itself is refused
-constexpr double kReferencePointXmMax = 5.0;
-constexpr bool kReferencePointXmMaxOpen = false;  ///< true: the bound itself is refused
-constexpr double kReferencePointYmMin = -5.0;
-constexpr bool kReferencePointYmMinOpen = false;  ///< true: the bound itself is refused
-constexpr double kReferencePointYmMax = 5.0;
-constexpr bool kReferencePointYmMaxOpen = false;  ///< true: the bound itself is refused
 
 /** Index of each CONFIGURE field in wire order: what Error::field names. */
 enum class ConfigureField : std::uint8_t {
@@ -338,8 +330,7 @@ enum class MeasurementField : std::uint8_t {
 /** Index of each REFERENCE_POINT field in wire order: what Error::field names. */
 enum class ReferencePointField : std::uint8_t {
   Time = 0,
-  Xm = 1,
-  Ym = 2,
+  Y = 1,
 };
 
 }  // namespace virhc::proto

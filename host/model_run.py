@@ -1,0 +1,275 @@
+"""``python -m host run --model NAME|FILE.py``: one closed-loop run of any model.
+
+The model description (a shipped model's name, or the path of a model file) gives everything:
+the firmware is built for it when missing (``build-<name>/`` for the host, ``build-board-<name>/``
+for the emulated board; a model file's C is generated into ``build-<name>/generated``), the
+plant is the generic :class:`host.model_plant.ModelPlant` of the same description, and the loop
+is :func:`host.model_loop.run_model_loop`. Writes ``summary.json``, ``trace.csv`` and
+``tracking.png`` (each output against its reference, and the commanded inputs).
+
+Plant scenarios of a generic model: ``nominal`` (ideal servos, exact instant measurements, the
+model's parameters) and ``realistic`` (30 ms servo lag at the model's speed and acceleration
+limits, the model's measurement noise, one 30 fps frame of latency, 3 % dropouts).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+from codegen.model import MechanicalModel
+from codegen.models import get_model, is_model_path
+
+from .link import Link, ProcessWatch
+from .model_loop import (ModelLoopResult, ModelLoopSettings, hello, model_codec, model_firmware_path,
+                         nominal_plant, run_model_loop, start_model_firmware, summary)
+from .model_plant import ModelPlantConfig
+from .targets import ROOT, Target
+
+SCENARIOS = ("nominal", "realistic")
+DEFAULT_MODEL = "crane"  # CMake's default VIRHC_MODEL: its build is `make build`'s
+
+
+def plant_config(model: MechanicalModel, scenario: str) -> ModelPlantConfig:
+    """The plant of a generic model's scenario (see the module docstring)."""
+    if scenario == "nominal":
+        return nominal_plant(model)
+    if scenario != "realistic":
+        raise ValueError(f"scenario {scenario!r}: a generic model has {', '.join(SCENARIOS)}")
+    limits = [model.limit(n) for n in model.kinematic]
+    noise = model.measured_std
+    return ModelPlantConfig(servo_tau=0.03, accel_max=tuple(l.accel for l in limits),
+                            speed_max=tuple(l.speed for l in limits),
+                            noise_std=tuple(noise.get(n, 0.0) for n in model.configs), latency_s=1 / 30,
+                            dropout_prob=0.03, description="30 ms servo lag at the model's limits, its "
+                                                           "measurement noise, 1 frame latency, 3 % dropouts")
+
+
+# --- the firmware of a model ------------------------------------------------------------------
+def _run(cmd: list[str], what: str, env: dict | None = None) -> None:
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{what} failed ({' '.join(cmd)}):\n{proc.stdout[-3000:]}{proc.stderr[-3000:]}")
+
+
+def _eigen_prefix() -> str:
+    import sysconfig
+
+    return sysconfig.get_paths()["purelib"] + "/cmeel.prefix"
+
+
+def generated_dir(model: MechanicalModel, spec: str) -> Path | None:
+    """Where a model file's C goes (None: a shipped model, whose C is checked in)."""
+    if not is_model_path(spec):
+        return None
+    out = ROOT / f"build-{model.name}" / "generated"
+    _run([sys.executable, "-m", "codegen", "--model", str(Path(spec).resolve()), "--out", str(out)],
+         f"generating {model.name}")
+    return out
+
+
+def build_dir(model: MechanicalModel, board: bool = False) -> Path:
+    """``build-<name>`` (``build-board-<name>``); the default model's is ``make build``'s build/."""
+    if model.name == DEFAULT_MODEL:
+        return Path(os.environ.get("VIRHC_BOARD_BUILD_DIR" if board else "VIRHC_BUILD_DIR",
+                                   ROOT / ("build-board" if board else "build")))
+    return ROOT / (f"build-board-{model.name}" if board else f"build-{model.name}")
+
+
+def ensure_host_firmware(model: MechanicalModel, spec: str) -> Path:
+    """The host firmware of ``model``, configured and built as needed (``VIRHC_FIRMWARE``
+    overrides the default model's, as for ``make build``'s crane_fw)."""
+    if model.name == DEFAULT_MODEL and os.environ.get("VIRHC_FIRMWARE"):
+        return Path(os.environ["VIRHC_FIRMWARE"])
+    build = build_dir(model)
+    gen = generated_dir(model, spec)
+    if not (build / "CMakeCache.txt").is_file():
+        _run(["cmake", "-S", str(ROOT), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
+              f"-DCMAKE_PREFIX_PATH={_eigen_prefix()}", f"-DVIRHC_MODEL={model.name}",
+              *([f"-DVIRHC_GENERATED_DIR={gen}"] if gen else [])], f"configuring {build}")
+    _run(["cmake", "--build", str(build), "--target", f"{model.name}_fw"], f"building {model.name}_fw")
+    return model_firmware_path(model, build)
+
+
+def ensure_board_firmware(model: MechanicalModel, spec: str) -> Path:
+    """The emulated board's ELF of ``model``, built with tools/build-board.sh as needed."""
+    build = build_dir(model, board=True)
+    gen = generated_dir(model, spec)
+    env = dict(os.environ, BOARD_BUILD=str(build), VIRHC_MODEL=model.name)
+    if gen:
+        env["VIRHC_GENERATED_DIR"] = str(gen)
+    _run([str(ROOT / "tools" / "build-board.sh"), f"{model.name}_fw"], f"building the board's {model.name}_fw",
+         env=env)
+    return build / "runtime" / "hal" / "board" / f"{model.name}_fw.elf"
+
+
+def open_model_target(model: MechanicalModel, spec: str, target: str) -> Target:
+    """``host``, ``qemu`` or a pyserial URL, with the model's codec and its INFO checked."""
+    if target == "host":
+        return start_model_firmware(model, ensure_host_firmware(model, spec))
+    from .link import open_port
+
+    if target == "qemu":
+        from .qemu import QemuBoard
+
+        board = QemuBoard(ensure_board_firmware(model, spec))
+        try:
+            board.start()
+            link = Link(board.open_serial(timeout=0.05), process=ProcessWatch("QEMU", board.process),
+                        codec=model_codec(model))
+            return Target("qemu", link, hello(link, model, timeout=30.0), board=board)
+        except BaseException:
+            board.stop()
+            raise
+    link = Link(open_port(target), codec=model_codec(model))
+    try:
+        return Target(target, link, hello(link, model, timeout=5.0))
+    except BaseException:
+        link.close()
+        raise
+
+
+# --- outputs ---------------------------------------------------------------------------------
+def board_figures(res: ModelLoopResult, elf: Path) -> dict:
+    """Instructions per optimizing step (the board clock counts instructions) and the ELF's size."""
+    from .board_figures import elf_sizes
+    from .qemu import instructions_from_us
+
+    steps = sorted(instructions_from_us(int(us)) for us, it in zip(res.compute_us, res.iterations) if it > 0)
+    return {"instructions_per_step": {"median": steps[len(steps) // 2] if steps else None,
+                                      "max": steps[-1] if steps else None},
+            "elf": elf_sizes(elf)}
+
+
+def _reals(values) -> list[str]:
+    return [repr(float(v)) for v in values]  # round-trips exactly
+
+
+def write_trace(path: Path, model: MechanicalModel, res: ModelLoopResult) -> None:
+    cols = (["t"] + [f"ref_{n}" for n in model.outputs] + list(model.outputs) + [f"q_{n}" for n in model.configs]
+            + [f"cmd_v_{n}" for n in model.kinematic] + [f"cmd_{n}" for n in model.kinematic]
+            + ["flags", "solver_status", "iterations", "compute_us"])
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for k in range(len(res.t) - 1):
+            w.writerow([f"{res.t[k]:.6f}", *_reals(res.y_ref[k]), *_reals(res.y_true[k]),
+                        *_reals(res.q_true[k]), *_reals(res.velocity[k]), *_reals(res.target[k]),
+                        int(res.flags[k]), int(res.solver_status[k]), int(res.iterations[k]),
+                        int(res.compute_us[k])])
+
+
+def plot_tracking(path: Path, model: MechanicalModel, res: ModelLoopResult, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = model.ny + 1
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 2.2 * rows), sharex=True, squeeze=False)
+    for i, name in enumerate(model.outputs):
+        ax = axes[i, 0]
+        ax.plot(res.t, res.y_ref[:, i], "k--", lw=1, label="reference")
+        ax.plot(res.t, res.y_true[:, i], lw=1.5, label="plant")
+        ax.set_ylabel(f"{name} [{model.units.get(name, '')}]".replace(" []", ""))
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[0, 0].set_title(title, fontsize=10)
+    ax = axes[-1, 0]
+    for j, name in enumerate(model.kinematic):
+        line, = ax.step(res.t[:-1], res.target[:, j], where="post", lw=1, label=f"{name} commanded")
+        lim = model.limit(name)
+        for bound in (lim.min, lim.max):
+            if math.isfinite(bound):
+                ax.axhline(bound, color=line.get_color(), ls=":", lw=0.8)
+    ax.set_ylabel("inputs")
+    ax.set_xlabel("t [s]")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run_model(spec: str, target: str, out: Path, settings: ModelLoopSettings, scenario: str,
+              progress: bool = True) -> dict:
+    """One run of the model ``spec`` (name or file) on ``target``; writes its outputs to ``out``."""
+    model = get_model(spec)
+    settings.plant = plant_config(model, scenario)
+    t0 = time.monotonic()
+    if progress:
+        print(f"{model.name}: preparing the {target} firmware ...", file=sys.stderr)
+    tgt = open_model_target(model, spec, target)
+    try:
+        if progress:
+            print(f"{model.name}: {settings.controller} at {settings.rate_hz:g} Hz for {settings.duration_s:g} s "
+                  f"on {target} ...", file=sys.stderr)
+        res = run_model_loop(model, tgt.link, settings, info=tgt.info)
+    finally:
+        tgt.close()
+    out.mkdir(parents=True, exist_ok=True)
+    info = {"model": model.name, "hash": model.fingerprint(), "target": target, "scenario": scenario,
+            "controller": settings.controller, "rate_hz": settings.rate_hz, "horizon": settings.horizon,
+            "duration_s": settings.duration_s, "wall_s": round(time.monotonic() - t0, 2), **summary(res)}
+    if tgt.board is not None:
+        info["board"] = board_figures(res, Path(tgt.board.elf))
+    (out / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
+    write_trace(out / "trace.csv", model, res)
+    plot_tracking(out / "tracking.png", model, res,
+                  f"{model.name}: {settings.controller} at {settings.rate_hz:g} Hz, {scenario}, {target}")
+    return {"summary": info, "result": res, "paths": [out / "summary.json", out / "trace.csv", out / "tracking.png"]}
+
+
+def format_model_summary(s: dict, paths) -> str:
+    status = ", ".join(f"{k} {v}" for k, v in s["solver_status"].items() if v)
+    lines = [f"{s['controller']} on {s['model']} at {s['rate_hz']:g} Hz on {s['target']} ({s['scenario']}): "
+             f"{s['duration_s']:g} s",
+             f"  tracking     RMS {s['rms_error']:.4g}   max {s['max_error']:.4g} (output units)",
+             f"  solver       {status or 'not run'}   iterations median {s['iterations_median']} max "
+             f"{s['iterations_max']}   compute median {s['compute_us_median']} us max {s['compute_us_max']} us",
+             f"  wrote        {'  '.join(str(p) for p in paths)}"]
+    if "board" in s:
+        ins, elf = s["board"]["instructions_per_step"], s["board"]["elf"] or {}
+        lines.insert(-1, f"  board        {ins['median']} instructions per step (median), max {ins['max']}; "
+                         f"flash {elf.get('flash_bytes')} B, RAM {elf.get('ram_bytes')} B")
+    return "\n".join(lines)
+
+
+def check_generic_options(args) -> None:
+    """The crane-only options of ``run``, refused by name for another model."""
+    unsupported = [name for name, on in (("--reference", args.reference), ("--realtime", args.realtime),
+                                         ("--corrupt-prob", args.corrupt_prob), ("--drop-prob", args.drop_prob),
+                                         ("--setup-corrupt-prob", args.setup_corrupt_prob),
+                                         ("--setup-drop-prob", args.setup_drop_prob)) if on]
+    if unsupported:
+        raise ValueError(f"{', '.join(unsupported)}: only for the crane so far (the generic loop runs lockstep "
+                         f"on the built-in reference)")
+    if args.scenario not in SCENARIOS:
+        raise ValueError(f"--scenario {args.scenario}: a generic model has {', '.join(SCENARIOS)}")
+
+
+def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
+    params = dict(args.param)
+    unknown = sorted(set(params) - set(model.params))
+    if unknown:
+        raise ValueError(f"--param {', '.join(unknown)}: {model.name} has parameters {', '.join(model.params)}")
+    defaults = model_codec(model).classes["Configure"]()
+    overrides = {"tolerance": args.tolerance, "max_iterations": args.max_iterations, "budget_us": args.budget_us}
+    if params:
+        overrides["params"] = tuple(params.get(n, v) for n, v in zip(model.params, defaults.params))
+    if args.cold_start:
+        from . import protocol as proto
+
+        overrides["flags"] = defaults.flags | proto.CFG_COLD_START
+    return ModelLoopSettings(controller=args.controller, rate_hz=args.rate, horizon=args.horizon,
+                             duration_s=args.duration, seed=args.seed, configure=overrides)
+
+
+__all__ = ["SCENARIOS", "check_generic_options", "ensure_board_firmware", "ensure_host_firmware",
+           "format_model_summary", "open_model_target", "plant_config", "run_model", "settings_from_args"]

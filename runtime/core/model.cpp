@@ -1,0 +1,153 @@
+#include "model.hpp"
+
+#include <cmath>
+
+namespace virhc {
+
+namespace {
+// The model's facts as static arrays (the dims header gives brace initializers).
+constexpr double kDefaultParams[] = VIRHC_FACT(DEFAULT_PRM);
+constexpr double kReferenceDefault[] = VIRHC_FACT(REF_PARAM_DEFAULT);
+constexpr double kReferenceMin[] = VIRHC_FACT(REF_PARAM_MIN);
+constexpr double kReferenceMax[] = VIRHC_FACT(REF_PARAM_MAX);
+constexpr double kInputMin[] = VIRHC_FACT(KIN_MIN);
+constexpr double kInputMax[] = VIRHC_FACT(KIN_MAX);
+constexpr double kInputSpeedMax[] = VIRHC_FACT(KIN_SPEED_MAX);
+constexpr double kPlausibleMin[] = VIRHC_FACT(PLAUSIBLE_MIN);
+constexpr double kPlausibleMax[] = VIRHC_FACT(PLAUSIBLE_MAX);
+constexpr double kMeasurementStd[] = VIRHC_FACT(MEAS_STD_DEFAULT);
+
+// CasADi's calling convention: arrays of input and output pointers; the SX code
+// needs no integer or real work arrays (checked by the *_SZ_W macros below).
+static_assert(VIRHC_FN(newton_SZ_W) == 0 && VIRHC_FN(linearize_SZ_W) == 0 && VIRHC_FN(hessian_z_SZ_W) == 0 &&
+                  VIRHC_FN(reference_newton_SZ_W) == 0 && VIRHC_FN(builtin_reference_SZ_W) == 0,
+              "generated code unexpectedly needs a work array");
+
+template <typename Vec, std::size_t N>
+Vec from_array(const double (&values)[N]) {
+  static_assert(static_cast<int>(N) == Vec::RowsAtCompileTime, "model fact of the wrong size");
+  return Vec(values);
+}
+
+// One sum instead of a test per entry: NaN and inf propagate through it (a finite sum
+// of finite entries can only overflow for values near 1e308, which are no solution either).
+bool all_finite(const double* v, int n) {
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) sum += v[i];
+  return std::isfinite(sum);
+}
+}  // namespace
+
+Status ModelVi::step(const State& x, const Input& u, State* x_next, StepSolution* w, int* iterations) const {
+  const double* arg[4] = {x.data(), u.data(), prm_.data(), nullptr};
+  double* res[2] = {w->data(), nullptr};
+  if (VIRHC_FN(guess)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  StepSolution w_next;
+  double residual = 0.0;
+  arg[2] = w->data();
+  arg[3] = prm_.data();
+  res[0] = w_next.data();
+  res[1] = &residual;
+  for (int it = 1; it <= VIRHC_FACT(NEWTON_MAX_ITER); ++it) {
+    if (iterations) *iterations = it;
+    if (VIRHC_FN(newton)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+    // The 2-norm residual propagates NaN, so a NaN can never pass the tolerance test.
+    if (!std::isfinite(residual) || !all_finite(w_next.data(), kNw)) return Status::ViNonFinite;
+    if (residual <= VIRHC_FACT(NEWTON_TOL)) {
+      const double* sarg[4] = {x.data(), u.data(), w->data(), prm_.data()};
+      double* sres[1] = {x_next->data()};
+      if (VIRHC_FN(state)(sarg, sres, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+      return all_finite(x_next->data(), kNx) ? Status::Ok : Status::ViNonFinite;
+    }
+    *w = w_next;
+  }
+  return Status::ViNotConverged;
+}
+
+Status ModelVi::linearize(const State& x, const Input& u, const StepSolution& w, MatA* a, MatB* b) const {
+  const double* arg[4] = {x.data(), u.data(), w.data(), prm_.data()};
+  double* res[2] = {a->data(), b->data()};  // Eigen and CasADi dense outputs are both column-major
+  if (VIRHC_FN(linearize)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(a->data(), kNx * kNx) && all_finite(b->data(), kNx * kNu) ? Status::Ok : Status::ViNonFinite;
+}
+
+Status ModelVi::hessian_z(const State& x, const Input& u, const StepSolution& w, const State& z, MatA* hxx,
+                          MatB* hxu, MatUU* huu) const {
+  const double* arg[5] = {x.data(), u.data(), w.data(), z.data(), prm_.data()};
+  double* res[3] = {hxx->data(), hxu->data(), huu->data()};
+  if (VIRHC_FN(hessian_z)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(hxx->data(), kNx * kNx) ? Status::Ok : Status::ViNonFinite;
+}
+
+Status ModelVi::state_through(const Config& q_prev, const Config& q, State* x) const {
+  // The state function's outputs p2 = D2 Ld(q1, q2), v2 = (u - rho1)/dt depend only on
+  // q1 = q_prev and q2 = (w_dyn, u) = q: momenta and multipliers of the inputs do not enter.
+  State x1 = State::Zero();
+  x1.head<kNq>() = q_prev;
+  StepSolution w = StepSolution::Zero();
+  w.head<kNd>() = q.head<kNd>();
+  const Input u = q.tail<kNu>();
+  const double* arg[4] = {x1.data(), u.data(), w.data(), prm_.data()};
+  double* res[1] = {x->data()};
+  if (VIRHC_FN(state)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(x->data(), kNx) ? Status::Ok : Status::ViNonFinite;
+}
+
+Status ModelVi::rest_state(const Config& q, State* x) const {
+  const double* arg[2] = {q.data(), prm_.data()};
+  double* res[1] = {x->data()};
+  if (VIRHC_FN(rest_state)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(x->data(), kNx) ? Status::Ok : Status::ViNonFinite;
+}
+
+Status ModelVi::builtin_reference(double t, const ReferenceParams& r, Output* y) const {
+  const double* arg[3] = {&t, r.data(), prm_.data()};
+  double* res[1] = {y->data()};
+  if (VIRHC_FN(builtin_reference)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(y->data(), kNy) ? Status::Ok : Status::ViNonFinite;
+}
+
+Status ModelVi::reference_newton(const Output& y, ReferenceSolution* z, int* iterations) const {
+  ReferenceSolution z_next;
+  double residual = 0.0;
+  const double* arg[3] = {y.data(), z->data(), prm_.data()};
+  double* res[2] = {z_next.data(), &residual};
+  for (int it = 1; it <= VIRHC_FACT(REFERENCE_MAX_ITER); ++it) {
+    if (iterations) *iterations += 1;
+    if (VIRHC_FN(reference_newton)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+    if (!std::isfinite(residual) || !all_finite(z_next.data(), kNref)) return Status::ViNonFinite;
+    if (residual <= VIRHC_FACT(REFERENCE_TOL)) return Status::Ok;  // the residual is that of *z
+    *z = z_next;
+  }
+  return Status::ViNotConverged;
+}
+
+Status ModelVi::reference_configuration(const Output& y, const Config* warm, Config* q, int* iterations) const {
+  if (iterations) *iterations = 0;
+  ReferenceSolution z;
+  const double* arg[2] = {y.data(), prm_.data()};
+  double* res[1] = {z.data()};
+  if (VIRHC_FN(reference_guess)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  Status st = reference_newton(y, &z, iterations);
+  if (st != Status::Ok && warm) {
+    // The model's guess is far from this output: start from the nearby solution instead.
+    z.setZero();
+    z.head<kNq>() = *warm;
+    st = reference_newton(y, &z, iterations);
+  }
+  if (st == Status::Ok) *q = z.head<kNq>();
+  return st;
+}
+
+Params ModelFacts::default_params() { return from_array<Params>(kDefaultParams); }
+ReferenceParams ModelFacts::default_reference() { return from_array<ReferenceParams>(kReferenceDefault); }
+ReferenceParams ModelFacts::reference_min() { return from_array<ReferenceParams>(kReferenceMin); }
+ReferenceParams ModelFacts::reference_max() { return from_array<ReferenceParams>(kReferenceMax); }
+Input ModelFacts::input_min() { return from_array<Input>(kInputMin); }
+Input ModelFacts::input_max() { return from_array<Input>(kInputMax); }
+Input ModelFacts::input_speed_max() { return from_array<Input>(kInputSpeedMax); }
+Config ModelFacts::plausible_min() { return from_array<Config>(kPlausibleMin); }
+Config ModelFacts::plausible_max() { return from_array<Config>(kPlausibleMax); }
+Config ModelFacts::measurement_std() { return from_array<Config>(kMeasurementStd); }
+
+}  // namespace virhc

@@ -1,0 +1,62 @@
+"""``python -m host run --model`` and ``python -m host models``: any model from the command line.
+
+The firmware of a shipped model is built into build-<name>/ when missing (tests/conftest.py
+builds the crane's; test_model_firmware.py may have built pendcart's already).
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from conftest import ROOT
+
+
+def host(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "host", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def test_run_model_writes_summary_trace_and_plot(tmp_path):
+    out = host("run", "--model", "pendcart", "--controller", "lqr", "--duration", "4", "--no-progress",
+               "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr[-3000:]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["model"] == "pendcart" and summary["controller"] == "lqr" and summary["target"] == "host"
+    # LQR follows the moving target (0.3 m amplitude) to within a few cm (measured 4.9 cm RMS
+    # over 8 s; over the first 4 s the start transient weighs more).
+    assert 0.0 < summary["rms_error"] < 0.08
+    assert summary["faults"]["bad_value"] == 0 and summary["faults"]["solver_failures"] == 0
+    header = (tmp_path / "trace.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["t", "ref_x_tip", "x_tip"] and "cmd_xc" in header
+    rows = (tmp_path / "trace.csv").read_text().splitlines()[1:]
+    assert len(rows) == 40 and all(float(v) == float(v) for v in rows[-1].split(",")[:3])
+    assert (tmp_path / "tracking.png").stat().st_size > 10_000
+    assert "lqr on pendcart at 10 Hz on host" in out.stdout
+
+
+def test_unknown_model_is_refused_listing_the_known_ones(tmp_path):
+    out = host("run", "--model", "crane9", "--out", str(tmp_path))
+    assert out.returncode == 2
+    assert "unknown model 'crane9'" in out.stderr and "pendcart" in out.stderr and "crane3d" in out.stderr
+
+
+def test_crane_only_options_and_unknown_parameters_are_refused_by_name(tmp_path):
+    out = host("run", "--model", "pendcart", "--reference", "mouse", "--out", str(tmp_path))
+    assert out.returncode == 2 and "--reference" in out.stderr and "only for the crane" in out.stderr
+    out = host("run", "--model", "pendcart", "--param", "h0=2", "--out", str(tmp_path))
+    assert out.returncode == 2 and "--param h0" in out.stderr and "m, l, g, c" in out.stderr
+    out = host("run", "--model", "pendcart", "--scenario", "mismatch", "--out", str(tmp_path))
+    assert out.returncode == 2 and "nominal, realistic" in out.stderr
+
+
+def test_models_table_for_one_model(tmp_path):
+    out = host("models", "--models", "pendcart", "--no-board", "--no-progress", "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr[-3000:]
+    rows = json.loads((tmp_path / "models.json").read_text())
+    assert [(r["model"], r["controller"]) for r in rows] == [("pendcart", c) for c in ("ik", "lqr", "rhc")]
+    by = {r["controller"]: r["rms_error"] for r in rows}
+    assert by["rhc"] < by["lqr"] < by["ik"]  # measured 3.1, 4.9, 6.7 cm over 12 s
+    table = (tmp_path / "models.md").read_text()
+    assert table.startswith("| model |") and "| pendcart | 2 / 4 / 1 / 1 |" in table
+    assert (tmp_path / "models.png").stat().st_size > 10_000
