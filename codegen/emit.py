@@ -7,7 +7,7 @@ For model ``<name>`` three files are written:
   ``<math.h>``, every external symbol prefixed ``<name>_vi_``);
 * ``<name>_dims.h``: sizes, state / input / parameter / output indices, default
   parameters, Newton settings, the model hash and the generator version, and the
-  model's controller facts: names and units, kinematic limits, the measured
+  model's controller facts: names and units, input limits, the measured
   configurations and their default noise, plausibility bounds.
 
 Output is a pure function of the model and the pinned CasADi version: no
@@ -78,7 +78,7 @@ def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
     up = model.name.upper()
     guard = f"{up}_DIMS_H"
     lines = [banner(model), f"#ifndef {guard}", f"#define {guard}", ""]
-    lim = [model.limit(n) for n in model.kinematic]
+    lim = [model.limit(n) for n in model.inputs]
     bounds = [model.plausible_bounds(n) for n in model.configs]
     facts = [v for l in lim for v in (l.min, l.max, l.speed, l.accel)] + [v for b in bounds for v in b]
     if any(v in (float("inf"), float("-inf")) for v in facts):
@@ -98,14 +98,15 @@ def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
     define("NK", d.nk, "kinematic configurations")
     define("NC", d.nc, "holonomic constraints")
     define("NX", d.nx, "state [q, p, v]")
-    define("NU", d.nu, "input u_k = rho_{k+1}")
+    define("NF", d.nf, "force inputs")
+    define("NU", d.nu, "input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces")
     define("NW", d.nw, "step unknowns [q2_dyn, lambda]")
     define("NPRM", d.nprm, "run-time parameters, dt first")
     lines.append("")
     state = (model.configs + [f"p_{n}" for n in model.dynamic] + [f"v_{n}" for n in model.kinematic])
     for i, n in enumerate(state):
         define(f"IX_{_macro(n)}", i)
-    for i, n in enumerate(model.kinematic):
+    for i, n in enumerate(model.inputs):
         define(f"IU_{_macro(n)}", i)
     for i, n in enumerate(model.param_names):
         define(f"PRM_{_macro(n)}", i)
@@ -131,10 +132,11 @@ def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
     define("PARAM_MEANINGS", _array(_c_string(meaning.get(n, "time step" if n == "dt" else ""))
                                     for n in model.param_names))
     lines.append("")
-    define("KIN_MIN", _array(_c_double(l.min) for l in lim), "position limits, per kinematic configuration")
-    define("KIN_MAX", _array(_c_double(l.max) for l in lim))
-    define("KIN_SPEED_MAX", _array(_c_double(l.speed) for l in lim), "|velocity| limits")
-    define("KIN_ACCEL_MAX", _array(_c_double(l.accel) for l in lim), "|acceleration| limits (planning only)")
+    define("INPUT_MIN", _array(_c_double(l.min) for l in lim),
+           "limits per input: position (a force input: force) range")
+    define("INPUT_MAX", _array(_c_double(l.max) for l in lim))
+    define("INPUT_SPEED_MAX", _array(_c_double(l.speed) for l in lim), "|rate| limits")
+    define("INPUT_ACCEL_MAX", _array(_c_double(l.accel) for l in lim), "|acceleration| limits (planning only)")
     measured = model.measured_std
     define("NMEAS", len(measured), "measured configurations")
     define("MEASURED", _array("1" if n in measured else "0" for n in model.configs), "per configuration")

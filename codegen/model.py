@@ -6,7 +6,12 @@ symbolic callables built from CasADi expressions:
 
 * ``lagrangian(q, qdot, prm)``: scalar L = T - V over all configurations,
 * ``constraints(q, prm)``: holonomic constraints h(q) = 0 (may be empty),
-* ``forces(q, qdot, prm)``: generalized forces on the dynamic configurations.
+* ``forces(q, qdot, prm)``: generalized forces on the dynamic configurations; a model
+  with force inputs (``force_inputs``: names of forces or torques a motor applies) gets
+  ``forces(q, qdot, prm, f)`` with ``f`` the dict of those inputs.
+
+The input of a step is ``u = [kinematic configurations at the next step, force inputs
+held over the step]``: a model may have either kind or both.
 
 ``prm`` is a dict from parameter name to a CasADi symbol, so the same
 description yields code where parameters are run-time inputs.
@@ -16,8 +21,8 @@ from any ``MechanicalModel``.
 Optional facts for the controller around the VI (all have defaults, so a minimal
 model still works; docs/models.md explains each one):
 
-* ``limits``: per kinematic configuration, position range, speed and acceleration
-  limits (:class:`KinematicLimits`; default: unlimited);
+* ``limits``: per input, its range, speed and acceleration limits (:class:`KinematicLimits`;
+  for a force input: force range and rate limit; default: unlimited);
 * ``measured``: configuration name -> default measurement noise std, in ``q``'s
   order (default: every configuration, std 0);
 * ``output`` / ``output_names``: the tracked output ``y = output(q, prm)``
@@ -34,7 +39,8 @@ model still works; docs/models.md explains each one):
   (:class:`ReferenceParam`: default and accepted range, CONFIGURE ``reference`` carries
   them). Default: hold ``rest_output`` plus an offset per output (``offset_<y>``, 0);
 * ``workspace``: plausibility bounds per configuration (default: a kinematic
-  configuration's position limits, else unbounded);
+  configuration's position limits widened by the firmware's plausibility margin, else
+  unbounded);
 * ``units`` / ``meanings``: unit and one-line meaning of every configuration and
   parameter (default: empty).
 """
@@ -58,6 +64,14 @@ def _info_text_size(field: str) -> int:
 
 
 INFO_NAME_CHARS = _info_text_size("model_name")
+
+def _plausible_margin() -> float:
+    from .protocol.catalog import PLAUSIBLE_MARGIN as margin
+
+    return float(margin.value)
+
+
+PLAUSIBLE_MARGIN = _plausible_margin()  # the firmware's too (INFO plausible_margin_m)
 INFO_PARAM_NAMES_CHARS = _info_text_size("param_names")
 
 
@@ -124,8 +138,12 @@ class MechanicalModel:
     units: Dict[str, str] = field(default_factory=dict)
     meanings: Dict[str, str] = field(default_factory=dict)
     # Default controller tuning a client sends in CONFIGURE (not physics, so not in the hash):
-    # q_diag, p_diag, proc_std per state, r_diag per input, meas_std per configuration.
+    # q_diag, p_diag, proc_std per state, r_diag per input, meas_std per configuration, and
+    # rate_hz and horizon (one value each: the control rate and RHC window, in steps, the
+    # system needs; default 10 Hz and 15 steps).
     tuning: Dict[str, Tuple[float, ...]] = field(default_factory=dict)
+    # Forces or torques an actuator applies, entering ``forces`` as its fourth argument.
+    force_inputs: Sequence[str] = ()
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or not self.name.islower():
@@ -138,25 +156,35 @@ class MechanicalModel:
         if len(joined) > INFO_PARAM_NAMES_CHARS:
             raise ValueError(f"model {self.name!r}: parameter names {joined!r} take {len(joined)} characters "
                              f"comma-separated; INFO carries at most {INFO_PARAM_NAMES_CHARS}")
-        names = list(self.dynamic) + list(self.kinematic) + list(self.params)
+        names = list(self.dynamic) + list(self.kinematic) + list(self.force_inputs) + list(self.params)
         if len(set(names)) != len(names):
-            raise ValueError(f"model {self.name!r}: configuration and parameter names must be unique")
+            raise ValueError(f"model {self.name!r}: configuration, input and parameter names must be unique")
+        # The C macros upper-case the names (<NAME>_PRM_M for m): two names that differ only in
+        # case would define one macro twice.
+        for family in (list(self.dynamic) + list(self.kinematic), self.inputs, list(self.params)):
+            upper = [n.upper() for n in family]
+            clash = sorted({n for n in family if upper.count(n.upper()) > 1})
+            if clash:
+                raise ValueError(f"model {self.name!r}: names {clash} differ only in case; the generated "
+                                 f"C macros upper-case them")
         if "dt" in self.params:
             raise ValueError(f"model {self.name!r}: 'dt' is reserved for the time step")
         if not self.dynamic:
             raise ValueError(f"model {self.name!r} needs at least one dynamic configuration")
+        if not list(self.kinematic) + list(self.force_inputs):
+            raise ValueError(f"model {self.name!r} needs an input: a kinematic configuration or a force input")
         where = f"model {self.name!r}"
         configs = set(self.configs)
-        for what, keys, allowed in (("limits", self.limits, set(self.kinematic)),
+        for what, keys, allowed in (("limits", self.limits, set(self.inputs)),
                                     ("measured", self.measured or {}, configs),
                                     ("workspace", self.workspace, configs),
-                                    ("units", self.units, configs | set(self.params) | set(self.outputs)),
-                                    ("meanings", self.meanings, configs | set(self.params) | set(self.outputs))):
+                                    ("units", self.units, set(self._described_names())),
+                                    ("meanings", self.meanings, set(self._described_names()))):
             unknown = sorted(set(keys) - allowed)
             if unknown:
                 raise ValueError(f"{where}: {what} names unknown {unknown}; allowed: {sorted(allowed)}")
-        sizes = {"q_diag": self.nx, "p_diag": self.nx, "proc_std": self.nx, "r_diag": self.nk,
-                 "meas_std": self.nq}
+        sizes = {"q_diag": self.nx, "p_diag": self.nx, "proc_std": self.nx, "r_diag": self.nu,
+                 "meas_std": self.nq, "rate_hz": 1, "horizon": 1}
         for key, values in self.tuning.items():
             if key not in sizes:
                 raise ValueError(f"{where}: tuning names unknown {key!r}; allowed: {sorted(sizes)}")
@@ -286,10 +314,31 @@ class MechanicalModel:
             return self.rest_output_expr(p) + ca.vertcat(*[r[f"offset_{n}"] for n in self.outputs])
         return ca.vec(ca.SX(self.builtin_reference(t, r, p)))
 
+    @property
+    def inputs(self) -> list[str]:
+        """Input names in ``u``'s order: the kinematic configurations, then the force inputs."""
+        return list(self.kinematic) + list(self.force_inputs)
+
+    @property
+    def nf(self) -> int:
+        return len(self.force_inputs)
+
+    @property
+    def nu(self) -> int:
+        return self.nk + self.nf
+
+    def forces_expr(self, q: Expr, qdot: Expr, p: ParamDict, f: Expr | None = None) -> Expr:
+        """Generalized forces on the dynamic configurations (with the force inputs ``f``)."""
+        if not self.force_inputs:
+            return ca.vec(ca.SX(self.forces(q, qdot, p)))
+        f = ca.SX.sym("f", self.nf) if f is None else f
+        named = {n: f[i] for i, n in enumerate(self.force_inputs)}
+        return ca.vec(ca.SX(self.forces(q, qdot, p, named)))
+
     def limit(self, name: str) -> KinematicLimits:
-        """The limits of kinematic configuration ``name`` (unlimited if not given)."""
-        if name not in self.kinematic:
-            raise KeyError(f"{name!r} is not a kinematic configuration of {self.name!r}")
+        """The limits of input ``name`` (unlimited if not given)."""
+        if name not in self.inputs:
+            raise KeyError(f"{name!r} is not an input of {self.name!r}")
         return self.limits.get(name, KinematicLimits())
 
     @property
@@ -304,15 +353,19 @@ class MechanicalModel:
             lo, hi = self.workspace[name]
             return float(lo), float(hi)
         if name in self.kinematic:
+            # Sensors and servos overshoot: the limits widened by the firmware's plausibility
+            # margin (INFO plausible_margin_m), which it also applies to the configured limits.
             lim = self.limit(name)
-            return float(lim.min), float(lim.max)
+            return float(lim.min) - PLAUSIBLE_MARGIN, float(lim.max) + PLAUSIBLE_MARGIN
         if name not in self.dynamic:
             raise KeyError(f"{name!r} is not a configuration of {self.name!r}")
         return -math.inf, math.inf
 
     def _described_names(self) -> list[str]:
-        """Names that may carry a unit and a meaning: configurations, parameters, outputs."""
-        return self.configs + list(self.params) + [n for n in self.outputs if n not in self.configs]
+        """Names that may carry a unit and a meaning: configurations, force inputs, parameters,
+        outputs."""
+        return (self.configs + list(self.force_inputs) + list(self.params)
+                + [n for n in self.outputs if n not in self.configs])
 
     def _builtin_reference_text(self, p: ParamDict) -> str:
         t = ca.SX.sym("t")
@@ -331,17 +384,18 @@ class MechanicalModel:
         qd = ca.SX.sym("qd", self.nq)
         y = ca.SX.sym("y", self.ny)
         _, p = self.symbolic_params()
-        lim = [self.limit(n) for n in self.kinematic]
+        lim = [self.limit(n) for n in self.inputs]
         text = "\n".join([
             self.name,
             ",".join(self.dynamic), ",".join(self.kinematic),
             ",".join(f"{k}={v!r}" for k, v in self.params.items()),
             str(self.lagrangian(q, qd, p)),
             str(self.constraints(q, p)),
-            str(self.forces(q, qd, p)),
+            str(self.forces(q, qd, p)) if not self.force_inputs else
+            "force_inputs:" + ",".join(self.force_inputs) + "=" + str(self.forces_expr(q, qd, p)),
             # Controller facts (since the model description carries them).
             "limits:" + ";".join(f"{n}={l.min!r},{l.max!r},{l.speed!r},{l.accel!r}"
-                                 for n, l in zip(self.kinematic, lim)),
+                                 for n, l in zip(self.inputs, lim)),
             "measured:" + ",".join(f"{n}={v!r}" for n, v in self.measured_std.items()),
             "output:" + ",".join(self.outputs) + "=" + str(self.output_expr(q, p)),
             "reference_cost:" + str(self.reference_cost_expr(q, p)),

@@ -1,14 +1,16 @@
 """trep's midpoint variational integrator, its exact derivatives, as CasADi functions.
 
 Discrete state ``x = [q (nq), p (nd dynamic momenta), v (nk kinematic velocities)]``,
-input ``u = rho_{k+1}`` (the kinematic configurations at the next step), parameter
+input ``u = [rho_{k+1}, f_k]`` (the kinematic configurations at the next step, then the
+force inputs held over the step, which enter ``f^-``), parameter
 vector ``prm = [dt, model parameters...]``. One step solves for
 ``w = (q2_dyn, lambda)``:
 
     p1 + D1 Ld(q1, q2) + f^-(q1, q2) - Dh(q1)^T lambda = 0   (dynamic rows)
     h(q2) = 0
 
-with ``Ld(q1, q2) = dt L((q1+q2)/2, (q2-q1)/dt)``, ``f^- = dt f``, ``f^+ = 0`` and
+with ``Ld(q1, q2) = dt L((q1+q2)/2, (q2-q1)/dt)``, ``f^- = dt f``, ``f^+ = 0`` (what force
+inputs add: ``f^- = f^+ = dt/2 f_in``, and ``p2`` gets ``f^+``) and
 ``q2 = [q2_dyn, u]``; then ``p2 = D2 Ld(q1, q2)`` (dynamic rows) and
 ``v2 = (u - rho1) / dt``.
 
@@ -47,11 +49,12 @@ class Dims:
     """Sizes of one model's discrete system."""
 
     nd: int  # dynamic configurations
-    nk: int  # kinematic configurations = inputs
+    nk: int  # kinematic configurations (the first inputs)
     nc: int  # holonomic constraints
     nprm: int  # run-time parameters, dt first
     ny: int = 0  # tracked outputs
     nr: int = 0  # parameters of the built-in reference
+    nf: int = 0  # force inputs (after the kinematic ones)
 
     @property
     def nref(self) -> int:
@@ -68,7 +71,7 @@ class Dims:
 
     @property
     def nu(self) -> int:
-        return self.nk
+        return self.nk + self.nf
 
     @property
     def nw(self) -> int:
@@ -113,7 +116,7 @@ def _sym(name: str, n: int) -> ca.SX:
 
 def build_vi(model: MechanicalModel) -> VIFunctions:
     """Build the midpoint VI of ``model`` and its derivatives (see module docstring)."""
-    nd, nk, nq = model.nd, model.nk, model.nq
+    nd, nk, nq, nf = model.nd, model.nk, model.nq, model.nf
     prm, p = model.symbolic_params()
     dt = p["dt"]
 
@@ -121,27 +124,44 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
     p1 = _sym("p1", nd)
     v1 = _sym("v1", nk)
     x = ca.vertcat(q1, p1, v1)
-    u = _sym("u", nk)
+    u = _sym("u", nk + nf)
+    rho2 = u[:nk] if nk else ca.SX(0, 1)  # the kinematic configurations at the next step
+    f_in = u[nk:]  # the force inputs, held over the step (f^- carries them, as all forces)
 
     def constraints(q):
         return ca.vec(model.constraints(q, p))
 
     nc = int(constraints(q1).numel())
     dims = Dims(nd=nd, nk=nk, nc=nc, nprm=prm.numel(), ny=model.ny,
-                nr=len(model.reference_defaults))
+                nr=len(model.reference_defaults), nf=nf)
     w = _sym("w", dims.nw)
-    q2 = ca.vertcat(w[:nd], u)
+    q2 = ca.vertcat(w[:nd], rho2)
     lam = w[nd:] if nc else ca.SX(0, 1)
 
     # The discrete Lagrangian needs q1 and q2 as independent symbols to differentiate.
     qa, qb = _sym("qa", nq), _sym("qb", nq)
     qmid, qvel = (qa + qb) / 2, (qb - qa) / dt
     ld = dt * model.lagrangian(qmid, qvel, p)
-    fminus = dt * ca.vec(model.forces(qmid, qvel, p))
-    d1ld = ca.Function("d1ld", [qa, qb, prm], [ca.gradient(ld, qa)[:nd] + fminus])
     d2ld = ca.Function("d2ld", [qa, qb, prm], [ca.gradient(ld, qb)[:nd]])
+    if nf:
+        # The passive forces as trep (f^- = dt f, f^+ = 0); what the force inputs add is split
+        # evenly between the ends of the step (f^- = f^+ = dt/2 f_in), second order in them:
+        # an actuator's push over a step is the system's main input, not a small damping.
+        fa = _sym("fa", nf)
+        f_all = model.forces_expr(qmid, qvel, p, fa)
+        f_passive = ca.substitute(f_all, fa, ca.DM.zeros(nf))
+        fminus = dt * (f_passive + 0.5 * (f_all - f_passive))
+        fplus = 0.5 * dt * (f_all - f_passive)
+        d1ld = ca.Function("d1ld", [qa, qb, fa, prm], [ca.gradient(ld, qa)[:nd] + fminus])
+        d1ld_step = d1ld(q1, q2, f_in, prm)
+        p2 = ca.Function("p2", [qa, qb, fa, prm], [ca.gradient(ld, qb)[:nd] + fplus])(q1, q2, f_in, prm)
+    else:
+        fminus = dt * ca.vec(model.forces(qmid, qvel, p))
+        d1ld = ca.Function("d1ld", [qa, qb, prm], [ca.gradient(ld, qa)[:nd] + fminus])
+        d1ld_step = d1ld(q1, q2, prm)
+        p2 = d2ld(q1, q2, prm)
 
-    dyn_rows = p1 + d1ld(q1, q2, prm)
+    dyn_rows = p1 + d1ld_step
     if nc:
         dyn_rows -= ca.jacobian(constraints(q1), q1)[:, :nd].T @ lam
     residual = ca.vertcat(dyn_rows, constraints(q2))
@@ -150,13 +170,13 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
     # Initial guess: invert the Legendre transform at q1 for the dynamic velocity,
     # exact for kinetic energies quadratic in the velocity.
     qd_dyn = _sym("qd_dyn", nd)
-    v_next = (u - q1[nd:]) / dt
+    v_next = (rho2 - q1[nd:]) / dt
     mom = ca.gradient(model.lagrangian(q1, ca.vertcat(qd_dyn, v_next), p), qd_dyn)
     qd0 = ca.solve(ca.jacobian(mom, qd_dyn), -ca.substitute(mom, qd_dyn, ca.DM.zeros(nd)) + p1)
     qd0 = ca.substitute(qd0, qd_dyn, ca.DM.zeros(nd))
     w0 = ca.vertcat(q1[:nd] + dt * qd0, ca.DM.zeros(nc))
 
-    x_next = ca.vertcat(w[:nd], u, d2ld(q1, q2, prm), v_next)
+    x_next = ca.vertcat(w[:nd], rho2, p2, v_next)
 
     y = ca.vertcat(x, u)
     w_y = -ca.solve(r_w, ca.jacobian(residual, y))

@@ -17,7 +17,8 @@
 #define CRANE3D_NK 3  /* kinematic configurations */
 #define CRANE3D_NC 1  /* holonomic constraints */
 #define CRANE3D_NX 12  /* state [q, p, v] */
-#define CRANE3D_NU 3  /* input u_k = rho_{k+1} */
+#define CRANE3D_NF 0  /* force inputs */
+#define CRANE3D_NU 3  /* input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces */
 #define CRANE3D_NW 4  /* step unknowns [q2_dyn, lambda] */
 #define CRANE3D_NPRM 5  /* run-time parameters, dt first */
 
@@ -61,10 +62,10 @@
 #define CRANE3D_PARAM_UNITS {"s", "kg", "m/s^2", "N s/m", "m"}
 #define CRANE3D_PARAM_MEANINGS {"time step", "payload mass", "gravitational acceleration", "linear damping on the payload velocity", "gantry height"}
 
-#define CRANE3D_KIN_MIN {-1.0, -1.0, 0.3}  /* position limits, per kinematic configuration */
-#define CRANE3D_KIN_MAX {1.0, 1.0, 1.5}
-#define CRANE3D_KIN_SPEED_MAX {3.0, 3.0, 2.0}  /* |velocity| limits */
-#define CRANE3D_KIN_ACCEL_MAX {20.0, 20.0, 20.0}  /* |acceleration| limits (planning only) */
+#define CRANE3D_INPUT_MIN {-1.0, -1.0, 0.3}  /* limits per input: position (a force input: force) range */
+#define CRANE3D_INPUT_MAX {1.0, 1.0, 1.5}
+#define CRANE3D_INPUT_SPEED_MAX {3.0, 3.0, 2.0}  /* |rate| limits */
+#define CRANE3D_INPUT_ACCEL_MAX {20.0, 20.0, 20.0}  /* |acceleration| limits (planning only) */
 #define CRANE3D_NMEAS 6  /* measured configurations */
 #define CRANE3D_MEASURED {1, 1, 1, 1, 1, 1}  /* per configuration */
 #define CRANE3D_MEAS_STD_DEFAULT {0.002, 0.002, 0.002, 0.0005, 0.0005, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */

@@ -17,7 +17,8 @@
 #define CRANE_NK 2  /* kinematic configurations */
 #define CRANE_NC 1  /* holonomic constraints */
 #define CRANE_NX 8  /* state [q, p, v] */
-#define CRANE_NU 2  /* input u_k = rho_{k+1} */
+#define CRANE_NF 0  /* force inputs */
+#define CRANE_NU 2  /* input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces */
 #define CRANE_NW 3  /* step unknowns [q2_dyn, lambda] */
 #define CRANE_NPRM 5  /* run-time parameters, dt first */
 
@@ -55,10 +56,10 @@
 #define CRANE_PARAM_UNITS {"s", "kg", "m/s^2", "N s/m", "m"}
 #define CRANE_PARAM_MEANINGS {"time step", "payload mass", "gravitational acceleration", "linear damping on the payload velocity", "rail height"}
 
-#define CRANE_KIN_MIN {-1.0, 0.3}  /* position limits, per kinematic configuration */
-#define CRANE_KIN_MAX {1.0, 1.5}
-#define CRANE_KIN_SPEED_MAX {3.0, 2.0}  /* |velocity| limits */
-#define CRANE_KIN_ACCEL_MAX {20.0, 20.0}  /* |acceleration| limits (planning only) */
+#define CRANE_INPUT_MIN {-1.0, 0.3}  /* limits per input: position (a force input: force) range */
+#define CRANE_INPUT_MAX {1.0, 1.5}
+#define CRANE_INPUT_SPEED_MAX {3.0, 2.0}  /* |rate| limits */
+#define CRANE_INPUT_ACCEL_MAX {20.0, 20.0}  /* |acceleration| limits (planning only) */
 #define CRANE_NMEAS 4  /* measured configurations */
 #define CRANE_MEASURED {1, 1, 1, 1}  /* per configuration */
 #define CRANE_MEAS_STD_DEFAULT {0.002, 0.002, 0.0005, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */

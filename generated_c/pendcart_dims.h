@@ -17,7 +17,8 @@
 #define PENDCART_NK 1  /* kinematic configurations */
 #define PENDCART_NC 0  /* holonomic constraints */
 #define PENDCART_NX 4  /* state [q, p, v] */
-#define PENDCART_NU 1  /* input u_k = rho_{k+1} */
+#define PENDCART_NF 0  /* force inputs */
+#define PENDCART_NU 1  /* input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces */
 #define PENDCART_NW 1  /* step unknowns [q2_dyn, lambda] */
 #define PENDCART_NPRM 5  /* run-time parameters, dt first */
 
@@ -49,10 +50,10 @@
 #define PENDCART_PARAM_UNITS {"s", "kg", "m", "m/s^2", "N m s/rad"}
 #define PENDCART_PARAM_MEANINGS {"time step", "bob mass", "pendulum length", "gravitational acceleration", "viscous damping of the joint"}
 
-#define PENDCART_KIN_MIN {-1.0}  /* position limits, per kinematic configuration */
-#define PENDCART_KIN_MAX {1.0}
-#define PENDCART_KIN_SPEED_MAX {2.0}  /* |velocity| limits */
-#define PENDCART_KIN_ACCEL_MAX {10.0}  /* |acceleration| limits (planning only) */
+#define PENDCART_INPUT_MIN {-1.0}  /* limits per input: position (a force input: force) range */
+#define PENDCART_INPUT_MAX {1.0}
+#define PENDCART_INPUT_SPEED_MAX {2.0}  /* |rate| limits */
+#define PENDCART_INPUT_ACCEL_MAX {10.0}  /* |acceleration| limits (planning only) */
 #define PENDCART_NMEAS 2  /* measured configurations */
 #define PENDCART_MEASURED {1, 1}  /* per configuration */
 #define PENDCART_MEAS_STD_DEFAULT {0.002, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */

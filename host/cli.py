@@ -55,8 +55,10 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                         "the reference starts; rhc: "
                         "receding horizon; full-ff / full-fb: full-horizon plan without / with feedback "
                         "(default rhc)")
-    p.add_argument("--rate", type=_positive_float, default=10.0, metavar="HZ", help="control rate (default 10)")
-    p.add_argument("--horizon", type=_positive_int, default=15, metavar="N", help="RHC window in steps (default 15)")
+    p.add_argument("--rate", type=_positive_float, metavar="HZ",
+                   help="control rate (default: the model's; 10 Hz for the crane, 30 Hz for the cart-pole)")
+    p.add_argument("--horizon", type=_positive_int, metavar="N",
+                   help="RHC window in steps (default: the model's; 15 for the crane)")
     p.add_argument("--duration", type=_positive_float, default=10.0, metavar="S", help="run length (default 10 s)")
     p.add_argument("--scenario", choices=["nominal", "realistic", "servo", "sensing", "mismatch"], default="nominal",
                    help="plant: nominal (ideal, exact) or realistic (camera noise, servo lag, mismatch)")
@@ -91,7 +93,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
 def _settings(args):
     from .settings import RunSettings
 
-    return RunSettings(controller=args.controller, rate_hz=args.rate, horizon=args.horizon, duration_s=args.duration,
+    given = {k: v for k, v in (("rate_hz", args.rate), ("horizon", args.horizon)) if v is not None}
+    return RunSettings(controller=args.controller, **given, duration_s=args.duration,
                        scenario=args.scenario, seed=args.seed, cold_start=args.cold_start,
                        max_iterations=args.max_iterations, budget_us=args.budget_us, tolerance=args.tolerance,
                        realtime=args.realtime or args.reference == "mouse", reference=args.reference,

@@ -28,7 +28,7 @@ from codegen.protocol import model_defaults, model_dims
 
 from . import protocol as proto
 from .link import Link, LinkError
-from .model_plant import ModelPlant, ModelPlantConfig
+from .model_plant import ModelPlant, ModelPlantConfig, true_params
 from .settings import CONTROLLERS  # "ik", "lqr", "rhc", "full-ff", "full-fb"
 from .targets import Target, start_on_pty
 
@@ -106,6 +106,9 @@ class ModelLoopSettings:
     seed: int = 0
     configure: Mapping[str, Any] = field(default_factory=dict)
     reply_timeout_s: float = 2.0
+    # The plant starts at rest at the reference's start, moved by these offsets (configuration
+    # name -> offset; the result must satisfy the constraints), e.g. a pole tilted from upright.
+    start_offset: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def steps(self) -> int:
@@ -174,20 +177,25 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
     info = hello(link, model) if info is None else info
     check_info(info, model)
     cfg = settings.configure_message(codec)
-    link.request(cfg, [c["Ack"]], timeout=settings.reply_timeout_s)
-    started = link.request(c["Start"](), [c["Started"]], timeout=10.0)
 
-    # The controller's view (CONFIGURE params and reference) gives the reference; the
-    # plant starts at rest where the reference starts.
+    # The controller's view (CONFIGURE params and reference) gives the reference. The plant
+    # starts at rest where that reference starts, as the plant's own (true) parameters place it
+    # (they may differ from the controller's); built before START, so a bad start changes nothing.
     dt, steps = 1.0 / settings.rate_hz, settings.steps
     dm = DiscreteModel(model, dt, **dict(zip(model.params, cfg.params)))
     t = np.arange(steps + 1) / settings.rate_hz  # MEASUREMENT time = tick / rate
     y_ref = np.asarray(dm.builtin_reference(t, cfg.reference)).reshape(steps + 1, -1)
-    q0 = dm.reference_configuration(y_ref[0])
-    plant = ModelPlant(model, settings.plant or nominal_plant(model), q0, seed=settings.seed,
-                       params=settings.plant_params)
+    plant_config = settings.plant or nominal_plant(model)
+    true = true_params(model, plant_config, settings.plant_params)
+    q0 = DiscreteModel(model, dt, **true).reference_configuration(y_ref[0])
+    for name, offset in settings.start_offset.items():
+        q0[model.configs.index(name)] += offset
+    plant = ModelPlant(model, plant_config, q0, seed=settings.seed, params=settings.plant_params)
 
-    nq, nu = model.nq, model.nk
+    link.request(cfg, [c["Ack"]], timeout=settings.reply_timeout_s)
+    started = link.request(c["Start"](), [c["Started"]], timeout=10.0)
+
+    nq, nu = model.nq, model.nu
     q_true, y_true = np.full((steps + 1, nq), np.nan), np.full((steps + 1, model.ny), np.nan)
     measured = np.full((steps, nq), np.nan)
     velocity, target = np.full((steps, nu), np.nan), np.full((steps, nu), np.nan)
@@ -220,7 +228,9 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
                              "deadline_missed"):
                     ints[name][k] = getattr(tel, name)
                 cost[k] = tel.cost
-            plant.advance(np.asarray(cmd.velocity, dtype=float), dt)
+            # Kinematic inputs follow their velocity; force inputs are held at their target.
+            plant.advance(np.asarray(cmd.velocity[:model.nk], dtype=float), dt,
+                          np.asarray(cmd.target[model.nk:], dtype=float))
     finally:
         try:
             link.request(c["Stop"](), [c["Ack"]], timeout=settings.reply_timeout_s)

@@ -161,7 +161,7 @@ class _Dynamics:
     nd: int
     nk: int
     nc: int
-    # [q, qdot, qdd_k] -> [vec(A), b, h, J qdot]: the system in the docstring. One packed
+    # [q, qdot, qdd_k, f] -> [vec(A), b, h, J qdot] (f: the force inputs): the system in the docstring. One packed
     # input and output because the call overhead dominates a right-hand-side evaluation.
     accel: ca.Function
     geometry: ca.Function  # (q, qdot) -> (h, J, g_d, M_dd)
@@ -186,11 +186,12 @@ def _build_dynamics(model: MechanicalModel, params: Mapping[str, float]) -> _Dyn
     # dt is the VI's step; the continuous plant has none (any value would do).
     prm_value = ca.DM([0.0] + [float(params[n]) for n in model.params])
     q, qd, ak = ca.SX.sym("q", nq), ca.SX.sym("qdot", nq), ca.SX.sym("qdd_k", nk)
+    fu = ca.SX.sym("f", model.nf)  # the force inputs, held over a command period
 
     lag = model.lagrangian(q, qd, p)
     g = ca.gradient(lag, qd)
     mass = ca.jacobian(g, qd)
-    forces = ca.vec(ca.SX(model.forces(q, qd, p)))
+    forces = model.forces_expr(q, qd, p, fu)
     if forces.numel() != nd:
         raise ValueError(f"model {model.name!r}: forces have {forces.numel()} entries, need nd = {nd}")
     h = ca.vec(ca.SX(model.constraints(q, p)))
@@ -210,7 +211,7 @@ def _build_dynamics(model: MechanicalModel, params: Mapping[str, float]) -> _Dyn
         return ca.Function(f"{model.name}_plant_{name}", ins, outs)
 
     return _Dynamics(nd, nk, nc,
-                     accel=fn("accel", [ca.vertcat(q, qd, ak)],
+                     accel=fn("accel", [ca.vertcat(q, qd, ak, fu)],
                               [ca.vertcat(ca.vec(lhs), rhs, h, jac @ qd)]),
                      geometry=fn("geometry", [q, qd], [h, jac, g[:nd], m_dd]),
                      energy=fn("energy", [q, qd], [energy]),
@@ -247,7 +248,7 @@ class ModelPlant:
                  seed: int = 0, params: Mapping[str, float] | None = None):
         self.model, self.config = model, config
         nd, nk, nq = model.nd, model.nk, model.nq
-        self.params = _true_params(model, config, params)
+        self.params = true_params(model, config, params)
         self._fn = _dynamics(model, self.params)
         self.nc = self._fn.nc
         if len(config.noise_std) != nq:
@@ -270,6 +271,7 @@ class ModelPlant:
         self._history: deque[_Segment] = deque()
         self._rng = np.random.default_rng(seed)
         self._last_valid = np.zeros(nq)
+        self._force = np.zeros(model.nf)  # the force inputs applied now (held per command)
         self.max_constraint_drift = 0.0
         self.multiplier_min = np.full(self.nc, math.inf)
         self.multiplier_max = np.full(self.nc, -math.inf)
@@ -288,7 +290,7 @@ class ModelPlant:
             known = MODELS.get(model.name)
             if known is None or known.fingerprint() != model.fingerprint():
                 raise ValueError(f"model {model.name!r} is not the registered one: pass q_rest")
-            q_rest = DiscreteModel(model, 1.0, **_true_params(model, config, params)).rest_configuration()
+            q_rest = DiscreteModel(model, 1.0, **true_params(model, config, params)).rest_configuration()
         return cls(model, config, q_rest, None, seed, params)
 
     # -- checks and projections --------------------------------------------------------
@@ -383,7 +385,7 @@ class ModelPlant:
         """``(q_d'', lambda)`` and the drift ``(h, J q')`` at one instant."""
         nd, nc = self.model.nd, self.nc
         n = nd + nc
-        out = self._fn.accel(np.concatenate((q, qdot, qdd_k))).full().reshape(-1)
+        out = self._fn.accel(np.concatenate((q, qdot, qdd_k, self._force))).full().reshape(-1)
         lhs = out[:n * n].reshape(n, n, order="F")  # CasADi is column-major
         sol = np.linalg.solve(lhs, out[n * n:n * n + n])
         return sol[:nd], sol[nd:], out[n * n + n:n * n + n + nc], out[n * n + n + nc:]
@@ -420,15 +422,21 @@ class ModelPlant:
                                f"(residual {np.max(np.abs(res)):.3g})")
         self._y = np.r_[q_d, v_d]
 
-    def advance(self, velocity_cmd, duration: float) -> None:
-        """Hold the kinematic velocity command (nk values) for ``duration`` s (0 does nothing)."""
-        nd, nk = self.model.nd, self.model.nk
+    def advance(self, velocity_cmd, duration: float, force=None) -> None:
+        """Hold the kinematic velocity command (nk values) and the force inputs ``force`` (nf
+        values; a model without force inputs takes none) for ``duration`` s (0 does nothing)."""
+        nd, nk, nf = self.model.nd, self.model.nk, self.model.nf
         cmd = np.asarray(velocity_cmd, dtype=float).reshape(-1)
         if cmd.size != nk:
             raise ValueError(f"velocity command must have {nk} entries {list(self.model.kinematic)}, "
                              f"got {cmd.size} values")
         if not np.all(np.isfinite(cmd)):
             raise ValueError(f"velocity command must be finite, got {cmd}")
+        force = np.zeros(0) if force is None else np.asarray(force, dtype=float).reshape(-1)
+        if force.size != nf or not np.all(np.isfinite(force)):
+            raise ValueError(f"force inputs must be {nf} finite values {list(self.model.force_inputs)}, "
+                             f"got {force}")
+        self._force = force
         duration = float(duration)
         if not (math.isfinite(duration) and duration >= 0):
             raise ValueError(f"duration must be finite and >= 0 s, got {duration!r}")
@@ -505,7 +513,7 @@ class ModelPlant:
         return True, self._last_valid.copy()
 
 
-def _true_params(model: MechanicalModel, config: ModelPlantConfig,
+def true_params(model: MechanicalModel, config: ModelPlantConfig,
                  params: Mapping[str, float] | None) -> dict[str, float]:
     """The model's defaults, overridden by ``params``, times ``config.param_scale``."""
     given = dict(params or {})

@@ -17,6 +17,7 @@ import csv
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -90,7 +91,8 @@ def ensure_host_firmware(model: MechanicalModel, spec: str) -> Path:
     build = build_dir(model)
     gen = generated_dir(model, spec)
     if not (build / "CMakeCache.txt").is_file():
-        _run(["cmake", "-S", str(ROOT), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
+        generator = ["-G", "Ninja"] if shutil.which("ninja") else []
+        _run(["cmake", "-S", str(ROOT), "-B", str(build), *generator, "-DCMAKE_BUILD_TYPE=Release",
               f"-DCMAKE_PREFIX_PATH={_eigen_prefix()}", f"-DVIRHC_MODEL={model.name}",
               *([f"-DVIRHC_GENERATED_DIR={gen}"] if gen else [])], f"configuring {build}")
     _run(["cmake", "--build", str(build), "--target", f"{model.name}_fw"], f"building {model.name}_fw")
@@ -153,7 +155,7 @@ def _reals(values) -> list[str]:
 
 def write_trace(path: Path, model: MechanicalModel, res: ModelLoopResult) -> None:
     cols = (["t"] + [f"ref_{n}" for n in model.outputs] + list(model.outputs) + [f"q_{n}" for n in model.configs]
-            + [f"cmd_v_{n}" for n in model.kinematic] + [f"cmd_{n}" for n in model.kinematic]
+            + [f"cmd_v_{n}" for n in model.inputs] + [f"cmd_{n}" for n in model.inputs]
             + ["flags", "solver_status", "iterations", "compute_us"])
     with path.open("w", newline="") as f:
         w = csv.writer(f)
@@ -182,7 +184,7 @@ def plot_tracking(path: Path, model: MechanicalModel, res: ModelLoopResult, titl
     axes[0, 0].legend(loc="upper right", fontsize=8)
     axes[0, 0].set_title(title, fontsize=10)
     ax = axes[-1, 0]
-    for j, name in enumerate(model.kinematic):
+    for j, name in enumerate(model.inputs):
         line, = ax.step(res.t[:-1], res.target[:, j], where="post", lw=1, label=f"{name} commanded")
         lim = model.limit(name)
         for bound in (lim.min, lim.max):
@@ -267,7 +269,9 @@ def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
         from . import protocol as proto
 
         overrides["flags"] = defaults.flags | proto.CFG_COLD_START
-    return ModelLoopSettings(controller=args.controller, rate_hz=args.rate, horizon=args.horizon,
+    rate = defaults.rate_hz if args.rate is None else args.rate
+    horizon = defaults.horizon if args.horizon is None else args.horizon
+    return ModelLoopSettings(controller=args.controller, rate_hz=rate, horizon=horizon,
                              duration_s=args.duration, seed=args.seed, configure=overrides)
 
 

@@ -1,8 +1,9 @@
 """``python -m host models``: every shipped model under every basic controller, one table.
 
-For each model: IK (the reference map, open loop), LQR and RHC (N = 15) at 10 Hz on the host
-firmware over the model's built-in reference, nominal generic plant; RHC also on the emulated
-board for its instruction counts (``--no-board`` skips it). Prints the markdown table the
+For each model: IK (the reference map, open loop; for a force input the reference force, 0),
+LQR and RHC at the model's own rate and horizon (its tuning; 10 Hz and 15 steps unless it says
+otherwise) on the host firmware over the model's built-in reference, nominal generic plant;
+RHC also on the emulated board for its instruction counts (``--no-board`` skips it). Prints the markdown table the
 README carries, writes ``models.json`` and ``models.png`` (each model's tracking under RHC).
 """
 from __future__ import annotations
@@ -14,11 +15,11 @@ from tqdm import tqdm
 
 from codegen.models import MODELS
 
-from .model_loop import ModelLoopSettings
+from .model_loop import ModelLoopSettings, model_codec
 from .model_run import run_model
 
 CONTROLLERS = ("ik", "lqr", "rhc")
-DURATION_S = 12.0  # a period of the slowest built-in reference (crane3d's figure eight)
+DURATION_S = 12.0  # a period of crane3d's figure eight, longer than the others' periods
 
 
 def _runs(models, board: bool):
@@ -35,7 +36,9 @@ def measure(out: Path, models=None, board: bool = True, progress: bool = True) -
     runs = list(_runs(models, board))
     rows = []
     for name, controller, target in tqdm(runs, desc="models", disable=not progress):
-        settings = ModelLoopSettings(controller=controller, rate_hz=10.0, horizon=15, duration_s=DURATION_S)
+        own = model_codec(MODELS[name]).classes["Configure"]()  # the model's own rate and horizon
+        settings = ModelLoopSettings(controller=controller, rate_hz=own.rate_hz, horizon=own.horizon,
+                                     duration_s=DURATION_S)
         res = run_model(name, target, out / f"{name}_{controller}_{target}", settings, "nominal", progress=False)
         rows.append(res["summary"])
     return rows
@@ -44,13 +47,13 @@ def measure(out: Path, models=None, board: bool = True, progress: bool = True) -
 def markdown(rows: list[dict]) -> str:
     by = {(r["model"], r["controller"], r["target"]): r for r in rows}
     models = list(dict.fromkeys(r["model"] for r in rows))
-    lines = ["| model | nq / nx / nu / ny | RMS IK | RMS LQR | RMS RHC | RHC iterations (median / max) "
+    lines = ["| model | nq / nx / nu / ny | rate, N | RMS IK | RMS LQR | RMS RHC | RHC iterations (median / max) "
              "| RHC solve, host (median / max) | RHC board instructions (median / max) | board flash / RAM |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for name in models:
         m = MODELS[name]
         rhc = by[(name, "rhc", "host")]
-        cells = [name, f"{m.nq} / {m.nx} / {m.nk} / {m.ny}"]
+        cells = [name, f"{m.nq} / {m.nx} / {m.nu} / {m.ny}", f"{rhc['rate_hz']:g} Hz, {rhc['horizon']}"]
         cells += [f"{by[(name, c, 'host')]['rms_error']:.4f}" for c in CONTROLLERS]
         cells.append(f"{rhc['iterations_median']:g} / {rhc['iterations_max']}")
         cells.append(f"{rhc['compute_us_median']:g} / {rhc['compute_us_max']} us")
@@ -83,7 +86,8 @@ def plot(out: Path, rows: list[dict]) -> Path:
         for y in MODELS[name].outputs:
             line, = ax.plot(t, [float(r[y]) for r in data], lw=1.4, label=y)
             ax.plot(t, [float(r[f"ref_{y}"]) for r in data], "--", lw=0.9, color=line.get_color())
-        ax.set_title(f"{name}: RHC (N = 15) at 10 Hz; dashed: reference", fontsize=9)
+        r = next(r for r in rows if r["model"] == name and r["controller"] == "rhc")
+        ax.set_title(f"{name}: RHC (N = {r['horizon']}) at {r['rate_hz']:g} Hz; dashed: reference", fontsize=9)
         ax.legend(loc="upper right", fontsize=7, ncol=len(MODELS[name].outputs))
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t [s]")

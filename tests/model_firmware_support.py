@@ -107,24 +107,26 @@ def run_loops(model: MechanicalModel, exe: Path, settings: dict) -> dict:
 def assert_run_length(model: MechanicalModel, r: ModelLoopResult, duration_s: float, rate_hz: float) -> None:
     """One command per tick of the whole duration, one sample more (the end)."""
     steps = int(round(duration_s * rate_hz))
-    assert r.velocity.shape == (steps, len(model.kinematic)) and len(r.t) == steps + 1, (r.velocity.shape, len(r.t))
+    assert r.velocity.shape == (steps, model.nu) and len(r.t) == steps + 1, (r.velocity.shape, len(r.t))
 
 
 def assert_commands_within_limits(model: MechanicalModel, r: ModelLoopResult) -> None:
-    """Commands finite; for every kinematic coordinate the commanded velocity, the target and the
-    plant's coordinate within both the model's limits and the ones CONFIGURE carried (the ones
-    the firmware enforces; laid out min0, max0, min1, max1, ..., speed0, speed1, ...)."""
+    """Commands finite; for every input the commanded velocity (a force input: its rate) and the
+    target within both the model's limits and the ones CONFIGURE carried (the ones the firmware
+    enforces; laid out min0, max0, min1, max1, ..., speed0, speed1, ...), and for a kinematic
+    input the plant's coordinate too."""
     assert np.all(np.isfinite(r.velocity)) and np.all(np.isfinite(r.target)), "non-finite command"
     cl = np.asarray(r.configure.limits)
-    k = len(model.kinematic)
-    for i, name in enumerate(model.kinematic):
+    nu = model.nu
+    for i, name in enumerate(model.inputs):
         lim = model.limit(name)
-        q = r.q_true[:, model.configs.index(name)]
-        for a, b, v in ((lim.min, lim.max, lim.speed), (cl[2 * i], cl[2 * i + 1], cl[2 * k + i])):
+        q = r.q_true[:, model.configs.index(name)] if name in model.kinematic else None
+        for a, b, v in ((lim.min, lim.max, lim.speed), (cl[2 * i], cl[2 * i + 1], cl[2 * nu + i])):
             assert np.all(np.abs(r.velocity[:, i]) <= v + COMMAND_EPS), (name, np.max(np.abs(r.velocity[:, i])), v)
             assert np.all((r.target[:, i] >= a - COMMAND_EPS) & (r.target[:, i] <= b + COMMAND_EPS)), \
                 (name, r.target[:, i].min(), r.target[:, i].max(), a, b)
-            assert np.all((q >= a - PLANT_EPS) & (q <= b + PLANT_EPS)), (name, q.min(), q.max(), a, b)
+            if q is not None:
+                assert np.all((q >= a - PLANT_EPS) & (q <= b + PLANT_EPS)), (name, q.min(), q.max(), a, b)
 
 
 def assert_ran_clean(r: ModelLoopResult) -> None:

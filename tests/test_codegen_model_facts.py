@@ -142,7 +142,7 @@ def test_a_minimal_model_gets_sensible_defaults():
         z = np.asarray(fn.reference_newton([0.4], z, [0.1, 2.0, 0.5])[0]).ravel()
     assert np.allclose(z[:2], [0.4, 0.0], atol=1e-15)
     text = dims_header(m, fn)
-    assert "#include <math.h>" in text and "#define SPRING_KIN_MIN {(-HUGE_VAL)}" in text
+    assert "#include <math.h>" in text and "#define SPRING_INPUT_MIN {(-HUGE_VAL)}" in text
     assert "#define SPRING_PLAUSIBLE_MAX {HUGE_VAL, HUGE_VAL}" in text
 
 

@@ -145,6 +145,10 @@ RELATIONS: dict[tuple[str, int | None, str], tuple[int, float | None, dict, str]
         "r_max > r_min >= 1 mm, and r0 within [r_min, r_max]"),
     ("limits", 3, "in_hi"): (
         F.LIMITS, 1.75, {}, "r_max is at most the model's bound 1.75 m"),
+    ("limits", 4, "in_hi"): (
+        F.LIMITS, 3.0, {}, "the robot's speed limit is at most the model's, 3 m/s"),
+    ("limits", 5, "in_hi"): (
+        F.LIMITS, 2.0, {}, "the winch's speed limit is at most the model's, 2 m/s"),
     # The superellipse's parameters: each within the crane's range for it (docs/models.md).
     ("reference", 0, "in_lo"): (F.REFERENCE, 0.0, {}, "rx is in [0, 5] m"),
     ("reference", 0, "in_hi"): (F.REFERENCE, 5.0, {}, "rx is in [0, 5] m"),

@@ -199,7 +199,7 @@ def test_emitted_controller_facts_equal_the_description(built, model):
     def words(names):
         return [n.replace(" ", "_") or "-" for n in names]
 
-    lim = [m.limit(n) for n in m.kinematic]
+    lim = [m.limit(n) for n in m.inputs]
     measured = m.measured_std
     assert [int(t) for t in facts["sizes"]] == [m.ny, m.nq + m.ny + m.n_constraints(), len(measured), len(measured)]
     assert reals("kin_min") == [l.min for l in lim] and reals("kin_max") == [l.max for l in lim]

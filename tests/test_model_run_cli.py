@@ -58,5 +58,5 @@ def test_models_table_for_one_model(tmp_path):
     by = {r["controller"]: r["rms_error"] for r in rows}
     assert by["rhc"] < by["lqr"] < by["ik"]  # measured 3.1, 4.9, 6.7 cm over 12 s
     table = (tmp_path / "models.md").read_text()
-    assert table.startswith("| model |") and "| pendcart | 2 / 4 / 1 / 1 |" in table
+    assert table.startswith("| model |") and "| pendcart | 2 / 4 / 1 / 1 | 10 Hz, 15 |" in table
     assert (tmp_path / "models.png").stat().st_size > 10_000

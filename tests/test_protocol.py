@@ -551,8 +551,10 @@ def test_defaults_are_the_schemas_and_accepted() -> None:
         msg = cls()
         for spec in cls.LAYOUT:
             default = spec.field.default
-            if default == MODEL_DEFAULT:  # the model description's (CONFIGURE params)
+            if default == MODEL_DEFAULT:  # the model description's (params, limits, tuning, rate, ...)
                 want = model_defaults(CRANE)[spec.name]
+                if not spec.array:  # a scalar the model gives as a 1-tuple
+                    want = type(getattr(msg, spec.name))(want[0])
             elif spec.array:  # a tuple per element, or one value for all
                 want = tuple(map(float, default)) if isinstance(default, tuple) else (float(default),) * spec.count
             else:

@@ -390,8 +390,10 @@ def test_defaults_are_accepted_by_the_generated_validators(grown_cpp: Path) -> N
     default = Configure()
     for spec in Configure.LAYOUT:
         d = spec.field.default
-        if d == MODEL_DEFAULT:  # the model description's (CONFIGURE params)
+        if d == MODEL_DEFAULT:  # the model description's (params, limits, tuning, rate, ...)
             want = model_defaults(CRANE)[spec.name]
+            if not spec.array:  # a scalar the model gives as a 1-tuple
+                want = type(getattr(default, spec.name))(want[0])
         else:
             want = (tuple(map(float, d)) if isinstance(d, tuple) else (float(d),) * spec.count) if spec.array else d
         assert getattr(default, spec.name) == want, spec.name

@@ -2,14 +2,16 @@
 from __future__ import annotations
 
 import importlib.util
+import sys
 from pathlib import Path
 
 from ..model import MechanicalModel
+from .cartpole import CARTPOLE
 from .crane import CRANE
 from .crane3d import CRANE3D
 from .pendcart import PENDCART
 
-MODELS: dict[str, MechanicalModel] = {m.name: m for m in (CRANE, PENDCART, CRANE3D)}
+MODELS: dict[str, MechanicalModel] = {m.name: m for m in (CRANE, PENDCART, CRANE3D, CARTPOLE)}
 # Models loaded from a file (``get_model("path/to/model.py")``), by name, so that later
 # lookups by name (the Python API, the host) find them too.
 _LOADED: dict[str, MechanicalModel] = {}
@@ -27,6 +29,7 @@ def load_model_file(path: str | Path) -> MechanicalModel:
         raise KeyError(f"model file {str(path)!r} not found")
     spec = importlib.util.spec_from_file_location(f"virhc_model_file_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # what dataclasses and pickle look a module up by
     spec.loader.exec_module(module)
     found = getattr(module, "MODEL", None)
     if not isinstance(found, MechanicalModel):

@@ -27,6 +27,8 @@ MAX_ENCODED = MAX_PACKET + MAX_PACKET // 254 + 1
 WORKSPACE_M = Constant("workspace_m", 5.0, "m", "bound of every position the firmware accepts, measured or "
                        "referenced: abs(value) <= workspace_m")
 MAX_TIME_S = Constant("max_time_s", 1e6, "s", "largest run time a MEASUREMENT or REFERENCE_POINT may carry")
+PLAUSIBLE_MARGIN = Constant("plausible_margin_m", 0.25, "input units", "how far outside its configured limits "
+                            "a measured kinematic configuration is still plausible")
 WORKSPACE = Range(-WORKSPACE_M.value, WORKSPACE_M.value)
 TIME = Range(0.0, MAX_TIME_S.value)
 WEIGHT = Range(0.0, 1e6)
@@ -142,9 +144,9 @@ MESSAGES = (
         Field("flags", "u8", "options of the run", flags="ConfigureFlags", default=0),
         Field("horizon", "u16", "RHC window N", unit="steps",
               accepts="rhc: 1..`horizon_capacity` (over it: over_capacity); other controllers: any",
-              default=15),
+              default=MODEL_DEFAULT),
         Field("max_iterations", "u16", "optimizer iteration cap per tick, 0 = no cap", unit="-", default=0),
-        Field("rate_hz", "f64", "control rate", unit="Hz", range=Range(1.0, 200.0), default=10.0),
+        Field("rate_hz", "f64", "control rate", unit="Hz", range=Range(1.0, 200.0), default=MODEL_DEFAULT),
         Field("budget_us", "u32", "optimizer time per tick, counted from the MEASUREMENT's arrival; "
               "0 = 80 % of the period", unit="us", accepts="0..1e6 / `rate_hz`", default=0),
         Field("tolerance", "f64", "RHC stops iterating when abs(dcost) < tolerance", unit="cost",
@@ -159,10 +161,11 @@ MESSAGES = (
               range=Range(1e-9, 1e6), default=MODEL_DEFAULT),
         Field("p_diag", "f64", "terminal cost weights, diagonal of P", unit="1/state unit^2", count="nx",
               range=WEIGHT, default=MODEL_DEFAULT),
-        Field("limits", "f64", "per input: min, max position, then per input the speed limit",
-              unit="input units, per s", count="3*nu",
-              segments=(("2*nu", WORKSPACE), ("nu", Range(0.0, 10.0, lo_open=True))),
-              accepts="min < max per input, both within the model's plausibility bounds", default=MODEL_DEFAULT),
+        Field("limits", "f64", "per input: min, max (a position; for a force input the force), then per "
+              "input the speed (rate) limit", unit="input units, per s", count="3*nu",
+              segments=(("2*nu", Range(-1e3, 1e3)), ("nu", Range(0.0, 1e4, lo_open=True))),
+              accepts="min < max per input, within the model's plausibility bounds (a force input: its "
+                      "limits); speed at most the model's", default=MODEL_DEFAULT),
         Field("reference", "f64", "parameters of the model's built-in reference of the tracked output "
               "(docs/models.md lists each model's)", unit="reference units", count="nr",
               range=Range(-1e6, 1e6),
@@ -240,9 +243,10 @@ MESSAGES = (
         Field("tick", "u32", "tick of the MEASUREMENT this answers", unit="periods"),
         Field("mode", "u8", "the firmware's mode after this tick", enum="Mode"),
         Field("flags", "u8", "what shaped the command", flags="CommandFlags"),
-        Field("velocity", "f64", "input velocity for the next period = (target - estimate) * rate_hz",
-              unit="input units/s", count="nu"),
-        Field("target", "f64", "inputs expected at the next tick", unit="input units", count="nu"),
+        Field("velocity", "f64", "input velocity for the next period = (target - estimate) * rate_hz (a force "
+              "input: the rate of change from the last force)", unit="input units/s", count="nu"),
+        Field("target", "f64", "inputs expected at the next tick (a force input: the force to apply until then)",
+              unit="input units", count="nu"),
     )),
     Message("TELEMETRY", 0x91, False, "what the controller did this tick (after the COMMAND)", fields=(
         Field("tick", "u32", "tick of the MEASUREMENT this reports on", unit="periods"),
@@ -286,7 +290,7 @@ MESSAGES = (
 SCHEMA = Schema(
     version=VERSION,
     no_field=NO_FIELD,
-    constants=(WORKSPACE_M, MAX_TIME_S),
+    constants=(WORKSPACE_M, MAX_TIME_S, PLAUSIBLE_MARGIN),
     max_packet=MAX_PACKET,
     header=("version", "type", "seq"),
     enums=ENUMS,

@@ -134,7 +134,8 @@ def default_text(schema: Schema, f: Field, dims: Dims, defaults: Defaults | None
     if v is None:
         return "the model description's"
     if f.default == MODEL_DEFAULT:
-        return "the model's: (" + ", ".join(_num(x) for x in v) + ")"
+        values = v if isinstance(v, tuple) else (v,)
+        return "the model's: " + ("(" + ", ".join(_num(x) for x in values) + ")" if f.is_array else _num(v))
     if f.is_text:
         return f'"{v}"'
     if isinstance(v, tuple):

@@ -213,6 +213,10 @@ class Field:
             if len(out) != n:
                 raise ValueError(f"field {self.name}: {len(out)} default values for {n} elements")
             return out
+        if isinstance(d, tuple):  # a scalar the model gives as a 1-tuple
+            if len(d) != 1:
+                raise ValueError(f"field {self.name}: {len(d)} default values for a scalar")
+            d = d[0]
         return float(d) if self.type == "f64" else int(d)
 
     def element_ranges(self, dims: Mapping[str, int]) -> list[Range | None]:

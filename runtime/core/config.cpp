@@ -43,17 +43,24 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
   if ((c.controller == ControllerKind::FullFf || c.controller == ControllerKind::FullFb) &&
       (plan_steps(c) < 1 || plan_steps(c) > kMaxHorizon))
     return refuse(err, ConfigureField::DurationS, "duration*rate over capacity", true);
+  // Each input's range within what the model allows: a kinematic configuration's plausibility
+  // bounds (a measurement outside them is refused, so a limit there could never be checked),
+  // a force input's own limits; its speed (rate) at most the actuator's.
   const Limits& l = c.limits;
   const Config plausible_lo = ModelFacts::plausible_min(), plausible_hi = ModelFacts::plausible_max();
+  const Input model_lo = ModelFacts::input_min(), model_hi = ModelFacts::input_max();
+  const Input model_speed = ModelFacts::input_speed_max();
   for (int i = 0; i < kNu; ++i) {
-    const double lo = plausible_lo[kNd + i], hi = plausible_hi[kNd + i];
-    if (!(l.min[i] < l.max[i]) || !(l.min[i] >= lo && l.max[i] <= hi) || !(l.speed[i] > 0.0))
-      return refuse(err, ConfigureField::Limits, "limits need min < max within the model's bounds, speed > 0");
+    const double lo = i < kNk ? plausible_lo[kNd + i] : model_lo[i];
+    const double hi = i < kNk ? plausible_hi[kNd + i] : model_hi[i];
+    if (!(l.min[i] < l.max[i]) || !(l.min[i] >= lo && l.max[i] <= hi) ||
+        !(l.speed[i] > 0.0 && l.speed[i] <= model_speed[i]))
+      return refuse(err, ConfigureField::Limits, "limits beyond the model's, or min >= max");
   }
   const ReferenceParams r_lo = ModelFacts::reference_min(), r_hi = ModelFacts::reference_max();
   for (int i = 0; i < kNr; ++i) {
     if (!(c.reference[i] >= r_lo[i] && c.reference[i] <= r_hi[i]))
-      return refuse(err, ConfigureField::Reference, "reference: a parameter outside the model's range");
+      return refuse(err, ConfigureField::Reference, "reference parameter outside the model's range");
   }
   // Shorter than a period would trip between two measurements; longer than the run is no
   // watchdog at all.

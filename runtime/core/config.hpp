@@ -59,7 +59,7 @@ struct ConfigError {
 /** @brief Every position the firmware accepts (measured or referenced) is within +-this [m]. */
 constexpr double kWorkspaceM = proto::kWorkspaceM;
 /** @brief A measured input configuration this far outside its limits is implausible [input units]. */
-constexpr double kPlausibleMarginM = 0.25;
+constexpr double kPlausibleMarginM = proto::kPlausibleMarginM;
 /** @brief Largest MEASUREMENT / REFERENCE_POINT time [s] (a run is at most an hour; this leaves room). */
 constexpr double kMaxTimeS = proto::kMaxTimeS;
 /** @brief Share of the period the optimizer may use when budget_us is 0. */

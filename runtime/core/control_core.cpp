@@ -29,9 +29,10 @@ bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   Config q0;
   if (vi.builtin_reference(0.0, c.reference, &y0) != Status::Ok ||
       vi.reference_configuration(y0, nullptr, &q0) != Status::Ok ||
-      (q0.tail<kNu>().array() < c.limits.min.array()).any() || (q0.tail<kNu>().array() > c.limits.max.array()).any()) {
+      (q0.tail<kNk>().array() < c.limits.min.head<kNk>().array()).any() ||
+      (q0.tail<kNk>().array() > c.limits.max.head<kNk>().array()).any()) {
     err->field = field_id(ConfigureField::Reference);
-    err->message = "reference: its start has no configuration within limits";
+    err->message = "reference start not within limits";
     err->over_capacity = false;
     return false;
   }
@@ -46,7 +47,7 @@ bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   ekf_.set_noise(c.noise);
   // Without a usable measurement for as long as the watchdog allows silence, stop.
   unobserved_limit_ = static_cast<int>(std::ceil(c.watchdog_s * c.rate_hz));
-  hold_ = q0.tail<kNu>();
+  hold_ = rest_input(q0);
   configured_ = true;
   return true;
 }
@@ -58,7 +59,7 @@ Status ControlCore::compute_lqr_gain() {
   StepSolution w;
   MatA a, p;
   MatB b;
-  const Input u_eq = q_eq.tail<kNu>();
+  const Input u_eq = rest_input(q_eq);
   Status st = vi_.rest_state(q_eq, &x_eq);
   if (st == Status::Ok) st = vi_.step(x_eq, u_eq, &x_next, &w);
   if (st == Status::Ok) st = vi_.linearize(x_eq, u_eq, w, &a, &b);
@@ -144,7 +145,7 @@ StartReport ControlCore::start() {
   // standing still where the reference starts has no step solution.
   State x0, x1;
   StepSolution w;
-  if (vi_.rest_state(ref_.configs(0.0), &x0) != Status::Ok || vi_.step(x0, x0.segment<kNu>(kNd), &x1, &w) != Status::Ok) {
+  if (vi_.rest_state(ref_.configs(0.0), &x0) != Status::Ok || vi_.step(x0, rest_input(x0.head<kNq>()), &x1, &w) != Status::Ok) {
     rep.field = field_id(ConfigureField::RateHz);
     rep.message = "no VI step at this rate from the reference start";
   } else {
@@ -253,6 +254,7 @@ CommandOut ControlCore::hold_command(std::uint32_t tick, const Input& at, std::u
   cmd.mode = mode_;
   cmd.flags = flags;
   cmd.target = at.allFinite() ? at : hold_;
+  cmd.target.tail<kNf>().setZero();  // holding still: no force (as near to none as the limits allow)
   cmd.target = cmd.target.cwiseMax(l.min).cwiseMin(l.max);
   hold_ = cmd.target;
   return cmd;
@@ -296,8 +298,9 @@ bool ControlCore::plausible(const Config& q) const {
     if (!std::isfinite(q[i]) || !(q[i] >= lo[i] && q[i] <= hi[i])) return false;
   }
   const Limits& l = cfg_.limits;
-  const Input u = q.tail<kNu>();
-  return ((u - l.min).array() >= -kPlausibleMarginM).all() && ((l.max - u).array() >= -kPlausibleMarginM).all();
+  const auto u = q.tail<kNk>();
+  return ((u - l.min.head<kNk>()).array() >= -kPlausibleMarginM).all() &&
+         ((l.max.head<kNk>() - u).array() >= -kPlausibleMarginM).all();
 }
 
 void ControlCore::catch_up(std::uint32_t skipped) {
@@ -314,7 +317,8 @@ void ControlCore::catch_up(std::uint32_t skipped) {
   // Without a new command the actuators kept the last velocity.
   for (std::uint32_t i = 0; i < skipped; ++i) {
     if (preempt_due(opt_.preempt(), static_cast<int>(i))) return;  // ESTOP: the estimate no longer matters
-    const Input u = ekf_.x().segment<kNu>(kNd) + last_velocity_ * dt_;
+    Input u = actuators(ekf_.x().head<kNq>());
+    u.head<kNk>() += last_velocity_.head<kNk>() * dt_;
     State next;
     StepSolution w;
     MatA a;
@@ -378,7 +382,7 @@ CommandOut ControlCore::on_measurement(std::uint32_t tick, double time, bool val
   time_ = time_ok ? time : time_ + dt_;
   received_us_ = received_us;
   const bool measured_ok = valid && q.allFinite();
-  const Input measured = q.segment<kNu>(kNd);
+  const Input measured = actuators(q);
   if (mode_ != Mode::Run) return hold_command(tick, measured_ok ? measured : hold_, 0);
 
   if (skipped_ > 0) catch_up(skipped_);
@@ -391,7 +395,7 @@ CommandOut ControlCore::on_measurement(std::uint32_t tick, double time, bool val
   if (!have_estimate_) return hold_command(tick, hold_, kCmdSafe);
   xhat_ = ekf_.x();
 
-  const Input here = xhat_.segment<kNu>(kNd);
+  const Input here = actuators(xhat_.head<kNq>());
   const CommandOut cmd =
       make_command(tick, controller_input(tick, time_, xhat_), here, measured_ok ? &measured : nullptr, 0);
   if (cmd.flags & kCmdSafe) ++counters_.solver_failures;

@@ -44,8 +44,8 @@ struct CommandOut {
   std::uint32_t tick = 0;
   Mode mode = Mode::Idle;
   std::uint8_t flags = 0;
-  Input velocity = Input::Zero();  ///< input velocities [input units/s]
-  Input target = Input::Zero();    ///< inputs expected at the next tick [input units]
+  Input velocity = Input::Zero();  ///< input velocities (a force input: its rate) [input units/s]
+  Input target = Input::Zero();    ///< inputs at the next tick (a force input: applied until then) [input units]
 };
 
 struct TelemetryOut {
@@ -123,6 +123,12 @@ class ControlCore {
   /** @brief Zero velocity, holding @p at (clamped to the limits). */
   CommandOut hold_command(std::uint32_t tick, const Input& at, std::uint8_t flags);
   bool plausible(const Config& q) const;
+  /** @brief Where the actuators are: the kinematic inputs at @p q, the forces last commanded. */
+  Input actuators(const Config& q) const {
+    Input u = hold_;
+    u.head<kNk>() = q.tail<kNk>();
+    return u;
+  }
   /** @brief Carry the estimate over @p skipped ticks the host never sent (the plant kept moving). */
   void catch_up(std::uint32_t skipped);
   /** @brief Update the estimate from this measurement; returns whether it was usable. */

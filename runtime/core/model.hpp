@@ -26,7 +26,10 @@ constexpr int kNy = VIRHC_NY;
 constexpr int kNr = VIRHC_NR;
 constexpr int kNref = VIRHC_NREF;
 constexpr int kNprm = VIRHC_NPRM;
-static_assert(kNq == kNd + kNu, "inputs are the kinematic configurations, the tail of q");
+/** Inputs u = [kinematic configurations at the next step (kNk), force inputs (kNf)]. */
+constexpr int kNk = VIRHC_NK;
+constexpr int kNf = kNu - kNk;
+static_assert(kNq == kNd + kNk && kNf >= 0, "the kinematic configurations are the tail of q and the first inputs");
 
 using State = Eigen::Matrix<double, kNx, 1>;
 using Input = Eigen::Matrix<double, kNu, 1>;
@@ -58,6 +61,13 @@ struct ModelFacts {
   static Config plausible_max();
   static Config measurement_std();
 };
+
+/** @brief The input that stands still at configuration @p q: its kinematic part, no force. */
+inline Input rest_input(const Config& q) {
+  Input u = Input::Zero();
+  u.head<kNk>() = q.tail<kNk>();
+  return u;
+}
 
 /** @brief Default parameter vector [dt, model parameters...] from the dims header. */
 inline Params default_params() { return ModelFacts::default_params(); }

@@ -64,8 +64,8 @@ class Reference {
     return x;
   }
 
-  /** @brief Reference input for the step from @p t: the kinematic configs at @p t + dt. */
-  Input input(double t, double dt) const { return configs(t + dt).tail<kNu>(); }
+  /** @brief Reference input for the step from @p t: the kinematic configs at @p t + dt, no force. */
+  Input input(double t, double dt) const { return rest_input(configs(t + dt)); }
 
   /**
    * @brief Times whose reference changed since the last call: at or after @p from, or before

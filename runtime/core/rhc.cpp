@@ -48,7 +48,7 @@ bool RecedingHorizon::fill_reference(double t_start) {
     opt_->xref(i) = ref_->state(t_start + i * dt_);
   }
   // Stage i's reference input is the kinematic part of stage i + 1's reference configuration.
-  for (int i = 0; i < n; ++i) opt_->uref(i) = opt_->xref(i + 1).segment<kNu>(kNd);
+  for (int i = 0; i < n; ++i) opt_->uref(i) = rest_input(opt_->xref(i + 1).head<kNq>());
   have_window_ = true;
   window_start_ = t_start;
   return true;

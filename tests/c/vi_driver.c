@@ -98,7 +98,7 @@ static int full_step(const double *x, const double *u, const double *prm, double
   return FN(state)(arg, out, 0, 0, 0) == 0 ? 0 : 1;
 }
 
-enum { NQ = DIM(NQ), NY = DIM(NY), NREF = DIM(NREF), NK = DIM(NK) };
+enum { NQ = DIM(NQ), NY = DIM(NY), NREF = DIM(NREF) };
 
 /* The Newton loop the runtime is meant to run on the reference map (the same as
  * codegen.api.DiscreteModel.reference_solve). Returns 0, 1 (non-finite), 2 (cap). */
@@ -149,8 +149,8 @@ static void print_reals(const char *label, const double *v, int n) {
 /* One line "label: values... label: values..."; every array is initialized from
  * its macro, so this also proves the macros are valid C initializers. */
 static void print_facts(void) {
-  static const double kin_min[] = DIM(KIN_MIN), kin_max[] = DIM(KIN_MAX);
-  static const double kin_speed[] = DIM(KIN_SPEED_MAX), kin_accel[] = DIM(KIN_ACCEL_MAX);
+  static const double kin_min[] = DIM(INPUT_MIN), kin_max[] = DIM(INPUT_MAX);
+  static const double kin_speed[] = DIM(INPUT_SPEED_MAX), kin_accel[] = DIM(INPUT_ACCEL_MAX);
   static const int measured[] = DIM(MEASURED);
   static const double meas_std[] = DIM(MEAS_STD_DEFAULT);
   static const double pl_min[] = DIM(PLAUSIBLE_MIN), pl_max[] = DIM(PLAUSIBLE_MAX);
@@ -162,8 +162,8 @@ static void print_facts(void) {
   static const char *const param_meanings[] = DIM(PARAM_MEANINGS);
   /* Every array has the size its dimension says (a longer initializer would not compile,
    * a shorter one would silently pad: refuse both). */
-  typedef char check_kin[(sizeof kin_min == NK * sizeof(double) && sizeof kin_max == NK * sizeof(double) &&
-                          sizeof kin_speed == NK * sizeof(double) && sizeof kin_accel == NK * sizeof(double))
+  typedef char check_kin[(sizeof kin_min == NU * sizeof(double) && sizeof kin_max == NU * sizeof(double) &&
+                          sizeof kin_speed == NU * sizeof(double) && sizeof kin_accel == NU * sizeof(double))
                          ? 1 : -1];
   typedef char check_q[(sizeof measured == NQ * sizeof(int) && sizeof meas_std == NQ * sizeof(double) &&
                         sizeof pl_min == NQ * sizeof(double) && sizeof pl_max == NQ * sizeof(double) &&
@@ -177,10 +177,10 @@ static void print_facts(void) {
   (void)sizeof(check_kin); (void)sizeof(check_q); (void)sizeof(check_y); (void)sizeof(check_p);
   for (i = 0; i < NQ; ++i) sum += measured[i];
   printf("sizes: %d %d %d %d", NY, NREF, DIM(NMEAS), sum);
-  print_reals("kin_min", kin_min, NK);
-  print_reals("kin_max", kin_max, NK);
-  print_reals("kin_speed", kin_speed, NK);
-  print_reals("kin_accel", kin_accel, NK);
+  print_reals("kin_min", kin_min, NU);
+  print_reals("kin_max", kin_max, NU);
+  print_reals("kin_speed", kin_speed, NU);
+  print_reals("kin_accel", kin_accel, NU);
   printf(" measured:");
   for (i = 0; i < NQ; ++i) printf(" %d", measured[i]);
   print_reals("meas_std", meas_std, NQ);

@@ -425,9 +425,9 @@ bool validate(const Configure& m, Refusal* why) {
   for (std::size_t i = 0; i < kNx; ++i)
     if (!within(m.p_diag[i], 0.0, 1000000.0, false, false)) return refuse(why, ConfigureField::PDiag, "p_diag must be in [0, 1e6]");
   for (std::size_t i = 0; i < 2 * kNu; ++i)
-    if (!within(m.limits[i], -5.0, 5.0, false, false)) return refuse(why, ConfigureField::Limits, "limits: a value is outside [-5, 5]");
+    if (!within(m.limits[i], -1000.0, 1000.0, false, false)) return refuse(why, ConfigureField::Limits, "limits: a value is outside [-1000, 1000]");
   for (std::size_t i = 2 * kNu; i < 2 * kNu + kNu; ++i)
-    if (!within(m.limits[i], 0.0, 10.0, true, false)) return refuse(why, ConfigureField::Limits, "limits: a value is outside (0, 10]");
+    if (!within(m.limits[i], 0.0, 10000.0, true, false)) return refuse(why, ConfigureField::Limits, "limits: a value is outside (0, 10000]");
   for (std::size_t i = 0; i < kNr; ++i)
     if (!within(m.reference[i], -1000000.0, 1000000.0, false, false)) return refuse(why, ConfigureField::Reference, "reference must be in [-1e6, 1e6]");
   for (std::size_t i = 0; i < kNq; ++i)

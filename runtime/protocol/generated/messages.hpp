@@ -49,7 +49,7 @@ struct Configure {
   double q_diag[kNx];  ///< state cost weights, diagonal of Q, in state order [1/state unit^2]
   double r_diag[kNu];  ///< input cost weights, diagonal of R, in input order [1/m^2]
   double p_diag[kNx];  ///< terminal cost weights, diagonal of P [1/state unit^2]
-  double limits[3 * kNu];  ///< per input: min, max position, then per input the speed limit [input units, per s]
+  double limits[3 * kNu];  ///< per input: min, max (a position; for a force input the force), then per input the speed (rate) limit [input units, per s]
   double reference[kNr];  ///< parameters of the model's built-in reference of the tracked output (docs/models.md lists each model's) [reference units]
   double meas_std[kNq];  ///< EKF measurement noise standard deviation per configuration [m]
   double proc_std[kNx];  ///< EKF process noise standard deviation per state and step, in the state's units (m for positions, kg m/s for momenta, m/s for velocities) [state unit]
@@ -199,8 +199,8 @@ struct Command {
   std::uint32_t tick;  ///< tick of the MEASUREMENT this answers [periods]
   std::uint8_t mode;  ///< the firmware's mode after this tick
   std::uint8_t flags;  ///< what shaped the command
-  double velocity[kNu];  ///< input velocity for the next period = (target - estimate) * rate_hz [input units/s]
-  double target[kNu];  ///< inputs expected at the next tick [input units]
+  double velocity[kNu];  ///< input velocity for the next period = (target - estimate) * rate_hz (a force input: the rate of change from the last force) [input units/s]
+  double target[kNu];  ///< inputs expected at the next tick (a force input: the force to apply until then) [input units]
 };
 static_assert(Command::kSize <= kMaxPayload, "COMMAND must fit a packet for this model");
 

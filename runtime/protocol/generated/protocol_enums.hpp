@@ -28,6 +28,8 @@ constexpr std::uint8_t kNoField = 255;
 constexpr double kWorkspaceM = 5.0;
 /** largest run time a MEASUREMENT or REFERENCE_POINT may carry [s]. */
 constexpr double kMaxTimeS = 1000000.0;
+/** how far outside its configured limits a measured kinematic configuration is still plausible [input units]. */
+constexpr double kPlausibleMarginM = 0.25;
 
 /** Message type byte: host -> device 0x01..0x7F, device -> host 0x80..0xFF. */
 enum class MsgType : std::uint8_t {

@@ -1,0 +1,62 @@
+"""Every shipped model on the emulated board: the same firmware source, the same loop.
+
+For pendcart, crane3d and cartpole (the crane has its own board tests), the board's
+``<name>_fw.elf`` (built into build-board-<name>/ by tools/build-board.sh with VIRHC_MODEL)
+runs RHC at the model's rate and horizon against the generic plant under QEMU, and the very same
+run on the host build: the commands must agree (same code, same IEEE arithmetic: FMA
+contraction is off on both), the board must report its instruction counts, and nothing may be
+flagged. Measured instructions per optimizing step (median / max, 250 MIPS board clock):
+pendcart 142,750 / 214,000, crane3d 2,362,250 / 2,363,250, cartpole 266,750 / 267,250; host and
+board commands agreed to 1e-15 or better.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from board_support import missing_prerequisite
+from codegen.models import CARTPOLE, CRANE3D, PENDCART
+from host.model_loop import ModelLoopSettings, model_codec, run_model_loop
+from host.model_run import board_figures, open_model_target
+
+MODELS = {m.name: m for m in (PENDCART, CRANE3D, CARTPOLE)}
+DURATION_S = 4.0
+
+
+@pytest.fixture(scope="module", params=list(MODELS))
+def host_and_board(request):
+    reason = missing_prerequisite()
+    if reason:
+        pytest.skip(reason)
+    model = MODELS[request.param]
+    own = model_codec(model).classes["Configure"]()
+    settings = ModelLoopSettings(controller="rhc", rate_hz=own.rate_hz, horizon=own.horizon, duration_s=DURATION_S)
+    out = {}
+    for where in ("host", "qemu"):  # builds build-<name>/ and build-board-<name>/ when missing
+        target = open_model_target(model, model.name, where)
+        try:
+            out[where] = run_model_loop(model, target.link, settings, info=target.info)
+            if target.board is not None:
+                out["board"] = board_figures(out[where], target.board.elf)
+        finally:
+            target.close()
+    return model, out
+
+
+def test_board_runs_the_model_as_the_host_does(host_and_board):
+    model, out = host_and_board
+    host, board = out["host"], out["qemu"]
+    assert host.info.target == 0 and board.info.target == 1
+    assert board.info.model_hash == host.info.model_hash == int(model.fingerprint(), 16)
+    np.testing.assert_allclose(board.target, host.target, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(board.y_true, host.y_true, rtol=0, atol=1e-12)
+    assert np.all(board.flags == 0) and np.all(board.deadline_missed == 0)
+    assert np.all(board.solver_status[1:] == 1)  # every window converged
+
+
+def test_board_reports_instructions_and_size(host_and_board):
+    model, out = host_and_board
+    ins, elf = out["board"]["instructions_per_step"], out["board"]["elf"]
+    # The board clock counts instructions (4 ns each): a step is some 1e5 to 1e7 of them.
+    assert 1e5 <= ins["median"] <= ins["max"] < 2.5e7, ins
+    assert elf["flash_bytes"] < 4 * 2**20 and elf["ram_bytes"] < 4 * 2**20, elf
