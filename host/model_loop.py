@@ -109,6 +109,9 @@ class ModelLoopSettings:
     # The plant starts at rest at the reference's start, moved by these offsets (configuration
     # name -> offset; the result must satisfy the constraints), e.g. a pole tilted from upright.
     start_offset: Mapping[str, float] = field(default_factory=dict)
+    # Streamed reference: rows (t, y...) of the tracked output instead of the built-in reference,
+    # sent as REFERENCE_POINTs a little ahead of the window that needs them.
+    points: np.ndarray | None = None
 
     @property
     def steps(self) -> int:
@@ -120,7 +123,14 @@ class ModelLoopSettings:
         # duration_s bounds watchdog_s and sizes a full-horizon plan: the run's own length.
         fields = dict(controller=CONTROLLERS[self.controller], rate_hz=float(self.rate_hz),
                       horizon=int(self.horizon), duration_s=float(self.duration_s))
-        return codec.classes["Configure"](**{**fields, **self.configure})
+        msg = codec.classes["Configure"](**{**fields, **self.configure})
+        if self.points is not None:
+            msg.flags |= proto.CFG_STREAMED_REFERENCE
+        return msg
+
+    def lookahead_s(self) -> float:
+        """How far ahead of now streamed points are sent: the RHC window and a second more."""
+        return (self.horizon + 2) / self.rate_hz + 1.0
 
 
 @dataclass
@@ -184,7 +194,14 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
     dt, steps = 1.0 / settings.rate_hz, settings.steps
     dm = DiscreteModel(model, dt, **dict(zip(model.params, cfg.params)))
     t = np.arange(steps + 1) / settings.rate_hz  # MEASUREMENT time = tick / rate
-    y_ref = np.asarray(dm.builtin_reference(t, cfg.reference)).reshape(steps + 1, -1)
+    points = settings.points
+    if points is None:
+        y_ref = np.asarray(dm.builtin_reference(t, cfg.reference)).reshape(steps + 1, -1)
+    else:  # the firmware's rule: linear between points, held at both ends
+        points = np.asarray(points, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 1 + model.ny:
+            raise ValueError(f"streamed points need columns t, {', '.join(model.outputs)}; got shape {points.shape}")
+        y_ref = np.stack([np.interp(t, points[:, 0], points[:, 1 + i]) for i in range(model.ny)], axis=-1)
     plant_config = settings.plant or nominal_plant(model)
     true = true_params(model, plant_config, settings.plant_params)
     q0 = DiscreteModel(model, dt, **true).reference_configuration(y_ref[0])
@@ -193,6 +210,15 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
     plant = ModelPlant(model, plant_config, q0, seed=settings.seed, params=settings.plant_params)
 
     link.request(cfg, [c["Ack"]], timeout=settings.reply_timeout_s)
+    sent = 0
+
+    def stream(until: float) -> int:  # points are not ACKed: a refusal arrives as an ERROR later
+        n = sent
+        while points is not None and n < len(points) and points[n, 0] <= until:
+            link.send(c["ReferencePoint"](time=float(points[n, 0]), y=tuple(map(float, points[n, 1:]))))
+            n += 1
+        return n
+    sent = stream(settings.lookahead_s())
     started = link.request(c["Start"](), [c["Started"]], timeout=10.0)
 
     nq, nu = model.nq, model.nu
@@ -209,6 +235,7 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
             q_true[k], y_true[k] = plant.configs(), plant.output()
             if k == steps:
                 break
+            sent = stream(t[k] + settings.lookahead_s())
             valid, q = plant.measure()
             measured[k] = q
             seq = link.send(c["Measurement"](tick=k, time=float(t[k]), flags=proto.MEAS_VALID if valid else 0,

@@ -245,13 +245,14 @@ def format_model_summary(s: dict, paths) -> str:
 
 def check_generic_options(args) -> None:
     """The crane-only options of ``run``, refused by name for another model."""
-    unsupported = [name for name, on in (("--reference", args.reference), ("--realtime", args.realtime),
+    unsupported = [name for name, on in (("--reference mouse", args.reference == "mouse"),
+                                         ("--realtime", args.realtime),
                                          ("--corrupt-prob", args.corrupt_prob), ("--drop-prob", args.drop_prob),
                                          ("--setup-corrupt-prob", args.setup_corrupt_prob),
                                          ("--setup-drop-prob", args.setup_drop_prob)) if on]
     if unsupported:
-        raise ValueError(f"{', '.join(unsupported)}: only for the crane so far (the generic loop runs lockstep "
-                         f"on the built-in reference)")
+        raise ValueError(f"{', '.join(unsupported)}: only for the crane so far (the generic loop runs lockstep, "
+                         f"on the built-in reference or a CSV file's)")
     if args.scenario not in SCENARIOS:
         raise ValueError(f"--scenario {args.scenario}: a generic model has {', '.join(SCENARIOS)}")
 
@@ -271,8 +272,13 @@ def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
         overrides["flags"] = defaults.flags | proto.CFG_COLD_START
     rate = defaults.rate_hz if args.rate is None else args.rate
     horizon = defaults.horizon if args.horizon is None else args.horizon
+    points = None
+    if args.reference is not None:
+        from .settings import load_reference_csv
+
+        points = load_reference_csv(args.reference, model.outputs)
     return ModelLoopSettings(controller=args.controller, rate_hz=rate, horizon=horizon,
-                             duration_s=args.duration, seed=args.seed, configure=overrides)
+                             duration_s=args.duration, seed=args.seed, configure=overrides, points=points)
 
 
 __all__ = ["SCENARIOS", "check_generic_options", "ensure_board_firmware", "ensure_host_firmware",

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
@@ -118,11 +119,14 @@ class RunSettings:
         return np.diag(self.q_diag), np.diag(self.r_diag), np.diag(self.p_diag)
 
 
-def load_reference_csv(path: str | Path) -> np.ndarray:
-    """Timestamped payload points ``t, xm, ym`` (header optional); times must increase."""
+def load_reference_csv(path: str | Path, names: Sequence[str] = ("xm", "ym")) -> np.ndarray:
+    """Timestamped points ``t, <names...>`` of the tracked output (header optional; default the
+    crane's payload ``t, xm, ym``); times must increase."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"reference file {path} does not exist")
+    cols = 1 + len(names)
+    what = ", ".join(("t", *names))
     rows = []
     with path.open() as fh:
         for n, line in enumerate(fh, 1):
@@ -131,14 +135,14 @@ def load_reference_csv(path: str | Path) -> np.ndarray:
                 continue
             parts = [p.strip() for p in text.replace(";", ",").split(",")]
             try:
-                rows.append([float(p) for p in parts[:3]])
+                rows.append([float(p) for p in parts[:cols]])
             except ValueError:
                 if n == 1:
                     continue  # a header line
-                raise ValueError(f"{path}:{n}: expected 't, xm, ym' numbers, got {line.strip()!r}") from None
-            if len(parts) < 3 or not all(math.isfinite(v) for v in rows[-1]):
-                raise ValueError(f"{path}:{n}: expected three finite numbers t, xm, ym, got {line.strip()!r}")
-    pts = np.array(rows, dtype=float).reshape(-1, 3)
+                raise ValueError(f"{path}:{n}: expected '{what}' numbers, got {line.strip()!r}") from None
+            if len(parts) < cols or not all(math.isfinite(v) for v in rows[-1]):
+                raise ValueError(f"{path}:{n}: expected {cols} finite numbers {what}, got {line.strip()!r}")
+    pts = np.array(rows, dtype=float).reshape(-1, cols)
     if len(pts) < 2:
         raise ValueError(f"{path}: needs at least two points")
     if np.any(np.diff(pts[:, 0]) <= 0):
