@@ -29,6 +29,8 @@ class ModelCase:
     # The angles and rates a swing of amplitude th0 starts from (default: (th0, 0), one angle);
     # a model with several angles takes arrays in angle_ode, angle_to_q and angle_to_qdot.
     swing: Callable[[float], tuple] = None
+    # Scale of random force inputs (models with force_inputs).
+    force_scale: float = 1.0
 
 
 def initial_angles(case: ModelCase, th0: float) -> tuple[np.ndarray, np.ndarray]:
@@ -42,10 +44,11 @@ def initial_angles(case: ModelCase, th0: float) -> tuple[np.ndarray, np.ndarray]
 def sample_state(case: ModelCase, mdl, rng: np.random.Generator):
     """A random (x, u) near operating conditions for ``mdl`` (a DiscreteModel)."""
     q = case.sample_q(rng)
-    nd = mdl.model.nd
+    nd, nk, nf = mdl.model.nd, mdl.model.nk, mdl.model.nf
     p = rng.uniform(-1, 1, nd) * case.momentum_scale
-    v = rng.uniform(-1, 1, mdl.nu) * case.kin_speed
-    u = q[nd:] + mdl.dt * rng.uniform(-1, 1, mdl.nu) * case.kin_speed
+    v = rng.uniform(-1, 1, nk) * case.kin_speed
+    u = np.r_[q[nd:] + mdl.dt * rng.uniform(-1, 1, nk) * case.kin_speed,  # the kinematic inputs
+              rng.uniform(-1, 1, nf) * case.force_scale]  # the force inputs
     return np.r_[q, p, v], u
 
 
@@ -225,9 +228,20 @@ def crane3d_inverse_kinematics(y, prm):
     return np.array([y[0], y[1], y[2], y[0], y[2], prm["h0"] - y[1]])
 
 
+# --- cart-pole (a force input; no kinematic configuration, so no kinematic path) ----------
+def _cartpole_q(rng):
+    return np.array([rng.uniform(-1.0, 1.0), rng.uniform(-0.6, 0.6)])
+
+
+def _cartpole_y(rng, prm):
+    return np.array([rng.uniform(-1.0, 1.0)])
+
+
 CASES = {
     "crane": ModelCase("crane", _crane_q, 0.1, 0.5, _crane_rho, _crane_rho_d, _crane_ode,
                        _crane_angle_to_q, _crane_angle_to_qdot, _crane_y),
+    "cartpole": ModelCase("cartpole", _cartpole_q, 0.2, 0.0, None, None, None, None, None, _cartpole_y,
+                          force_scale=10.0),
     "pendcart": ModelCase("pendcart", _pend_q, 0.2, 0.5, _pend_rho, _pend_rho_d, _pend_ode,
                           _pend_angle_to_q, _pend_angle_to_qdot, _pend_y),
     "crane3d": ModelCase("crane3d", _crane3d_q, 0.1, 0.5, _crane3d_rho, _crane3d_rho_d, _crane3d_ode,

@@ -26,10 +26,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from codegen.api import DiscreteModel
 from codegen.models import CARTPOLE
 from host import protocol as proto
 from host.link import LinkError
-from host.model_loop import ModelLoopSettings, model_codec, run_model_loop, start_model_firmware
+from host.model_loop import ModelLoopSettings, model_codec, nominal_plant, run_model_loop, start_model_firmware
+from host.model_plant import ModelPlant
 from model_firmware_support import (assert_info_describes, assert_rhc_converged, assert_safe_run, firmware_info,
                                     run_loops, shipped_model_firmware)
 
@@ -89,3 +91,25 @@ def test_open_loop_lets_the_pole_fall_and_the_firmware_stops(cartpole_fw):
             run_model_loop(CARTPOLE, target.link, s, info=target.info)
         faults = target.link.request(target.link.codec.classes["GetFaults"](), [target.link.codec.classes["Faults"]])
     assert faults.stop_reason == proto.StopReason.NO_MEASUREMENT and faults.rejected_measurements > 0
+
+
+def test_the_vi_is_second_order_in_a_force_input():
+    """What a force input adds is split evenly between the step's ends (codegen/vi.py), so the
+    VI under a varying push converges to the continuous plant at second order (measured error
+    ratios 4.12 and 4.06 for dt 0.02 -> 0.01 -> 0.005, passive damping off: trep's convention for
+    it, f^+ = 0, is first order; with trep's convention for the input too the VI was 2 % off the
+    plant at dt = 0.01)."""
+    undamped = {"b": 0.0, "c": 0.0}
+    errors = []
+    for dt in (0.02, 0.01, 0.005):
+        plant = ModelPlant(CARTPOLE, nominal_plant(CARTPOLE), [0.0, 0.0], params=undamped)
+        vi = DiscreteModel(CARTPOLE, dt, **undamped)
+        x, worst = vi.rest_state([0.0, 0.0]), 0.0
+        for k in range(int(round(0.4 / dt))):
+            push = [3.0 * np.cos(7.0 * k * dt)]  # N, held over the step as the firmware's command is
+            plant.advance([], dt, push)
+            x = vi.step(x, push)
+            worst = max(worst, float(np.abs(plant.configs() - x[:2]).max()))
+        errors.append(worst)
+    ratios = [a / b for a, b in zip(errors, errors[1:])]
+    assert all(3.6 < r < 4.5 for r in ratios), (errors, ratios)

@@ -14,7 +14,7 @@ from vi_driver import VIDriver
 
 ROOT = Path(__file__).resolve().parent.parent
 GEN = ROOT / "generated_c"
-MODELS = ["crane", "pendcart", "crane3d"]
+MODELS = ["crane", "pendcart", "crane3d", "cartpole"]
 RATES_HZ = [6.0, 10.0, 30.0]
 
 

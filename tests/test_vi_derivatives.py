@@ -7,7 +7,7 @@ import pytest
 import codegen
 from model_cases import CASES, sample_state
 
-MODELS = ["crane", "pendcart", "crane3d"]
+MODELS = ["crane", "pendcart", "crane3d", "cartpole"]
 
 
 def _central(fun, y, eps):
