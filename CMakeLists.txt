@@ -19,6 +19,9 @@ endif()
 # Every model generated into the directory (python -m codegen [--model FILE.py --out DIR]).
 set(VIRHC_GENERATED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/generated_c CACHE PATH
     "directory of the generated model code (default: the shipped models' generated_c/)")
+include(cmake/select_model.cmake)
+include(cmake/discretization.cmake)
+virhc_generate_discretization(VIRHC_GENERATED_DIR)  # another map than the VI: its own generated C
 file(GLOB model_dims RELATIVE ${VIRHC_GENERATED_DIR} CONFIGURE_DEPENDS ${VIRHC_GENERATED_DIR}/*_dims.h)
 set(VIRHC_MODELS "")
 foreach(dims ${model_dims})
@@ -31,7 +34,6 @@ foreach(model ${VIRHC_MODELS})
 endforeach()
 add_library(virhc_generated STATIC ${generated_sources})
 target_include_directories(virhc_generated PUBLIC ${VIRHC_GENERATED_DIR})
-include(cmake/select_model.cmake)
 virhc_select_model(virhc_generated ${VIRHC_GENERATED_DIR})
 set_target_properties(virhc_generated PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # CasADi's calling convention passes work pointers the SX code never uses.
@@ -41,6 +43,7 @@ if(NOT CMAKE_CROSSCOMPILING)
 endif()
 
 # --- hand-written runtime (C++17, Eigen) ---------------------------------------
+include(cmake/find_eigen.cmake)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

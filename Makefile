@@ -4,6 +4,7 @@ VENV   ?= .venv
 BUILD  ?= build
 ASAN_BUILD ?= build-asan
 BOARD_BUILD ?= build-board
+BOARD_SMALL_BUILD ?= build-board-small
 JOBS   ?= 2
 VPY    := $(VENV)/bin/python
 # Eigen headers come from the cmeel-eigen wheel installed into the venv.
@@ -12,7 +13,7 @@ EIGEN_PREFIX = $(shell $(VPY) -c "import sysconfig; print(sysconfig.get_paths()[
 GENERATOR := $(if $(shell command -v ninja),Ninja,Unix Makefiles)
 CMAKE_FLAGS = -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$(EIGEN_PREFIX)"
 
-.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
+.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-small board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
 # Seconds per libFuzzer harness: `make fuzz` campaigns (the short run inside `make test` is 30 s).
 FUZZ_SECONDS ?= 600
 FUZZ_FRAMES ?= 1000000
@@ -58,10 +59,15 @@ board-deps:
 board: setup
 	BOARD_BUILD=$(BOARD_BUILD) tools/build-board.sh
 
+# The small board build: ik, lqr and rhc only, horizon capacity 40, within 64 KiB of RAM and of
+# code (runtime/hal/board/small.cmake; docs/board.md "Small builds").
+board-small: setup
+	BOARD_BUILD=$(BOARD_SMALL_BUILD) BOARD_CACHE=runtime/hal/board/small.cmake tools/build-board.sh crane_fw
+
 # Everything the tests need, then pytest: the sanitized firmware (build-asan/bin/crane_fw) is
 # what the stream fuzzer, the semantic table and one closed loop per controller run against.
 PYTEST_ENV = VIRHC_BUILD_DIR=$(abspath $(BUILD)) VIRHC_BOARD_BUILD_DIR=$(abspath $(BOARD_BUILD)) \
-	VIRHC_ASAN_BUILD_DIR=$(abspath $(ASAN_BUILD))
+	VIRHC_ASAN_BUILD_DIR=$(abspath $(ASAN_BUILD)) VIRHC_BOARD_SMALL_BUILD_DIR=$(abspath $(BOARD_SMALL_BUILD))
 
 test: build check-codegen ctest sanitize
 	@if tools/ensure-board-deps.sh && BOARD_BUILD=$(BOARD_BUILD) tools/build-board.sh; then \

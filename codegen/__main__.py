@@ -6,6 +6,8 @@ import difflib
 import sys
 from pathlib import Path
 
+from .discretizations import DISCRETIZATIONS
+
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "generated_c"
 
 
@@ -22,6 +24,8 @@ def _parser() -> argparse.ArgumentParser:
             "examples:\n"
             "  python -m codegen            regenerate generated_c/\n"
             "  python -m codegen --check    exit 1 and name stale files if generated_c/ is out of date\n"
+            "  python -m codegen --discretization rk4 --model crane --out build-crane-rk4/generated_c\n"
+            "                               RK4 behind the VI's names, for an ablation (never into generated_c/)\n"
             "  python -m codegen bench      microseconds per call of the compiled C functions"),
         formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("command", nargs="?", choices=["generate", "bench"], default="generate",
@@ -35,6 +39,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--model", action="append", metavar="NAME|FILE.py",
                     help="only this model (repeatable): a shipped model's name or the path of a model "
                          "file defining MODEL = MechanicalModel(...); default: all shipped models")
+    ap.add_argument("--discretization", choices=DISCRETIZATIONS, default="vi",
+                    help="the discrete map to emit behind the VI's names (codegen/discretizations.py; "
+                         "default vi); any other needs an --out other than generated_c/")
     ap.add_argument("--calls", type=int, default=20000, help="bench: calls per function (default 20000)")
     return ap
 
@@ -51,6 +58,15 @@ def _stale(out: Path, files: dict[str, str], full_set: bool) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.discretization != "vi" and args.command == "bench":
+        # bench runs the build tree's drivers, compiled from generated_c/: the VI.
+        print("error: bench times the VI of the build tree only", file=sys.stderr)
+        return 2
+    if args.discretization != "vi" and args.out.resolve() == DEFAULT_OUT.resolve():
+        # generated_c/ is the VI the shipped firmware runs: an ablation's map goes elsewhere.
+        print(f"error: --discretization {args.discretization} needs --out DIR other than {DEFAULT_OUT}",
+              file=sys.stderr)
+        return 2
     from .emit import emit_all
     from .models import MODELS, get_model
 
@@ -63,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         from .bench import run_bench
         return run_bench(models, args.calls)
 
-    files = emit_all(models)
+    files = emit_all(models, args.discretization)
     out: Path = args.out
     from .protocol.generate import ROOT, protocol_files
     # The protocol files have fixed places in the tree; a different --out is for the VI only.

@@ -12,6 +12,10 @@ For model ``<name>`` three files are written:
 
 Output is a pure function of the model and the pinned CasADi version: no
 timestamps, no paths, so regenerating is byte-identical.
+
+``discretization`` (codegen/discretizations.py) emits another discrete map behind the
+same names and sizes; the default, ``"vi"``, writes exactly what it always wrote. Any
+other one adds ``<NAME>_DISCRETIZATION`` to the dims header and enters the model hash.
 """
 from __future__ import annotations
 
@@ -21,9 +25,10 @@ from pathlib import Path
 import casadi as ca
 
 from .api import NEWTON_MAX_ITER, NEWTON_TOL, REFERENCE_MAX_ITER, REFERENCE_TOL
+from .discretizations import W_LAYOUT, build, check_discretization
 from .model import MechanicalModel
 from .version import GENERATOR_VERSION
-from .vi import VIFunctions, build_vi
+from .vi import VIFunctions
 
 CASADI_VERSION = "3.8.2"
 
@@ -37,12 +42,22 @@ _CODEGEN_OPTIONS = {
 }
 
 
-def banner(model: MechanicalModel) -> str:
+def banner(model: MechanicalModel, discretization: str = "vi") -> str:
+    if discretization == "vi":
+        return (
+            f"/* GENERATED FILE - DO NOT EDIT.\n"
+            f" * Written by virhc codegen (generator version {GENERATOR_VERSION}, CasADi {ca.__version__})\n"
+            f" * from model \"{model.name}\" (hash {model.fingerprint()}).\n"
+            f" * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.\n"
+            f" */\n"
+        )
+    option = f"--discretization {discretization} --model {model.name} --out DIR"
     return (
         f"/* GENERATED FILE - DO NOT EDIT.\n"
         f" * Written by virhc codegen (generator version {GENERATOR_VERSION}, CasADi {ca.__version__})\n"
-        f" * from model \"{model.name}\" (hash {model.fingerprint()}).\n"
-        f" * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.\n"
+        f" * from model \"{model.name}\" (hash {model.fingerprint(discretization)}),\n"
+        f" * discretization {discretization}: not the VI, behind its names (codegen/discretizations.py).\n"
+        f" * Regenerate with `python -m codegen {option}`; add --check to tell if stale.\n"
         f" */\n"
     )
 
@@ -72,12 +87,13 @@ def _array(items) -> str:
     return "{" + ", ".join(items) + "}"
 
 
-def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
+def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "vi") -> str:
     """The ``<name>_dims.h`` text: everything the runtime sizes itself from."""
     d = fn.dims
     up = model.name.upper()
     guard = f"{up}_DIMS_H"
-    lines = [banner(model), f"#ifndef {guard}", f"#define {guard}", ""]
+    hash_ = model.fingerprint(discretization)
+    lines = [banner(model, discretization), f"#ifndef {guard}", f"#define {guard}", ""]
     lim = [model.limit(n) for n in model.inputs]
     bounds = [model.plausible_bounds(n) for n in model.configs]
     facts = [v for l in lim for v in (l.min, l.max, l.speed, l.accel)] + [v for b in bounds for v in b]
@@ -90,8 +106,11 @@ def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
 
     define("GENERATOR_VERSION", GENERATOR_VERSION, "emitted interface version")
     define("MODEL_NAME", f'"{model.name}"')
-    define("MODEL_HASH", f'"{model.fingerprint()}"', "hash of the symbolic model")
-    define("MODEL_HASH_U64", f"0x{model.fingerprint()}ULL")
+    define("MODEL_HASH", f'"{hash_}"', "hash of the symbolic model")
+    define("MODEL_HASH_U64", f"0x{hash_}ULL")
+    if discretization != "vi":
+        # Absent for the VI (its header stays as it was); the hash above includes it.
+        define("DISCRETIZATION", _c_string(discretization), "the discrete map (codegen/discretizations.py)")
     lines.append("")
     define("NQ", d.nq, "configurations, dynamic first")
     define("ND", d.nd, "dynamic configurations")
@@ -100,7 +119,7 @@ def dims_header(model: MechanicalModel, fn: VIFunctions) -> str:
     define("NX", d.nx, "state [q, p, v]")
     define("NF", d.nf, "force inputs")
     define("NU", d.nu, "input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces")
-    define("NW", d.nw, "step unknowns [q2_dyn, lambda]")
+    define("NW", d.nw, W_LAYOUT[discretization])
     define("NPRM", d.nprm, "run-time parameters, dt first")
     lines.append("")
     state = (model.configs + [f"p_{n}" for n in model.dynamic] + [f"v_{n}" for n in model.kinematic])
@@ -169,19 +188,20 @@ def _casadi_sources(model: MechanicalModel, fn: VIFunctions) -> dict[str, str]:
         return {p.name: p.read_text() for p in sorted(Path(tmp).iterdir())}
 
 
-def emit_model(model: MechanicalModel) -> dict[str, str]:
-    """File name -> content for one model."""
+def emit_model(model: MechanicalModel, discretization: str = "vi") -> dict[str, str]:
+    """File name -> content for one model under ``discretization``."""
+    check_discretization(discretization)
     if ca.__version__ != CASADI_VERSION:
         raise RuntimeError(f"codegen is pinned to CasADi {CASADI_VERSION} (found {ca.__version__}); "
                            f"install the pinned version: pip install casadi=={CASADI_VERSION}")
-    fn = build_vi(model)
-    files = {name: banner(model) + text for name, text in _casadi_sources(model, fn).items()}
-    files[f"{model.name}_dims.h"] = dims_header(model, fn)
+    fn = build(model, discretization)
+    files = {name: banner(model, discretization) + text for name, text in _casadi_sources(model, fn).items()}
+    files[f"{model.name}_dims.h"] = dims_header(model, fn, discretization)
     return files
 
 
-def emit_all(models) -> dict[str, str]:
+def emit_all(models, discretization: str = "vi") -> dict[str, str]:
     files: dict[str, str] = {}
     for model in models:
-        files.update(emit_model(model))
+        files.update(emit_model(model, discretization))
     return dict(sorted(files.items()))

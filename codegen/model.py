@@ -144,6 +144,10 @@ class MechanicalModel:
     tuning: Dict[str, Tuple[float, ...]] = field(default_factory=dict)
     # Forces or torques an actuator applies, entering ``forces`` as its fourth argument.
     force_inputs: Sequence[str] = ()
+    # Where a reference of each tracked output may sensibly go (the host's mouse reference
+    # keeps the target in this box; default: the rest output +- 1). A host-side fact, so not
+    # in the hash.
+    output_range: Dict[str, Tuple[float, float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or not self.name.islower():
@@ -178,6 +182,7 @@ class MechanicalModel:
         for what, keys, allowed in (("limits", self.limits, set(self.inputs)),
                                     ("measured", self.measured or {}, configs),
                                     ("workspace", self.workspace, configs),
+                                    ("output_range", self.output_range, set(self.outputs)),
                                     ("units", self.units, set(self._described_names())),
                                     ("meanings", self.meanings, set(self._described_names()))):
             unknown = sorted(set(keys) - allowed)
@@ -195,9 +200,10 @@ class MechanicalModel:
                 raise ValueError(f"{where}: measurement noise std of {n!r} must be finite and >= 0")
         if self.measured is not None and not self.measured:
             raise ValueError(f"{where}: at least one configuration must be measured")
-        for n, (lo, hi) in self.workspace.items():
-            if not lo < hi:
-                raise ValueError(f"{where}: workspace of {n!r} needs lo < hi, got [{lo}, {hi}]")
+        for what, ranges in (("workspace", self.workspace), ("output_range", self.output_range)):
+            for n, (lo, hi) in ranges.items():
+                if not lo < hi:
+                    raise ValueError(f"{where}: {what} of {n!r} needs lo < hi, got [{lo}, {hi}]")
         if (self.output is None) != (not self.output_names):
             raise ValueError(f"{where}: give output and output_names together")
         if self.output is not None:
@@ -274,6 +280,12 @@ class MechanicalModel:
     def outputs(self) -> list[str]:
         """Names of the tracked outputs."""
         return list(self.output_names) if self.output is not None else list(self.dynamic)
+
+    def output_box(self, rest) -> list[tuple[float, float]]:
+        """Per tracked output, where a reference may sensibly go: ``output_range``, else the
+        rest output ``rest`` +- 1."""
+        return [tuple(self.output_range.get(n, (float(r) - 1.0, float(r) + 1.0)))
+                for n, r in zip(self.outputs, rest)]
 
     def reference_cost_expr(self, q: Expr, p: ParamDict) -> Expr:
         """The scalar the reference map minimizes (default ``|q|^2 / 2``)."""
@@ -373,12 +385,15 @@ class MechanicalModel:
         params = ",".join(f"{n}={v!r}" for n, v in self.reference_defaults.items())
         return params + "=" + str(self.builtin_reference_expr(t, r, p))
 
-    def fingerprint(self) -> str:
+    def fingerprint(self, discretization: str = "vi") -> str:
         """A hash of the model's symbolic content, names, defaults and controller facts.
 
         CasADi prints expressions deterministically, so the hash changes exactly
         when the physics, the layout, a default, a limit, the output, the reference
-        map, the measured set, a bound or a unit/meaning changes.
+        map, the measured set, a bound or a unit/meaning changes. A discretization
+        other than the VI (codegen/discretizations.py) enters the hash too, so firmware
+        stepping the model with RK4 never passes for the VI's; ``"vi"`` keeps the hash
+        it always had.
         """
         q = ca.SX.sym("q", self.nq)
         qd = ca.SX.sym("qd", self.nq)
@@ -406,5 +421,5 @@ class MechanicalModel:
             "units:" + ",".join(f"{n}={self.units.get(n, '')}" for n in self._described_names()),
             "meanings:" + "|".join(f"{n}={self.meanings.get(n, '')}"
                                    for n in self._described_names()),
-        ])
+        ] + ([] if discretization == "vi" else [f"discretization:{discretization}"]))
         return hashlib.sha256(text.encode()).hexdigest()[:16]

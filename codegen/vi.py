@@ -114,8 +114,15 @@ def _sym(name: str, n: int) -> ca.SX:
     return ca.SX.sym(name, n)
 
 
-def build_vi(model: MechanicalModel) -> VIFunctions:
-    """Build the midpoint VI of ``model`` and its derivatives (see module docstring)."""
+def build_vi(model: MechanicalModel, force_split: str = "symmetric") -> VIFunctions:
+    """Build the midpoint VI of ``model`` and its derivatives (see module docstring).
+
+    ``force_split="left"`` puts the force inputs' impulse on the left end too (trep's
+    ``f^- = dt f``, ``f^+ = 0`` for every force: the ``vi-left`` discretization of
+    codegen/discretizations.py); the default is the symmetric split described above.
+    """
+    if force_split not in ("symmetric", "left"):
+        raise ValueError(f"force_split must be 'symmetric' or 'left', got {force_split!r}")
     nd, nk, nq, nf = model.nd, model.nk, model.nq, model.nf
     prm, p = model.symbolic_params()
     dt = p["dt"]
@@ -152,6 +159,8 @@ def build_vi(model: MechanicalModel) -> VIFunctions:
         f_passive = ca.substitute(f_all, fa, ca.DM.zeros(nf))
         fminus = dt * (f_passive + 0.5 * (f_all - f_passive))
         fplus = 0.5 * dt * (f_all - f_passive)
+        if force_split == "left":
+            fminus, fplus = dt * f_all, ca.SX.zeros(nd)
         d1ld = ca.Function("d1ld", [qa, qb, fa, prm], [ca.gradient(ld, qa)[:nd] + fminus])
         d1ld_step = d1ld(q1, q2, f_in, prm)
         p2 = ca.Function("p2", [qa, qb, fa, prm], [ca.gradient(ld, qb)[:nd] + fplus])(q1, q2, f_in, prm)

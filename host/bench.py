@@ -169,10 +169,58 @@ def board_available() -> bool:
     return shutil.which("qemu-system-arm") is not None and board_elf_path().is_file()
 
 
-def run_bench(out: Path, quick: bool = False, board: bool = True, progress: bool = True) -> int:
+def model_bench_point(spec: str, rate: float, n: int, duration: float, board: bool) -> list[dict]:
+    """Another model's figures: the firmware's own per-tick solve time on the host and (with
+    ``board``) the emulated board's instructions per step, from closed-loop RHC runs on the
+    model's built-in reference. (The solver-alone, Python and IPOPT rows replay the crane's
+    windows through its own drivers: crane only so far.)"""
+    from .model_loop import ModelLoopSettings
+    from .model_run import run_model
+    from .qemu import instructions_from_us
+
+    rows = []
+    for target in ("host", "qemu") if board else ("host",):
+        settings = ModelLoopSettings(controller="rhc", rate_hz=rate, horizon=n, duration_s=duration)
+        res = run_model(spec, target, None, settings, "nominal", progress=False)["result"]
+        ok = res.measurement_status >= 0
+        us, its = res.compute_us[ok].tolist(), res.iterations[ok].tolist()
+        rows.append(_row("host-firmware" if target == "host" else "board", rate, n, us, iterations=its,
+                         instructions=[instructions_from_us(u) for u in us] if target == "qemu" else None,
+                         extra={"model": res.info.model_name, "deadline_misses": int(res.deadline_missed[ok].sum()),
+                                "converged": res.status_counts()["converged"]}))
+    base = rows[0]["solve_us_median"]
+    for r in rows:
+        r["ratio_to_host"] = r["solve_us_median"] / base if base else None
+    return rows
+
+
+def run_bench(out: Path, quick: bool = False, board: bool = True, progress: bool = True, model: str = "crane") -> int:
+    """Every (rate, N) of the benchmark; ``model`` other than the crane: the firmware rows only
+    (:func:`model_bench_point`), at the model's own rate and 1/2x, 1x, 2x its horizon."""
     from .bench_report import write_report
 
     out.mkdir(parents=True, exist_ok=True)
+    if model != "crane":
+        import shutil
+
+        from codegen.models import get_model
+
+        m = get_model(model)
+        rate, horizon = float(m.tuning.get("rate_hz", (10.0,))[0]), int(m.tuning.get("horizon", (15,))[0])
+        board = board and shutil.which("qemu-system-arm") is not None and shutil.which("arm-none-eabi-gcc") is not None
+        horizons = (horizon,) if quick else sorted({max(1, horizon // 2), horizon, 2 * horizon})
+        duration = 2.0 if quick else 10.0
+        it = horizons
+        if progress:
+            from tqdm import tqdm
+            it = tqdm(horizons, unit="config", desc=f"bench {m.name}")
+        rows = [r for n in it for r in model_bench_point(model, rate, n, duration, board)]
+        report = {"machine": machine(), "model": m.name, "tolerance": TOLERANCE, "quick": quick, "board": board,
+                  "rows": rows}
+        (out / "bench.json").write_text(json.dumps(report, indent=2) + "\n")
+        write_report(report, out)
+        print((out / "bench.md").read_text())
+        return 0
     board = board and board_available()
     rates, horizons, duration, subset = ((10.0,), (5, 10), 2.0, 3) if quick else (RATES, HORIZONS, 10.0, 20)
     points = [(r, n) for r in rates for n in horizons]

@@ -18,7 +18,8 @@ def _us(v):
 def write_report(report: dict, out: Path) -> None:
     rows = report["rows"]
     m = report["machine"]
-    lines = [f"Benchmark on {m['cpu']} ({m['cores']} cores), {m['system']}; tolerance |dcost| < "
+    lines = [f"Benchmark of {report.get('model', 'crane')} on {m['cpu']} ({m['cores']} cores), {m['system']}; "
+             f"tolerance |dcost| < "
              f"{report['tolerance']:g}; every figure from this one run.", "",
              "| rate | N | solver | median | p99 | max | iterations (median / max) | instructions (median / max) | "
              "mean cost | time / C++ |",

@@ -46,10 +46,21 @@ def _param(text: str) -> tuple[str, float]:
         raise argparse.ArgumentTypeError(f"expected NAME=NUMBER, got {text!r}") from None
 
 
-def _add_run_options(p: argparse.ArgumentParser) -> None:
+def _add_model_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", default="crane", metavar="NAME|FILE.py",
-                   help="the system: a shipped model (crane, pendcart, crane3d) or the path of a model file "
-                        "(MODEL = MechanicalModel(...)); its firmware is built when missing (default crane)")
+                   help="the system: a shipped model (crane, pendcart, crane3d, cartpole) or the path of a model "
+                        "file (MODEL = MechanicalModel(...)); its firmware is built when missing (default crane)")
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    from codegen.discretizations import DISCRETIZATIONS
+
+    _add_model_option(p)
+    p.add_argument("--discretization", choices=DISCRETIZATIONS, default="vi",
+                   help="the discrete map the controller's model steps with: vi (the midpoint VI, default), "
+                        "vi-left (all forcing on the left end), euler or rk4 (explicit, on the continuous "
+                        "equations; docs/discretizations.md); its firmware is generated and built "
+                        "into build-<model>-<map>/ when missing")
     p.add_argument("--controller", choices=list(CONTROLLERS), default="rhc",
                    help="ik: the reference map, open loop (the crane's inverse kinematics); lqr: LQR about rest where "
                         "the reference starts; rhc: "
@@ -69,7 +80,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="pace ticks by the wall clock; late commands are deadline misses (default: lockstep)")
     p.add_argument("--reference", metavar="FILE.csv|mouse",
                    help="stream timestamped points of the tracked output (t, then the model's outputs: for the "
-                        "crane t, xm, ym) from a CSV file, or (crane) drag them with the mouse")
+                        "crane t, xm, ym) from a CSV file, or drag them with the mouse (a window; implies "
+                        "--realtime)")
     p.add_argument("--cold-start", action="store_true", help="RHC: roll out the reference inputs each tick (the paper)")
     p.add_argument("--max-iterations", type=int, default=0, help="RHC iteration cap per tick (0 = none)")
     p.add_argument("--budget-us", type=int, default=0, help="optimizer budget per tick (0 = 80%% of the period)")
@@ -103,7 +115,7 @@ def _settings(args):
 
 
 def cmd_run(args) -> int:
-    if args.model != "crane":
+    if args.model != "crane" or args.discretization != "vi":
         return _run_generic_model(args)
     from .experiment import run_one
 
@@ -129,13 +141,23 @@ def _run_generic_model(args) -> int:
     except KeyError as err:
         raise ValueError(err.args[0]) from None
     check_generic_options(args)
+    from .link import FaultInjection
+
+    faults = FaultInjection(args.corrupt_prob, args.drop_prob, args.setup_corrupt_prob, args.setup_drop_prob,
+                            args.fault_seed)
     res = run_model(args.model, args.target, Path(args.out), settings_from_args(args, model), args.scenario,
-                    progress=not args.no_progress)
+                    progress=not args.no_progress, faults=faults, mouse=args.reference == "mouse")
     print(format_model_summary(res["summary"], res["paths"]))
     return 0
 
 
 def cmd_table1(args) -> int:
+    if args.model != "crane":
+        from .model_experiments import model_table1
+
+        model_table1(args.model, Path(args.out), args.target, args.scenario, rates=args.rates, seed=args.seed,
+                     progress=not args.no_progress)
+        return 0
     from .experiment import table1
 
     table1(Path(args.out), args.target, args.scenario, rates=args.rates, seed=args.seed, progress=not args.no_progress)
@@ -143,6 +165,12 @@ def cmd_table1(args) -> int:
 
 
 def cmd_fig1(args) -> int:
+    if args.model != "crane":
+        from .model_experiments import model_fig1
+
+        model_fig1(args.model, Path(args.out), args.target, args.scenario, rates=args.rates, horizons=args.horizons,
+                   jobs=args.jobs, progress=not args.no_progress)
+        return 0
     from .experiment import fig1
 
     fig1(Path(args.out), args.target, args.scenario, rates=args.rates, horizons=args.horizons, jobs=args.jobs,
@@ -153,7 +181,8 @@ def cmd_fig1(args) -> int:
 def cmd_bench(args) -> int:
     from .bench import run_bench
 
-    return run_bench(Path(args.out), quick=args.quick, board=not args.no_board, progress=not args.no_progress)
+    return run_bench(Path(args.out), quick=args.quick, board=not args.no_board, progress=not args.no_progress,
+                     model=args.model)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -176,9 +205,12 @@ def parser() -> argparse.ArgumentParser:
     _add_run_options(p)
     p.add_argument("--out", default="out/run", metavar="DIR", help="output directory (default out/run)")
     p.set_defaults(func=cmd_run)
-    for name, func, help_ in (("table1", cmd_table1, "the paper's Table 1 and Fig. 2: 5 controllers x 3 rates"),
-                              ("fig1", cmd_fig1, "the paper's Fig. 1: cost and compute time against the horizon")):
+    for name, func, help_ in (("table1", cmd_table1, "the paper's Table 1 and Fig. 2: 5 controllers x 3 rates "
+                                                     "(another model: RMS tracking error)"),
+                              ("fig1", cmd_fig1, "the paper's Fig. 1: cost (another model: RMS tracking error) and "
+                                                 "compute time against the horizon")):
         q = sub.add_parser(name, help=help_)
+        _add_model_option(q)
         q.add_argument("--out", default=f"out/{name}", metavar="DIR")
         q.add_argument("--target", default="host", help="host, qemu, or a pyserial URL")
         q.add_argument("--scenario", default="nominal", choices=["nominal", "realistic", "servo", "sensing", "mismatch"])
@@ -209,6 +241,7 @@ def parser() -> argparse.ArgumentParser:
     add_models_arguments(m)
     m.set_defaults(func=cmd_models)
     b = sub.add_parser("bench", help="benchmark: C++ solver, board, Python reference, CasADi/IPOPT")
+    _add_model_option(b)
     b.add_argument("--out", default="out/bench", metavar="DIR")
     b.add_argument("--quick", action="store_true", help="a smoke run: small N, few steps")
     b.add_argument("--no-board", action="store_true", help="skip the emulated board")

@@ -24,9 +24,12 @@ def run_one(settings: RunSettings, target_spec: str, out: Path | None, progress=
 
     points, live = None, None
     if settings.reference == "mouse":
-        from .mouse import MouseReference
+        from codegen.models import CRANE
 
-        live = MouseReference(settings)
+        from .mouse import MouseReference
+        from .reference import Superellipse
+
+        live = MouseReference(CRANE, start=Superellipse(*settings.superellipse, h0=settings.h0).output(0.0))
     elif settings.reference is not None:
         points = load_reference_csv(settings.reference)
     faults = FaultInjection(corrupt_prob, drop_prob, setup_corrupt_prob, setup_drop_prob, seed_faults)

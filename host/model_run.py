@@ -27,7 +27,7 @@ from pathlib import Path
 from codegen.model import MechanicalModel
 from codegen.models import get_model, is_model_path
 
-from .link import Link, ProcessWatch
+from .link import FaultInjection, Link, ProcessWatch
 from .model_loop import (ModelLoopResult, ModelLoopSettings, hello, model_codec, model_firmware_path,
                          nominal_plant, run_model_loop, start_model_firmware, summary)
 from .model_plant import ModelPlantConfig
@@ -65,33 +65,43 @@ def _eigen_prefix() -> str:
     return sysconfig.get_paths()["purelib"] + "/cmeel.prefix"
 
 
-def generated_dir(model: MechanicalModel, spec: str) -> Path | None:
-    """Where a model file's C goes (None: a shipped model, whose C is checked in)."""
-    if not is_model_path(spec):
+def _suffix(discretization: str) -> str:
+    return "" if discretization == "vi" else f"-{discretization}"
+
+
+def generated_dir(model: MechanicalModel, spec: str, discretization: str = "vi") -> Path | None:
+    """Where a model file's C, or a shipped model's under another discretization than the
+    VI, goes (None: a shipped model's VI, whose C is checked in)."""
+    if not is_model_path(spec) and discretization == "vi":
         return None
-    out = ROOT / f"build-{model.name}" / "generated"
-    _run([sys.executable, "-m", "codegen", "--model", str(Path(spec).resolve()), "--out", str(out)],
-         f"generating {model.name}")
+    out = ROOT / f"build-{model.name}{_suffix(discretization)}" / "generated"
+    _run([sys.executable, "-m", "codegen", "--model", str(Path(spec).resolve()) if is_model_path(spec) else spec,
+          "--discretization", discretization, "--out", str(out)],
+         f"generating {model.name} ({discretization})")
     return out
 
 
-def build_dir(model: MechanicalModel, board: bool = False) -> Path:
-    """``build-<name>`` (``build-board-<name>``); the default model's is ``make build``'s build/."""
-    if model.name == DEFAULT_MODEL:
+def build_dir(model: MechanicalModel, board: bool = False, discretization: str = "vi") -> Path:
+    """``build-<name>[-<discretization>]`` (``build-board-...``); the default model's VI is
+    ``make build``'s build/."""
+    if model.name == DEFAULT_MODEL and discretization == "vi":
         return Path(os.environ.get("VIRHC_BOARD_BUILD_DIR" if board else "VIRHC_BUILD_DIR",
                                    ROOT / ("build-board" if board else "build")))
-    return ROOT / (f"build-board-{model.name}" if board else f"build-{model.name}")
+    name = f"{model.name}{_suffix(discretization)}"
+    return ROOT / (f"build-board-{name}" if board else f"build-{name}")
 
 
-def ensure_host_firmware(model: MechanicalModel, spec: str) -> Path:
-    """The host firmware of ``model``, configured and built as needed (``VIRHC_FIRMWARE``
-    overrides the default model's, as for ``make build``'s crane_fw)."""
-    if model.name == DEFAULT_MODEL and os.environ.get("VIRHC_FIRMWARE"):
+def ensure_host_firmware(model: MechanicalModel, spec: str, discretization: str = "vi") -> Path:
+    """The host firmware of ``model`` (stepped by ``discretization``), configured and built as
+    needed (``VIRHC_FIRMWARE`` overrides the default model's VI, as for ``make build``'s crane_fw)."""
+    if model.name == DEFAULT_MODEL and discretization == "vi" and os.environ.get("VIRHC_FIRMWARE"):
         return Path(os.environ["VIRHC_FIRMWARE"])
-    build = build_dir(model)
-    gen = generated_dir(model, spec)
-    if not (build / "CMakeCache.txt").is_file():
-        generator = ["-G", "Ninja"] if shutil.which("ninja") else []
+    build = build_dir(model, discretization=discretization)
+    gen = generated_dir(model, spec, discretization)
+    cache = build / "CMakeCache.txt"
+    # (Re)configure when the tree is new, or was configured for other generated C.
+    if not cache.is_file() or (gen is not None and f"VIRHC_GENERATED_DIR:PATH={gen}\n" not in cache.read_text()):
+        generator = ["-G", "Ninja"] if shutil.which("ninja") and not cache.is_file() else []
         _run(["cmake", "-S", str(ROOT), "-B", str(build), *generator, "-DCMAKE_BUILD_TYPE=Release",
               f"-DCMAKE_PREFIX_PATH={_eigen_prefix()}", f"-DVIRHC_MODEL={model.name}",
               *([f"-DVIRHC_GENERATED_DIR={gen}"] if gen else [])], f"configuring {build}")
@@ -99,10 +109,11 @@ def ensure_host_firmware(model: MechanicalModel, spec: str) -> Path:
     return model_firmware_path(model, build)
 
 
-def ensure_board_firmware(model: MechanicalModel, spec: str) -> Path:
-    """The emulated board's ELF of ``model``, built with tools/build-board.sh as needed."""
-    build = build_dir(model, board=True)
-    gen = generated_dir(model, spec)
+def ensure_board_firmware(model: MechanicalModel, spec: str, discretization: str = "vi") -> Path:
+    """The emulated board's ELF of ``model`` (stepped by ``discretization``), built with
+    tools/build-board.sh as needed."""
+    build = build_dir(model, board=True, discretization=discretization)
+    gen = generated_dir(model, spec, discretization)
     env = dict(os.environ, BOARD_BUILD=str(build), VIRHC_MODEL=model.name)
     if gen:
         env["VIRHC_GENERATED_DIR"] = str(gen)
@@ -111,27 +122,31 @@ def ensure_board_firmware(model: MechanicalModel, spec: str) -> Path:
     return build / "runtime" / "hal" / "board" / f"{model.name}_fw.elf"
 
 
-def open_model_target(model: MechanicalModel, spec: str, target: str) -> Target:
-    """``host``, ``qemu`` or a pyserial URL, with the model's codec and its INFO checked."""
+def open_model_target(model: MechanicalModel, spec: str, target: str,
+                      faults: FaultInjection | None = None, discretization: str = "vi") -> Target:
+    """``host``, ``qemu`` or a pyserial URL, with the model's codec and its INFO checked (the
+    firmware's model stepped by ``discretization``); ``faults`` damages or drops frames on the
+    way to the target."""
     if target == "host":
-        return start_model_firmware(model, ensure_host_firmware(model, spec))
+        return start_model_firmware(model, ensure_host_firmware(model, spec, discretization), faults=faults,
+                                    discretization=discretization)
     from .link import open_port
 
     if target == "qemu":
         from .qemu import QemuBoard
 
-        board = QemuBoard(ensure_board_firmware(model, spec))
+        board = QemuBoard(ensure_board_firmware(model, spec, discretization))
         try:
             board.start()
-            link = Link(board.open_serial(timeout=0.05), process=ProcessWatch("QEMU", board.process),
+            link = Link(board.open_serial(timeout=0.05), faults, ProcessWatch("QEMU", board.process),
                         codec=model_codec(model))
-            return Target("qemu", link, hello(link, model, timeout=30.0), board=board)
+            return Target("qemu", link, hello(link, model, 30.0, discretization), board=board)
         except BaseException:
             board.stop()
             raise
-    link = Link(open_port(target), codec=model_codec(model))
+    link = Link(open_port(target), faults, codec=model_codec(model))
     try:
-        return Target(target, link, hello(link, model, timeout=5.0))
+        return Target(target, link, hello(link, model, 5.0, discretization))
     except BaseException:
         link.close()
         raise
@@ -199,28 +214,47 @@ def plot_tracking(path: Path, model: MechanicalModel, res: ModelLoopResult, titl
     plt.close(fig)
 
 
-def run_model(spec: str, target: str, out: Path, settings: ModelLoopSettings, scenario: str,
-              progress: bool = True) -> dict:
-    """One run of the model ``spec`` (name or file) on ``target``; writes its outputs to ``out``."""
+def run_model(spec: str, target: str, out: Path | None, settings: ModelLoopSettings, scenario: str,
+              progress: bool = True, faults: FaultInjection | None = None, mouse: bool = False,
+              on_tick=None) -> dict:
+    """One run of the model ``spec`` (name or file) on ``target``; writes its outputs to ``out``
+    (None: nothing written). ``faults``: frames damaged or dropped on the way to the target;
+    ``mouse``: the reference is dragged live (a window opens; needs a display)."""
     model = get_model(spec)
     settings.plant = plant_config(model, scenario)
     t0 = time.monotonic()
     if progress:
         print(f"{model.name}: preparing the {target} firmware ...", file=sys.stderr)
-    tgt = open_model_target(model, spec, target)
+    tgt = open_model_target(model, spec, target, faults if faults is not None and faults.active else None,
+                            settings.discretization)
     try:
-        if progress:
-            print(f"{model.name}: {settings.controller} at {settings.rate_hz:g} Hz for {settings.duration_s:g} s "
-                  f"on {target} ...", file=sys.stderr)
-        res = run_model_loop(model, tgt.link, settings, info=tgt.info)
+        live = None
+        if mouse:
+            from codegen.api import DiscreteModel
+
+            from .mouse import MouseReference
+
+            cfg = settings.configure_message(tgt.link.codec)
+            dm = DiscreteModel(model, 1.0 / settings.rate_hz, **dict(zip(model.params, cfg.params)))
+            live = MouseReference(model, start=dm.builtin_reference([0.0], cfg.reference)[0],
+                                  rest=dm.rest_output())
+        res = run_model_loop(model, tgt.link, settings, info=tgt.info, target_name=tgt.name, progress=progress,
+                             live_reference=live, on_tick=None if on_tick is None else lambda k: on_tick(k, tgt))
     finally:
         tgt.close()
-    out.mkdir(parents=True, exist_ok=True)
-    info = {"model": model.name, "hash": model.fingerprint(), "target": target, "scenario": scenario,
+    info = {"model": model.name, "hash": model.fingerprint(settings.discretization),
+            "discretization": settings.discretization, "target": target, "scenario": scenario,
             "controller": settings.controller, "rate_hz": settings.rate_hz, "horizon": settings.horizon,
-            "duration_s": settings.duration_s, "wall_s": round(time.monotonic() - t0, 2), **summary(res)}
+            "duration_s": settings.duration_s, "mode": "realtime" if settings.realtime else "lockstep",
+            "reference": "mouse" if mouse else ("streamed" if settings.points is not None else "built-in"),
+            "wall_s": round(time.monotonic() - t0, 2), **summary(res)}
+    if faults is not None and faults.active:
+        info["injected"] = faults.report()
     if tgt.board is not None:
         info["board"] = board_figures(res, Path(tgt.board.elf))
+    if out is None:
+        return {"summary": info, "result": res, "paths": []}
+    out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(info, indent=2) + "\n")
     write_trace(out / "trace.csv", model, res)
     plot_tracking(out / "tracking.png", model, res,
@@ -235,6 +269,8 @@ def format_model_summary(s: dict, paths) -> str:
              f"  tracking     RMS {s['rms_error']:.4g}   max {s['max_error']:.4g} (output units)",
              f"  solver       {status or 'not run'}   iterations median {s['iterations_median']} max "
              f"{s['iterations_max']}   compute median {s['compute_us_median']} us max {s['compute_us_max']} us",
+             f"  link         {s['mode']}; lost ticks {s['lost_ticks']}, late commands {s['late_commands']}, "
+             f"deadline misses (firmware) {s['deadline_misses_firmware']}",
              f"  wrote        {'  '.join(str(p) for p in paths)}"]
     if "board" in s:
         ins, elf = s["board"]["instructions_per_step"], s["board"]["elf"] or {}
@@ -244,15 +280,7 @@ def format_model_summary(s: dict, paths) -> str:
 
 
 def check_generic_options(args) -> None:
-    """The crane-only options of ``run``, refused by name for another model."""
-    unsupported = [name for name, on in (("--reference mouse", args.reference == "mouse"),
-                                         ("--realtime", args.realtime),
-                                         ("--corrupt-prob", args.corrupt_prob), ("--drop-prob", args.drop_prob),
-                                         ("--setup-corrupt-prob", args.setup_corrupt_prob),
-                                         ("--setup-drop-prob", args.setup_drop_prob)) if on]
-    if unsupported:
-        raise ValueError(f"{', '.join(unsupported)}: only for the crane so far (the generic loop runs lockstep, "
-                         f"on the built-in reference or a CSV file's)")
+    """The options of ``run`` a generic model does not have, refused by name."""
     if args.scenario not in SCENARIOS:
         raise ValueError(f"--scenario {args.scenario}: a generic model has {', '.join(SCENARIOS)}")
 
@@ -273,12 +301,14 @@ def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
     rate = defaults.rate_hz if args.rate is None else args.rate
     horizon = defaults.horizon if args.horizon is None else args.horizon
     points = None
-    if args.reference is not None:
+    if args.reference not in (None, "mouse"):
         from .settings import load_reference_csv
 
         points = load_reference_csv(args.reference, model.outputs)
     return ModelLoopSettings(controller=args.controller, rate_hz=rate, horizon=horizon,
-                             duration_s=args.duration, seed=args.seed, configure=overrides, points=points)
+                             duration_s=args.duration, seed=args.seed, configure=overrides, points=points,
+                             realtime=args.realtime or args.reference == "mouse",
+                             discretization=args.discretization)
 
 
 __all__ = ["SCENARIOS", "check_generic_options", "ensure_board_firmware", "ensure_host_firmware",

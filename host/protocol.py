@@ -34,7 +34,7 @@ import numpy as np
 
 from codegen.models import CRANE
 from codegen.protocol import SCHEMA, Field, Message, Schema, model_defaults, model_dims
-from codegen.protocol.schema import WIRE_TYPES
+from codegen.protocol.schema import MODEL_DEFAULT, WIRE_TYPES
 
 # --- sizes -------------------------------------------------------------------------------
 VERSION = SCHEMA.version
@@ -239,8 +239,37 @@ class Codec:
             return _from_flat(cls, [*head.unpack(payload[:lo]), payload[lo:]])
         st = self.structs[cls]
         if n != st.size:
+            other = self._info_of_another_model(cls, payload)
+            if other is not None:
+                return other
             raise ProtocolError("bad_length", f"{cls.TYPE.name} payload is {n} bytes, expected {st.size}")
         return _from_flat(cls, st.unpack(payload))
+
+    _SIZES = ("nq", "nx", "nu", "ny", "nr")
+
+    def _info_of_another_model(self, cls: type, payload: bytes) -> Any | None:
+        """INFO of a firmware of other sizes, decoded with the sizes it reports itself (they come
+        before its model-sized arrays), as this codec's Info: the host can then name the model
+        it refuses. None if this is no INFO or it does not decode that way either."""
+        if cls.TYPE.name != "INFO":
+            return None
+        names = [spec.name for spec in cls.LAYOUT]
+        head = cls.LAYOUT[:max(names.index(k) for k in self._SIZES) + 1]
+        head_struct = struct.Struct("<" + "".join(spec.fmt for spec in head))
+        if len(payload) < head_struct.size:
+            return None
+        reported = dict(zip((spec.name for spec in head), head_struct.unpack(payload[:head_struct.size])))
+        dims = {**self.dims, **{k: reported[k] for k in self._SIZES}}
+        if dims == self.dims:
+            return None
+        try:  # decoding only: the model defaults of their codec do not matter, zeros will do
+            zeros = {f.name: (0.0,) * f.length(dims) for m in self.schema.messages for f in m.fields
+                     if f.default == MODEL_DEFAULT}
+            theirs = Codec(self.schema, dims, zeros)
+            msg = theirs.decode_payload(int(cls.TYPE), payload)
+        except (ProtocolError, ValueError):
+            return None
+        return cls(**{spec.name: getattr(msg, spec.name) for spec in cls.LAYOUT})
 
     def field_name(self, request_type: int, field: int) -> str:
         """The name ERROR.field gives for a refused request of ``request_type`` ("" if none)."""

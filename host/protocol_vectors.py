@@ -61,7 +61,9 @@ def good_messages() -> list[tuple[str, int, Any]]:
         ("info", 1, p.Info(protocol_version=p.VERSION, generator_version=1, model_name="example",
                            model_hash=0xB94BB8712EC8D863, nq=4, nx=8, nu=2, ny=2, nr=5,
                            horizon_capacity=64, reference_capacity=1024, target=1,
-                           workspace_m=5.0, plausible_margin_m=0.25)),
+                           workspace_m=5.0, plausible_margin_m=0.25, param_names="m,g,c,h0",
+                           input_min=(-1.0, 0.3), input_max=(1.0, 1.5), input_speed_max=(3.0, 2.0),
+                           discretization="rk4")),
         ("configure", 2, p.Configure(
             controller=2, flags=1, horizon=20, max_iterations=10, rate_hz=10.0,
             budget_us=80000, tolerance=1e-6, duration_s=30.0,

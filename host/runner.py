@@ -27,7 +27,7 @@ import numpy as np
 from codegen.models import CRANE
 
 from . import protocol as proto
-from .link import LinkError
+from .loop_book import LoopBook, ReplyTimes, lockstep_exchange, lossy, realtime_exchange
 from .metrics import normed_cost, reference_configs, stats, tracking_errors
 from .plant import SCENARIOS, CranePlant
 from .reference import Superellipse
@@ -203,114 +203,6 @@ def _initial_configs(settings: RunSettings, points) -> np.ndarray:
     return reference_configs(settings, np.array([0.0]), points)[0]
 
 
-@dataclasses.dataclass
-class ReplyTimes:
-    """How long the loop waits for replies, and how much silence ends a run."""
-
-    command_s: float  # lockstep: a measurement without a COMMAND within this is a lost tick
-    telemetry_s: float  # lockstep: the optimizer's report after the COMMAND
-    silence_s: float  # no COMMAND at all for this long: the run is over
-    watchdog_s: float  # the firmware's own limit (it stops the loop after this much silence)
-
-    @classmethod
-    def for_target(cls, target_name: str, settings: RunSettings, lossy: bool) -> "ReplyTimes":
-        """``lossy``: MEASUREMENT frames are being damaged on purpose, so lost ticks are expected.
-
-        The host firmware answers a MEASUREMENT within a millisecond: with injected losses
-        0.1 s tells a lost tick from a slow one and keeps lockstep runs fast. Otherwise a
-        missing COMMAND is rare and a slow firmware (sanitized, a loaded machine, the board
-        under QEMU) must not be taken for a lossy one: wait most of the watchdog, beyond which
-        the firmware stops the loop by itself anyway.
-        """
-        if lossy:
-            command = 0.1 if target_name == "host" else 0.5 * settings.watchdog_s
-        else:
-            command = 0.8 * settings.watchdog_s
-        return cls(command, command + settings.dt, settings.watchdog_s + 0.2, settings.watchdog_s)
-
-
-class LoopBook:
-    """Bookkeeping of replies across ticks: lost ticks, late COMMANDs, silence, the watchdog."""
-
-    def __init__(self, link, times: ReplyTimes):
-        self.link, self.times = link, times
-        self.unanswered: set[int] = set()  # ticks without a COMMAND so far
-        self.late = 0  # ticks whose COMMAND came after the loop moved on
-        self.stray_errors = 0
-        self.last_command_wall = time.monotonic()
-        self.silent_since_tick: int | None = None
-
-    def answered(self) -> None:
-        self.last_command_wall = time.monotonic()
-        self.silent_since_tick = None
-
-    def missed(self, tick: int) -> None:
-        self.unanswered.add(tick)
-        if self.silent_since_tick is None:
-            self.silent_since_tick = tick
-        silent = time.monotonic() - self.last_command_wall
-        if silent > self.times.silence_s:
-            state = self.link.peer_state()
-            raise LinkError(f"no COMMAND from the target for {silent:.1f} s (ticks {self.silent_since_tick} to "
-                            f"{tick} unanswered)" + (f": {state}" if state else ""))
-
-    def sort_out(self, keep_seq: int | None) -> None:
-        """Classify packets that are not the current tick's: late COMMANDs, the firmware's own stop."""
-        for p in self.link.take_others(keep_seq):
-            m = p.message
-            if isinstance(m, proto.Command):
-                if p.seq == 0:  # unsolicited: the firmware left RUN by itself (watchdog or a fault)
-                    raise self.stopped(m)
-                if m.tick in self.unanswered:
-                    self.unanswered.discard(m.tick)
-                    self.late += 1
-                    self.answered()
-            elif isinstance(m, proto.Error):
-                self.stray_errors += 1
-
-    def stopped(self, cmd) -> LinkError:
-        """The error for a firmware that left RUN during the loop, naming FAULTS.stop_reason."""
-        why = "the watchdog (no measurement for more than %g s)" % self.times.watchdog_s \
-            if cmd.flags & proto.CMD_WATCHDOG else "a fault"
-        try:
-            reason = proto.StopReason(self.link.request(proto.GetFaults(), [proto.Faults], timeout=1.0).stop_reason)
-            why += f"; FAULTS.stop_reason {reason.name.lower()}"
-        except (LinkError, ValueError):
-            pass
-        return LinkError(f"the firmware stopped the loop after tick {cmd.tick} (mode "
-                         f"{['idle', 'run', 'stop', 'estop'][cmd.mode] if cmd.mode < 4 else cmd.mode}): {why}")
-
-    @property
-    def lost(self) -> int:
-        return len(self.unanswered)
-
-
-def _lockstep_exchange(link, msg, times: ReplyTimes):
-    seq = link.send(msg)
-    cmd = link.wait([proto.Command], seq, times.command_s)
-    if cmd is None:
-        return seq, None, None
-    if isinstance(cmd, proto.Error):
-        raise LinkError(f"MEASUREMENT refused: {cmd.message}")
-    tel = link.wait([proto.Telemetry], seq, times.telemetry_s)
-    return seq, cmd, (None if isinstance(tel, proto.Error) else tel)
-
-
-def _realtime_exchange(link, msg, deadline: float, tick_start: float):
-    """Pace by the wall clock; no COMMAND by ``deadline`` (the tick's end) and the tick is missed."""
-    pause = tick_start - time.monotonic()
-    if pause > 0:
-        time.sleep(pause)
-    seq = link.send(msg)
-    cmd = link.wait([proto.Command], seq, max(0.0, deadline - time.monotonic()))
-    if cmd is None:
-        return seq, None, None
-    if isinstance(cmd, proto.Error):
-        raise LinkError(f"MEASUREMENT refused: {cmd.message}")
-    tel = link.wait([proto.Telemetry], seq, max(0.0, deadline - time.monotonic()))
-    return seq, cmd, (None if isinstance(tel, proto.Error) else tel)
-
-
 def run_closed_loop(settings: RunSettings, target, progress: bool = True, points=None, live_reference=None,
                     trace_writer=None, on_tick=None) -> dict:
     """Run one experiment on an open target; returns the results (see write_results).
@@ -320,8 +212,7 @@ def run_closed_loop(settings: RunSettings, target, progress: bool = True, points
     """
     settings.validate(target.info.horizon_capacity)
     link = target.link
-    lossy = link.faults is not None and bool(link.faults.corrupt_prob or link.faults.drop_prob)
-    times = ReplyTimes.for_target(target.name, settings, lossy)
+    times = ReplyTimes.for_target(target.name, settings.dt, settings.watchdog_s, lossy(link))
     link.request(settings.configure_message(), [proto.Ack])
     # A full-horizon plan is made at START from what has arrived: give it all of it.
     lookahead = settings.duration_s + 1.0 if settings.controller.startswith("full") else (settings.horizon + 3) * settings.dt
@@ -357,9 +248,9 @@ def run_closed_loop(settings: RunSettings, target, progress: bool = True, points
             valid, q = plant.measure()
             msg = proto.Measurement(tick=k, time=t, flags=proto.MEAS_VALID if valid else 0, q=tuple(q))
             if settings.realtime:
-                seq, cmd, tel = _realtime_exchange(link, msg, wall0 + (k + 1) * dt, wall0 + k * dt)
+                seq, cmd, tel = realtime_exchange(link, msg, wall0 + (k + 1) * dt, wall0 + k * dt)
             else:
-                seq, cmd, tel = _lockstep_exchange(link, msg, times)
+                seq, cmd, tel = lockstep_exchange(link, msg, times)
             book.sort_out(seq)  # first: a late COMMAND of an earlier tick is a sign of life too
             if cmd is None:
                 book.missed(k)

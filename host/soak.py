@@ -63,6 +63,19 @@ def soak_reference(ticks: int, rate_hz: float, path: Path) -> Path:
     return path
 
 
+def model_soak_points(model, ticks: int, rate_hz: float, rest) -> np.ndarray:
+    """Rows (t, y...) one per tick (and 64 beyond the end) for any model: each tracked output
+    sweeps slowly about its rest value, a third of the way to the edge of its ``output_box``,
+    with periods of 20 s, 13 s, 17 s, ... so the outputs do not move in step."""
+    n = ticks + 64
+    t = np.arange(n) / rate_hz
+    cols = [t]
+    for i, (r, (lo, hi)) in enumerate(zip(rest, model.output_box(rest))):
+        amplitude = min(hi - r, r - lo) / 3
+        cols.append(r + amplitude * np.sin(2 * np.pi * t / (20.0, 13.0, 17.0, 23.0)[i % 4]))
+    return np.stack(cols, axis=-1)
+
+
 class RssSampler:
     """on_tick callback: RSS of the target's process (crane_fw, or QEMU) and of the host."""
 
@@ -97,9 +110,7 @@ def rss_figures(samples, column: int, warmup_tick: int) -> dict:
             "at_warmup_kb": after[0], "growth_after_warmup_kb": max(after) - after[0]}
 
 
-def run_soak(ticks: int, out: Path, rate_hz: float = 30.0, horizon: int = 15, sample_every: int = 500,
-             target: str = "host", progress: bool = True) -> dict:
-    out.mkdir(parents=True, exist_ok=True)
+def _crane_soak(ticks, out, rate_hz, horizon, target, progress, sampler) -> dict:
     from .experiment import run_one
 
     ref = soak_reference(ticks, rate_hz, out / "reference.csv")
@@ -107,16 +118,51 @@ def run_soak(ticks: int, out: Path, rate_hz: float = 30.0, horizon: int = 15, sa
                            reference=str(ref))
     if settings.steps != ticks:
         raise ValueError(f"{ticks} ticks at {rate_hz:g} Hz do not make a whole run (got {settings.steps})")
+    res, _ = run_one(settings, target, out / "run", progress=progress, on_tick=sampler)
+    sm = res["summary"]
+    return {"deadline_misses": sm["deadline_misses"], "faults": sm["faults"],
+            "lost_ticks": sm["host_link"]["lost_ticks"],
+            "reference_points": len(res["points"]) if res["points"] is not None else 0,
+            "rms_error": sm["rms_error_m"], "max_error": sm["max_error_m"], "solver_status": sm["solver_status"]}
+
+
+def _model_soak(spec, ticks, out, rate_hz, horizon, target, progress, sampler) -> dict:
+    from codegen.api import DiscreteModel
+    from codegen.models import get_model
+
+    from .model_loop import ModelLoopSettings
+    from .model_run import run_model
+
+    model = get_model(spec)
+    rest = DiscreteModel(model, 1.0 / rate_hz).rest_output()
+    points = model_soak_points(model, ticks, rate_hz, rest)
+    settings = ModelLoopSettings(controller="rhc", rate_hz=rate_hz, horizon=horizon, duration_s=ticks / rate_hz,
+                                 points=points)
+    if settings.steps != ticks:
+        raise ValueError(f"{ticks} ticks at {rate_hz:g} Hz do not make a whole run (got {settings.steps})")
+    res = run_model(spec, target, out / "run", settings, "nominal", progress=progress, on_tick=sampler)
+    sm = res["summary"]
+    return {"deadline_misses": sm["deadline_misses_firmware"], "faults": sm["faults"],
+            "lost_ticks": sm["lost_ticks"], "reference_points": int(np.sum(points[:, 0] <= ticks / rate_hz + 2)),
+            "rms_error": sm["rms_error"], "max_error": sm["max_error"], "solver_status": sm["solver_status"]}
+
+
+def run_soak(ticks: int, out: Path, rate_hz: float = 30.0, horizon: int = 15, sample_every: int = 500,
+             target: str = "host", progress: bool = True, model: str = "crane") -> dict:
+    """``ticks`` RHC ticks of ``model`` (a name or a model file) with one streamed point per tick."""
+    out.mkdir(parents=True, exist_ok=True)
     sampler = RssSampler(max(1, sample_every))
     wall0 = time.monotonic()
-    res, _ = run_one(settings, target, out / "run", progress=progress, on_tick=sampler)
+    if model == "crane":
+        sm = _crane_soak(ticks, out, rate_hz, horizon, target, progress, sampler)
+    else:
+        sm = _model_soak(model, ticks, out, rate_hz, horizon, target, progress, sampler)
     wall = time.monotonic() - wall0
-    sm = res["summary"]
     loop_s = (sampler.t_last - sampler.t_first) if sampler.t_first is not None else None
     warmup = min(ticks // 10, 2000)
     faults = sm["faults"]
     report = {
-        "ticks": ticks, "rate_hz": rate_hz, "horizon": horizon, "target": target,
+        "model": model, "ticks": ticks, "rate_hz": rate_hz, "horizon": horizon, "target": target,
         "wall_s": wall, "loop_s": loop_s, "ticks_per_s": (ticks - 1) / loop_s if loop_s else None,
         "simulated_s": ticks / rate_hz,
         "warmup_ticks": warmup,
@@ -125,9 +171,9 @@ def run_soak(ticks: int, out: Path, rate_hz: float = 30.0, horizon: int = 15, sa
         "deadline_misses": sm["deadline_misses"],
         "faults": faults,
         "unexpected_faults": unexpected_faults(faults),
-        "lost_ticks": sm["host_link"]["lost_ticks"],
-        "reference_points": len(res["points"]) if res["points"] is not None else 0,
-        "rms_error_m": sm["rms_error_m"], "max_error_m": sm["max_error_m"],
+        "lost_ticks": sm["lost_ticks"],
+        "reference_points": sm["reference_points"],
+        "rms_error": sm["rms_error"], "max_error": sm["max_error"],  # in the model's output units
         "solver_status": sm["solver_status"],
         "samples": [{"tick": k, "firmware_kb": fw, "host_kb": host} for k, fw, host, _ in sampler.samples],
     }
@@ -145,11 +191,11 @@ def soak_plot(report: dict, path: Path) -> None:
     s = report["samples"]
     ticks = [x["tick"] for x in s]
     fig, ax = plt.subplots(figsize=(9, 4.5))
-    for key, label in (("firmware_kb", "crane_fw"), ("host_kb", "host (python)")):
+    for key, label in (("firmware_kb", f"{report['model']}_fw"), ("host_kb", "host (python)")):
         ax.plot(ticks, [np.nan if x[key] is None else x[key] / 1024 for x in s], ".-", ms=3, label=label)
     ax.axvline(report["warmup_ticks"], color="gray", ls=":", lw=1, label="end of warm-up")
     ax.set_xlabel("tick"); ax.set_ylabel("resident set size [MiB]"); ax.set_ylim(bottom=0)
-    ax.set_title(f"soak: RHC N={report['horizon']} at {report['rate_hz']:g} Hz, {report['ticks']} ticks "
+    ax.set_title(f"soak: {report['model']}, RHC N={report['horizon']} at {report['rate_hz']:g} Hz, {report['ticks']} ticks "
                  f"({report['ticks_per_s']:.0f} ticks/s), streamed reference")
     ax.legend()
     fig.tight_layout()
@@ -160,9 +206,9 @@ def soak_plot(report: dict, path: Path) -> None:
 def format_report(r: dict) -> str:
     fw, host = r["firmware_rss"], r["host_rss"]
     return "\n".join([
-        f"soak: {r['ticks']} ticks RHC N={r['horizon']} at {r['rate_hz']:g} Hz ({r['simulated_s'] / 3600:.2f} h "
+        f"soak: {r['model']}, {r['ticks']} ticks RHC N={r['horizon']} at {r['rate_hz']:g} Hz ({r['simulated_s'] / 3600:.2f} h "
         f"simulated) in {r['wall_s']:.0f} s, {r['ticks_per_s']:.0f} ticks/s",
-        f"  crane_fw RSS  first {fw['first_kb']} KiB  last {fw['last_kb']} KiB  max {fw['max_kb']} KiB  "
+        f"  firmware RSS  first {fw['first_kb']} KiB  last {fw['last_kb']} KiB  max {fw['max_kb']} KiB  "
         f"growth after warm-up {fw['growth_after_warmup_kb']} KiB",
         f"  host RSS      first {host['first_kb']} KiB  last {host['last_kb']} KiB  max {host['max_kb']} KiB  "
         f"growth after warm-up {host['growth_after_warmup_kb']} KiB",
@@ -172,6 +218,9 @@ def format_report(r: dict) -> str:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", default="crane", metavar="NAME|FILE.py",
+                   help="the system: a shipped model or the path of a model file (default crane); another "
+                        "model's outputs sweep slowly about its rest output")
     p.add_argument("--ticks", type=int, default=100_000, metavar="N",
                    help="control ticks to run (default 100000: about an hour at 30 Hz)")
     p.add_argument("--rate", type=float, default=30.0, metavar="HZ", help="control rate (default 30)")
@@ -189,7 +238,8 @@ def cmd_soak(args) -> int:
     if args.sample_every < 1:
         raise ValueError(f"--sample-every must be >= 1 tick, got {args.sample_every}")
     r = run_soak(args.ticks, Path(args.out), rate_hz=args.rate, horizon=args.horizon,
-                 sample_every=args.sample_every, target=args.target, progress=not args.no_progress)
+                 sample_every=args.sample_every, target=args.target, progress=not args.no_progress,
+                 model=args.model)
     print(format_report(r))
     print(f"  wrote        {Path(args.out) / 'soak.json'}  {Path(args.out) / 'soak.png'}")
     return 0

@@ -63,18 +63,13 @@ class Target:
 
 
 def _hello(link: Link, timeout: float) -> proto.Info:
-    import codegen
+    """HELLO -> INFO of the crane's firmware, checked against the crane's description."""
+    from codegen.models import CRANE
+
+    from .model_loop import check_info
 
     info = link.request(proto.Hello(), [proto.Info], timeout=timeout)
-    dims = {"nq": info.nq, "nx": info.nx, "nu": info.nu,
-            "np": len(info.param_names.split(",")) if info.param_names else 0, "ny": info.ny, "nr": info.nr}
-    if info.protocol_version != proto.VERSION or dims != proto.DIMS:
-        raise LinkError(f"target speaks protocol v{info.protocol_version} with model sizes {dims}; this host "
-                        f"speaks v{proto.VERSION} with {proto.DIMS}: rebuild the firmware (make build)")
-    expected = int(codegen.get_model("crane").fingerprint(), 16)
-    if info.model_hash != expected:
-        raise LinkError(f"target runs model {info.model_name!r} hash {info.model_hash:016x}, but this host "
-                        f"was generated from hash {expected:016x}: rebuild the firmware (make build)")
+    check_info(info, CRANE)
     return info
 
 

@@ -2,6 +2,14 @@
 add_subdirectory(protocol)
 add_subdirectory(core)
 add_subdirectory(firmware)
+# Small flash: the serial link (the protocol codec, the firmware loop) for size. It handles
+# frames, not the optimizer's stages, so -Os there costs few instructions; the control core
+# keeps -O2 (-Os made its Eigen code 3.8 times as many instructions, docs/board.md).
+option(VIRHC_LINK_FOR_SIZE "Compile the protocol codec and the firmware loop with -Os" OFF)
+if(VIRHC_LINK_FOR_SIZE)
+  target_compile_options(virhc_protocol PRIVATE -Os)
+  target_compile_options(virhc_firmware PRIVATE -Os)
+endif()
 if(CMAKE_CROSSCOMPILING)
   add_subdirectory(hal/board)
 else()

@@ -87,7 +87,7 @@ def test_open_loop_lets_the_pole_fall_and_the_firmware_stops(cartpole_fw):
     with start_model_firmware(CARTPOLE, cartpole_fw) as target:
         s = ModelLoopSettings(controller="ik", rate_hz=RATE_HZ, horizon=HORIZON, duration_s=8.0,
                               start_offset={"theta": 0.1})
-        with pytest.raises(LinkError, match="left RUN"):
+        with pytest.raises(LinkError, match="stopped the loop after tick .*stop_reason no_measurement"):
             run_model_loop(CARTPOLE, target.link, s, info=target.info)
         faults = target.link.request(target.link.codec.classes["GetFaults"](), [target.link.codec.classes["Faults"]])
     assert faults.stop_reason == proto.StopReason.NO_MEASUREMENT and faults.rejected_measurements > 0

@@ -184,7 +184,7 @@ def _variants(m: MechanicalModel):
     yield "noise", dataclasses.replace(m, measured={**m.measured, "xm": 0.003})
     yield "output", dataclasses.replace(m, output=lambda q, p: ca.vertcat(q[0], q[1] + 0.0 * q[3] - 0.01),
                                         output_names=("xm", "ym"))
-    yield "output names", dataclasses.replace(m, output_names=("x", "y"))
+    yield "output names", dataclasses.replace(m, output_names=("x", "y"), output_range={})
     yield "cost", dataclasses.replace(m, reference_cost=lambda q, p: 2 * (q[2] - q[0]) ** 2)
     yield "guess", dataclasses.replace(m, reference_guess=lambda y, p: ca.vertcat(y, y[0], 1.0))
     yield "rest", dataclasses.replace(m, rest_output=lambda p: ca.vertcat(0.0, p["h0"] - 0.9))
@@ -207,3 +207,15 @@ def test_fingerprint_changes_with_every_fact():
 def test_fingerprint_defaults_are_stable_and_distinct_from_explicit_values():
     assert _minimal().fingerprint() == _minimal().fingerprint()
     assert _minimal(limits={"a": KinematicLimits(-1, 1)}).fingerprint() != _minimal().fingerprint()
+
+
+def test_output_range_is_a_host_fact_outside_the_hash():
+    """The mouse's box may change without a rebuild: not hashed; its names must be outputs."""
+    m = codegen.get_model("crane")
+    moved = dataclasses.replace(m, output_range={"xm": (-0.5, 0.5)})
+    assert moved.fingerprint() == m.fingerprint()
+    assert moved.output_box([0.0, 0.0]) == [(-0.5, 0.5), (-1.0, 1.0)]  # the rest output +- 1 without an entry
+    with pytest.raises(ValueError, match="output_range names unknown"):
+        dataclasses.replace(m, output_range={"r": (0.3, 1.5)})
+    with pytest.raises(ValueError, match="output_range of 'xm' needs lo < hi"):
+        dataclasses.replace(m, output_range={"xm": (1.0, 1.0)})

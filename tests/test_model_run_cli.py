@@ -60,8 +60,8 @@ def test_unknown_model_is_refused_listing_the_known_ones(tmp_path):
 
 
 def test_crane_only_options_and_unknown_parameters_are_refused_by_name(tmp_path):
-    out = host("run", "--model", "pendcart", "--reference", "mouse", "--out", str(tmp_path))
-    assert out.returncode == 2 and "--reference mouse" in out.stderr and "only for the crane" in out.stderr
+    out = host("run", "--model", "pendcart", "--scenario", "servo", "--out", str(tmp_path))
+    assert out.returncode == 2 and "--scenario servo" in out.stderr and "nominal, realistic" in out.stderr
     bad = tmp_path / "bad.csv"
     bad.write_text("t, x_tip\n0, 0\n1\n")
     out = host("run", "--model", "pendcart", "--reference", str(bad), "--out", str(tmp_path))

@@ -27,7 +27,7 @@ from typing import Any
 import pytest
 
 from codegen.models import CRANE
-from codegen.protocol import MODEL_DEFAULT, SCHEMA, Field, Message, Range, Schema, model_defaults, with_field
+from codegen.protocol import MODEL_DEFAULT, SCHEMA, Field, Message, Range, Schema, model_defaults, model_dims, with_field
 from codegen.protocol.emit_cpp import OUT_DIR, emit_protocol_cpp
 from codegen.protocol.schema import WIRE_TYPES, snake_to_camel
 from host import protocol as p
@@ -468,3 +468,21 @@ def test_the_codec_of_another_model_has_its_sizes_and_defaults() -> None:
     assert back == msg
     assert codec.payload_size(Configure) == SCHEMA.message("CONFIGURE").size(dims) < p.payload_size(p.Configure)
     assert codec.payload_size(Measurement) == 4 + 8 + 1 + 8 * 2
+
+
+def test_an_info_of_other_sizes_decodes_with_the_sizes_it_reports() -> None:
+    """INFO's arrays follow the sizes it carries before them, so a host with another model's
+    codec still reads who the firmware is (and can refuse it by name); any other message of
+    the wrong length stays bad_length."""
+    from codegen.models import get_model
+
+    pendcart = p.build_codec(SCHEMA, model_dims(get_model("pendcart")), model_defaults(get_model("pendcart")))
+    crane_info = p.Info(model_name="crane", nq=4, nx=8, nu=2, ny=2, nr=5, param_names="m,g,c,h0",
+                        input_min=(-1.0, 0.3), input_max=(1.0, 1.5), input_speed_max=(3.0, 2.0))
+    got = pendcart.decode_payload(int(p.MsgType.INFO), p.encode_payload(crane_info))
+    assert type(got) is pendcart.classes["Info"]
+    assert dataclasses.asdict(got) == dataclasses.asdict(crane_info)
+    with pytest.raises(p.ProtocolError, match="bad_length|payload is"):
+        pendcart.decode_payload(int(p.MsgType.INFO), p.encode_payload(crane_info)[:-1])
+    with pytest.raises(p.ProtocolError):
+        pendcart.decode_payload(int(p.MsgType.COMMAND), p.encode_payload(p.Command()))

@@ -8,7 +8,9 @@ from types import SimpleNamespace
 import numpy as np
 
 from host.experiment import run_one
+from codegen.models import CRANE, get_model
 from host.mouse import MouseReference
+from host.reference import Superellipse
 from host.settings import RunSettings
 
 
@@ -40,7 +42,7 @@ def _event(ax, x, y):
 
 
 def test_mouse_drag_streams_the_target_every_tick():
-    mouse = MouseReference(RunSettings(), backend="Agg", show=False)
+    mouse = MouseReference(CRANE, start=Superellipse().output(0.0), backend="Agg", show=False)
     streamer = _Streamer()
     mouse(streamer, 0.0)  # before any drag: where the payload hangs
     mouse.on_motion(_event(mouse.ax, 0.5, 0.1))  # moving without a button does nothing

@@ -124,3 +124,27 @@ def test_trep_forcing_makes_the_damped_crane_first_order(model):
     slope, errors = _order(model, damping_scale=1.0)
     print(f"{model}: damped order {slope:.3f}, errors {errors}")
     assert 0.8 <= slope <= 1.2, f"observed order {slope:.3f}, errors {errors}"
+
+
+def test_unforced_cartpole_energy_is_bounded_without_drift(built):
+    """The force-input model has no constraint and no kinematic path: unforced (F = 0) and
+    undamped, its energy must oscillate without drift too, through the generated C. The pole
+    starts 0.8 rad from upright at rest, so it falls and swings through the bottom and back."""
+    mdl = codegen.load_model("cartpole", dt=0.1, b=0.0, c=0.0)
+    x0 = mdl.state_from_continuous(np.array([0.0, 0.8]), np.zeros(2))
+    drv = VIDriver(built, "cartpole")
+    try:
+        xs = drv.rollout(x0, mdl.prm, np.zeros((STEPS, mdl.nu)), mdl.nx)
+    finally:
+        drv.close()
+    assert np.all(np.isfinite(xs))
+    q = np.vstack([x0, xs])[:, :mdl.nq]
+    energy = _midpoint_energy(mdl, np.vstack([x0, xs]))
+    qd = (q[1:] - q[:-1]) / mdl.dt
+    scale = np.array([mdl.energy(a, b) - mdl.energy(a, 0 * b) for a, b in zip(q[1:], qd)]).max()
+    swing = np.abs(energy - energy[0]).max() / scale
+    tenth = len(energy) // 10
+    drift = abs(energy[-tenth:].mean() - energy[:tenth].mean()) / scale
+    print(f"cartpole: energy oscillation {swing:.3g}, drift {drift:.3g} of the kinetic scale")
+    assert swing < 0.1, f"energy error {swing:.3g}"
+    assert drift < 1e-3, f"energy drift {drift:.3g} (oscillation {swing:.3g})"

@@ -6,6 +6,11 @@
 # directory, default build-board), JOBS (default 2), VPY (python with cmeel-eigen,
 # default .venv/bin/python), VIRHC_MODEL (the model, default crane) and VIRHC_GENERATED_DIR
 # (its generated code, default generated_c/), used when the build directory is configured.
+# Also passed on when configuring, if set: BOARD_CACHE (a CMake initial-cache file, e.g.
+# runtime/hal/board/small.cmake for the small RHC-only build), VIRHC_CONTROLLERS,
+# VIRHC_MAX_HORIZON, VIRHC_MAX_REFERENCE_POINTS, VIRHC_STORE_LINEARIZATION,
+# VIRHC_LINK_FOR_SIZE, VIRHC_BOARD_FPU_UL2D and VIRHC_BOARD_STACK_SIZE (the build options,
+# docs/board.md); unset, CMake's defaults.
 set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
@@ -31,11 +36,19 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
   generator="Unix Makefiles"
   command -v ninja >/dev/null 2>&1 && generator=Ninja
   cmake -S . -B "$BUILD" -G "$generator" \
+    ${BOARD_CACHE:+-C "$BOARD_CACHE"} \
     -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
     -DCMAKE_BUILD_TYPE=Release \
     ${prefix:+"-DCMAKE_PREFIX_PATH=$prefix"} \
     ${VIRHC_MODEL:+"-DVIRHC_MODEL=$VIRHC_MODEL"} \
-    ${VIRHC_GENERATED_DIR:+"-DVIRHC_GENERATED_DIR=$VIRHC_GENERATED_DIR"}
+    ${VIRHC_GENERATED_DIR:+"-DVIRHC_GENERATED_DIR=$VIRHC_GENERATED_DIR"} \
+    ${VIRHC_CONTROLLERS:+"-DVIRHC_CONTROLLERS=$VIRHC_CONTROLLERS"} \
+    ${VIRHC_MAX_HORIZON:+"-DVIRHC_MAX_HORIZON=$VIRHC_MAX_HORIZON"} \
+    ${VIRHC_MAX_REFERENCE_POINTS:+"-DVIRHC_MAX_REFERENCE_POINTS=$VIRHC_MAX_REFERENCE_POINTS"} \
+    ${VIRHC_STORE_LINEARIZATION:+"-DVIRHC_STORE_LINEARIZATION=$VIRHC_STORE_LINEARIZATION"} \
+    ${VIRHC_LINK_FOR_SIZE:+"-DVIRHC_LINK_FOR_SIZE=$VIRHC_LINK_FOR_SIZE"} \
+    ${VIRHC_BOARD_FPU_UL2D:+"-DVIRHC_BOARD_FPU_UL2D=$VIRHC_BOARD_FPU_UL2D"} \
+    ${VIRHC_BOARD_STACK_SIZE:+"-DVIRHC_BOARD_STACK_SIZE=$VIRHC_BOARD_STACK_SIZE"}
 fi
 if [ "$#" -gt 0 ]; then
   cmake --build "$BUILD" -j "$JOBS" --target "$@"

@@ -96,6 +96,8 @@ CRANE = MechanicalModel(
     # The firmware's workspace (+-5 m), the rail widened by 0.25 m, and a string of 1 mm to
     # 1.75 m (the measured configurations are also held within 0.25 m of the configured limits).
     workspace={"xm": (-5.0, 5.0), "ym": (-5.0, 5.0), "xr": (-1.25, 1.25), "r": (0.001, 1.75)},
+    # Where the string can take the payload: below the rail, within the robot's travel.
+    output_range={"xm": (-0.95, 0.95), "ym": (-0.45, 0.65)},
     units={"xm": "m", "ym": "m", "xr": "m", "r": "m",
            "m": "kg", "g": "m/s^2", "c": "N s/m", "h0": "m"},
     meanings={"xm": "payload horizontal position", "ym": "payload height",

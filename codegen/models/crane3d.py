@@ -80,6 +80,8 @@ CRANE3D = MechanicalModel(
         "T": ReferenceParam(12.0, 0.5, 3600.0, "s", "period"),
         "r0": ReferenceParam(1.0, 1e-3, 5.0, "m", "rope length at the start"),
     },
+    # Where the rope can take the payload: below the gantry, within the hook's travel.
+    output_range={"xm": (-0.95, 0.95), "ym": (-0.45, 0.65), "zm": (-0.95, 0.95)},
     workspace={"xm": (-5.0, 5.0), "ym": (-5.0, 5.0), "zm": (-5.0, 5.0),
                "xr": (-1.25, 1.25), "zr": (-1.25, 1.25), "r": (0.001, 1.75)},
     units={"xm": "m", "ym": "m", "zm": "m", "xr": "m", "zr": "m", "r": "m",

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from .schema import MODEL_DEFAULT, Constant, EnumDef, Field, Member, Message, Range, Schema
 
-VERSION = 3
+VERSION = 4
 NO_FIELD = 255  # ERROR.field when no field is to blame
 MAX_PACKET = 1024  # bytes of header + payload + CRC; the longest CONFIGURE of any model must fit
 # Its worst-case COBS size (before the 0x00 delimiter): one code byte per started 254-byte run,
@@ -229,6 +229,13 @@ MESSAGES = (
         Field("plausible_margin_m", "f64", "a measured kinematic configuration further than this outside "
               "its limits is implausible", unit="m"),
         Field("param_names", "char", "names of CONFIGURE `params`, comma-separated ASCII", count=48, default=""),
+        Field("input_min", "f64", "the model's lower limit of each input (kinematic: position; force: "
+              "force), CONFIGURE `limits`' default", unit="input units", count="nu"),
+        Field("input_max", "f64", "the model's upper limit of each input", unit="input units", count="nu"),
+        Field("input_speed_max", "f64", "the model's limit of each input's abs(rate); CONFIGURE `limits` may "
+              "not exceed it", unit="input units/s", count="nu"),
+        Field("discretization", "char", "the discrete map the controller's model steps with: vi, vi-left, "
+              "euler or rk4 (python -m codegen --discretization)", count=8, default="vi"),
     )),
     Message("STARTED", 0x83, False, "reply to START once the controller is ready", fields=(
         Field("controller", "u8", "the controller that is now running", enum="Controller"),

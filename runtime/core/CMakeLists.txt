@@ -1,5 +1,5 @@
 # The portable control core: model wrapper, optimizer, estimator, controllers.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# Eigen3::Eigen comes from the project (cmake/find_eigen.cmake).
 
 add_library(virhc_core STATIC
   model.cpp
@@ -12,6 +12,22 @@ add_library(virhc_core STATIC
   config_message.cpp
   control_core.cpp
 )
+# --- build options: what a small board leaves out (docs/board.md, "Small builds") ---
+set(VIRHC_CONTROLLERS all CACHE STRING
+    "Controllers built in: all, or rhc (ik, lqr, rhc; no full-horizon plan in RAM)")
+set_property(CACHE VIRHC_CONTROLLERS PROPERTY STRINGS all rhc)
+if(VIRHC_CONTROLLERS STREQUAL "all")
+  target_sources(virhc_core PRIVATE full_horizon.cpp)
+elseif(VIRHC_CONTROLLERS STREQUAL "rhc")
+  target_compile_definitions(virhc_core PUBLIC VIRHC_FULL_HORIZON=0)
+else()
+  message(FATAL_ERROR "VIRHC_CONTROLLERS=${VIRHC_CONTROLLERS}: expected all or rhc")
+endif()
+option(VIRHC_STORE_LINEARIZATION
+       "Keep each stage's A, B during an iteration (OFF: recompute them, same bits, less RAM, more instructions)" ON)
+if(NOT VIRHC_STORE_LINEARIZATION)
+  target_compile_definitions(virhc_core PUBLIC VIRHC_STORE_LINEARIZATION=0)
+endif()
 target_include_directories(virhc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(virhc_core PUBLIC virhc_generated virhc_protocol Eigen3::Eigen)
 target_compile_options(virhc_core PRIVATE ${VIRHC_CXX_WARNINGS})
@@ -22,6 +38,11 @@ target_compile_options(virhc_core PUBLIC -fno-exceptions)
 target_compile_definitions(virhc_core PUBLIC
   EIGEN_CACHEFRIENDLY_PRODUCT_THRESHOLD=64
   EIGEN_MPL2_ONLY)
+# Capacities (steps of the optimizer's window, streamed reference points); unset: the defaults
+# of optimizer.hpp (320) and reference.hpp (1024).
 if(DEFINED VIRHC_MAX_HORIZON)
   target_compile_definitions(virhc_core PUBLIC VIRHC_MAX_HORIZON=${VIRHC_MAX_HORIZON})
+endif()
+if(DEFINED VIRHC_MAX_REFERENCE_POINTS)
+  target_compile_definitions(virhc_core PUBLIC VIRHC_MAX_REFERENCE_POINTS=${VIRHC_MAX_REFERENCE_POINTS})
 endif()

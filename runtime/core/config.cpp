@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "config_message.hpp"
+#include "controller_set.hpp"
 #include "optimizer.hpp"
 
 namespace virhc {
@@ -32,7 +33,9 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
     err->over_capacity = false;
     return false;
   }
-  // Then the relations between fields and the capacities of this build.
+  // Then the relations between fields and the capacities of this build, in wire order.
+  if (const char* why_not = controller_not_built(c.controller))
+    return refuse(err, ConfigureField::Controller, why_not, true);
   if (c.controller == ControllerKind::Rhc) {
     if (c.horizon < 1) return refuse(err, ConfigureField::Horizon, "horizon must be >= 1");
     if (c.horizon > kMaxHorizon) return refuse(err, ConfigureField::Horizon, "horizon over capacity", true);

@@ -7,9 +7,6 @@
 namespace virhc {
 
 namespace {
-constexpr int kFullMaxIterations = 100;
-constexpr double kFullTolerance = 1e-6;
-constexpr int kFullFirstIterations = 2;  // trep's schedule: quasi-Newton first, then Newton
 // Lost ticks the estimate is predicted over; a longer gap starts it again from the sample.
 constexpr int kMaxCatchUpTicks = 32;
 
@@ -70,64 +67,6 @@ Status ControlCore::compute_lqr_gain() {
   return st;
 }
 
-StartReport ControlCore::plan_full_horizon() {
-  StartReport rep;
-  const int n = plan_steps(cfg_);
-  if (opt_.set_horizon(n) != Status::Ok) return rep;
-  opt_.set_weights(cfg_.weights);
-  opt_.set_tolerance(kFullTolerance);
-  for (int k = 0; k <= n; ++k) {
-    if (preempt_due(opt_.preempt(), k)) {
-      rep.preempted = true;
-      return rep;
-    }
-    opt_.xref(k) = ref_.state(k * dt_);
-    if (k < n) opt_.uref(k) = ref_.input(k * dt_, dt_);
-  }
-  State x0;
-  const Status st = vi_.rest_state(ref_.configs(0.0), &x0);
-  const Status rolled = st == Status::Ok ? opt_.start_cold(x0) : st;
-  if (rolled != Status::Ok) {
-    rep.preempted = rolled == Status::Preempted;
-    rep.field = rep.preempted ? kFieldNone : field_id(ConfigureField::DurationS);
-    rep.message = rep.preempted ? "START preempted by ESTOP" : "full horizon: the plan's rollout has no VI solution";
-    return rep;
-  }
-  rep.status = SolveStatus::Budget;
-  for (int i = 0; i < kFullMaxIterations; ++i) {
-    const IterationReport it = opt_.iterate(i < kFullFirstIterations ? Method::Quasi : Method::Newton);
-    rep.iterations = i + 1;
-    rep.dcost = it.dcost;
-    if (it.status == Status::Preempted) {
-      rep.preempted = true;
-      rep.message = "START preempted by ESTOP";
-      return rep;
-    }
-    if (it.converged) {
-      rep.status = SolveStatus::Converged;
-      break;
-    }
-    if (it.status != Status::Ok) {
-      rep.status = SolveStatus::Fallback;
-      break;
-    }
-  }
-  rep.cost = opt_.cost();
-  plan_n_ = n;
-  for (int k = 0; k <= n; ++k) plan_x_[k] = opt_.x(k);
-  for (int k = 0; k < n; ++k) plan_u_[k] = opt_.u(k);
-  if (cfg_.controller == ControllerKind::FullFb) {
-    const Status gains = opt_.tracking_gains(plan_k_.data());
-    if (gains != Status::Ok) {
-      rep.preempted = gains == Status::Preempted;
-      rep.message = rep.preempted ? "START preempted by ESTOP" : "full horizon: no feedback gains";
-      return rep;
-    }
-  }
-  rep.ok = true;
-  return rep;
-}
-
 StartReport ControlCore::start() {
   StartReport rep;
   if (!configured_) return rep;
@@ -168,7 +107,7 @@ StartReport ControlCore::start() {
         break;
       case ControllerKind::FullFf:
       case ControllerKind::FullFb:
-        rep = plan_full_horizon();
+        if constexpr (kFullHorizonBuilt) rep = plan_full_horizon();  // else configure() refused them
         break;
     }
   }
@@ -231,12 +170,9 @@ Input ControlCore::controller_input(std::uint32_t tick, double time, const State
       return ref_.input(time, dt_) - lqr_gain_ * (xhat - x_ref);
     }
     case ControllerKind::FullFf:
-    case ControllerKind::FullFb: {
-      // Compared unsigned: any tick past the plan holds its last stage.
-      const int i = tick < static_cast<std::uint32_t>(plan_n_) ? static_cast<int>(tick) : plan_n_ - 1;
-      if (cfg_.controller == ControllerKind::FullFf) return plan_u_[i];
-      return plan_u_[i] - plan_k_[i] * (xhat - plan_x_[i]);
-    }
+    case ControllerKind::FullFb:
+      if constexpr (kFullHorizonBuilt) return plan_input(tick, xhat);
+      break;
     case ControllerKind::Rhc:
       // After lost ticks the last plan is further along: its input for this tick.
       if (!rhc_next_valid_) return Input::Constant(NAN);

@@ -24,6 +24,7 @@
 #include <cstdint>
 
 #include "config.hpp"
+#include "controller_set.hpp"
 #include "ekf.hpp"
 #include "optimizer.hpp"
 #include "reference.hpp"
@@ -135,7 +136,9 @@ class ControlCore {
   bool estimate(bool valid, const Config& q, bool time_ok);
   void leave_run(Mode mode, StopReason why);
   Status compute_lqr_gain();
+  // The full-horizon controllers (full_horizon.cpp, built only when kFullHorizonBuilt).
   StartReport plan_full_horizon();
+  Input plan_input(std::uint32_t tick, const State& xhat) const;
   StartReport start_rhc(const State& x0);
 
   ClockFn clock_;
@@ -173,10 +176,12 @@ class ControlCore {
 
   // Controller data.
   Gain lqr_gain_ = Gain::Zero();
+  // The full-horizon plan: none without those controllers.
+  static constexpr int kPlanCapacity = kFullHorizonBuilt ? kMaxHorizon : 0;
   int plan_n_ = 0;
-  std::array<State, kMaxHorizon + 1> plan_x_{};
-  std::array<Input, kMaxHorizon> plan_u_{};
-  std::array<Gain, kMaxHorizon> plan_k_{};
+  std::array<State, kPlanCapacity + 1> plan_x_{};
+  std::array<Input, kPlanCapacity> plan_u_{};
+  std::array<Gain, kPlanCapacity> plan_k_{};
 };
 
 }  // namespace virhc

@@ -61,10 +61,13 @@ Status Optimizer::start_shifted(const State& x0) {
   return Status::Ok;
 }
 
+// When (A, B) are not kept this pass only checks that every stage has them, so that an
+// iteration fails here, before any gain is overwritten, exactly as when they are kept.
 Status Optimizer::linearize_all() {
   for (int k = 0; k < n_; ++k) {
     if (preempted(k)) return Status::Preempted;
-    const Status st = vi_->linearize(x_[k], u_[k], w_[k], &a_[k], &b_[k]);
+    const int slot = kStoreLinearization ? k : 0;
+    const Status st = vi_->linearize(x_[k], u_[k], w_[k], &a_[slot], &b_[slot]);
     if (st != Status::Ok) return st;
   }
   return Status::Ok;
@@ -77,8 +80,11 @@ Status Optimizer::projection_gains() {
   have_gains_ = false;
   for (int k = n_ - 1; k >= 0; --k) {
     if (preempted(k)) return Status::Preempted;
+    int s;
+    const Status lin = linearization(k, &s);
+    if (lin != Status::Ok) return lin;
     // R = I keeps G = I + B'PB positive definite: this step cannot fail.
-    lqr_step(a_[k], b_[k], q, r, &p, &kp_[k]);
+    lqr_step(a_[s], b_[s], q, r, &p, &kp_[k]);
   }
   have_gains_ = true;
   return Status::Ok;
@@ -96,7 +102,10 @@ Status Optimizer::adjoint() {
   z_[n_] = q_[n_];
   for (int k = n_ - 1; k >= 0; --k) {
     if (preempted(k)) return Status::Preempted;
-    const MatA closed = a_[k] - b_[k] * kp_[k];
+    int s;
+    const Status lin = linearization(k, &s);
+    if (lin != Status::Ok) return lin;
+    const MatA closed = a_[s] - b_[s] * kp_[k];
     z_[k] = q_[k] - kp_[k].transpose() * r_[k] + closed.transpose() * z_[k + 1];
   }
   return Status::Ok;
@@ -135,7 +144,10 @@ Status Optimizer::descent(Method m) {
         break;
       }
     }
-    const Status st = lq_step(a_[k], b_[k], q_[k], r_[k], qq, s, rr, &p, &bvec, &k_[k], &c_[k]);
+    int slot;
+    const Status lin = linearization(k, &slot);
+    if (lin != Status::Ok) return lin;
+    const Status st = lq_step(a_[slot], b_[slot], q_[k], r_[k], qq, s, rr, &p, &bvec, &k_[k], &c_[k]);
     if (st != Status::Ok) return st;
   }
   return Status::Ok;
@@ -146,8 +158,11 @@ Status Optimizer::simulate_direction(double* dcost_out) {
   double dcost = 0.0;
   for (int k = 0; k < n_; ++k) {
     if (preempted(k)) return Status::Preempted;
+    int s;
+    const Status lin = linearization(k, &s);
+    if (lin != Status::Ok) return lin;
     du_[k] = -k_[k] * dx_[k] - c_[k];
-    dx_[k + 1] = a_[k] * dx_[k] + b_[k] * du_[k];
+    dx_[k + 1] = a_[s] * dx_[k] + b_[s] * du_[k];
     dcost += q_[k].dot(dx_[k]) + r_[k].dot(du_[k]);
   }
   *dcost_out = dcost + q_[n_].dot(dx_[n_]);

@@ -23,11 +23,24 @@
 #ifndef VIRHC_MAX_HORIZON
 #define VIRHC_MAX_HORIZON 320
 #endif
+// CMake VIRHC_STORE_LINEARIZATION: 0 trades instructions for RAM on small boards.
+#ifndef VIRHC_STORE_LINEARIZATION
+#define VIRHC_STORE_LINEARIZATION 1
+#endif
 
 namespace virhc {
 
 /** @brief Compile-time horizon capacity (steps). */
 constexpr int kMaxHorizon = VIRHC_MAX_HORIZON;
+
+/**
+ * @brief Whether each stage's (A, B) is kept from the linearization pass for the passes
+ * after it. If not, every pass computes them again from the stage's stored step solution
+ * into a single slot: the same inputs to the same generated code, so the same bits, for
+ * about (nx + nu) * nx doubles less per stage of capacity and up to four more
+ * linearizations per stage and iteration (more when a Newton direction falls back).
+ */
+constexpr bool kStoreLinearization = VIRHC_STORE_LINEARIZATION != 0;
 
 /** @brief The quadratic model of a descent direction. */
 enum class Method : std::uint8_t { Steepest = 0, Quasi = 1, Newton = 2 };
@@ -111,6 +124,15 @@ class Optimizer {
   Status adjoint();
   Status project_trial(double lam, double* cost);
   bool preempted(int k) const { return preempt_due(preempt_, k); }
+  /** @brief Where stage @p k's A, B are (a_[*slot], b_[*slot]); see kStoreLinearization. */
+  Status linearization(int k, int* slot) {
+    if constexpr (kStoreLinearization) {
+      *slot = k;
+      return Status::Ok;
+    }
+    *slot = 0;
+    return vi_->linearize(x_[k], u_[k], w_[k], &a_[0], &b_[0]);
+  }
 
   const ModelVi* vi_;
   PreemptFn preempt_ = nullptr;
@@ -134,9 +156,11 @@ class Optimizer {
   // Reference.
   std::array<State, kMaxHorizon + 1> xref_{};
   std::array<Input, kMaxHorizon> uref_{};
-  // Linearization, projection and direction.
-  std::array<MatA, kMaxHorizon> a_{};
-  std::array<MatB, kMaxHorizon> b_{};
+  // Linearization (one slot per stage, or the one slot it is recomputed into), projection
+  // and direction.
+  static constexpr int kLinearizationSlots = kStoreLinearization ? kMaxHorizon : 1;
+  std::array<MatA, kLinearizationSlots> a_{};
+  std::array<MatB, kLinearizationSlots> b_{};
   std::array<Gain, kMaxHorizon> kp_{};
   std::array<Gain, kMaxHorizon> k_{};
   std::array<Input, kMaxHorizon> c_{};

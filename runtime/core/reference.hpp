@@ -15,8 +15,15 @@
 
 namespace virhc {
 
-/** @brief Capacity of the streamed-point buffer. */
-constexpr int kMaxStreamPoints = 1024;
+// CMake VIRHC_MAX_REFERENCE_POINTS. The full-horizon controllers need the whole run's points
+// in the ring; the receding horizon only its window's (the host sends them (horizon + 3) periods ahead).
+#ifndef VIRHC_MAX_REFERENCE_POINTS
+#define VIRHC_MAX_REFERENCE_POINTS 1024
+#endif
+
+/** @brief Capacity of the streamed-point buffer (INFO reference_capacity). */
+constexpr int kMaxStreamPoints = VIRHC_MAX_REFERENCE_POINTS;
+static_assert(kMaxStreamPoints >= 2 && kMaxStreamPoints <= 65535, "INFO reports the capacity as a u16");
 
 class Reference {
  public:

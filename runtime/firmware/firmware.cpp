@@ -115,7 +115,7 @@ void refuse_value(const proto::Packet& p, const proto::Refusal& why) {
 void send_ack(const proto::Packet& p) { send(proto::Ack{static_cast<std::uint8_t>(p.type), p.seq}, p.seq); }
 
 // INFO: what a host needs to talk to this build (the message sizes follow from the dims).
-static_assert(proto::Info::kFieldCount == 15, "an INFO field was added: fill it in info()");
+static_assert(proto::Info::kFieldCount == 19, "an INFO field was added: fill it in info()");
 proto::Info info() {
   proto::Info i{};
   i.protocol_version = proto::kVersion;
@@ -140,6 +140,14 @@ proto::Info info() {
     if (k > 1 && out < end) *out++ = ',';
     for (const char* c = names[k]; *c != '\0' && out < end; ++c) *out++ = *c;
   }
+  // The model's own limits: what CONFIGURE limits default to and may not exceed.
+  const Input lo = ModelFacts::input_min(), hi = ModelFacts::input_max(), speed = ModelFacts::input_speed_max();
+  for (int k = 0; k < kNu; ++k) {
+    i.input_min[k] = lo[k];
+    i.input_max[k] = hi[k];
+    i.input_speed_max[k] = speed[k];
+  }
+  proto::copy_text(i.discretization, proto::Info::kDiscretizationLen, VIRHC_DISCRETIZATION);
   return i;
 }
 

@@ -74,7 +74,7 @@ function(virhc_fuzz_add_runtime)
   add_subdirectory(${VIRHC_ROOT}/runtime/protocol ${CMAKE_BINARY_DIR}/runtime/protocol)
 endfunction()
 virhc_fuzz_add_runtime()
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+include(${VIRHC_ROOT}/cmake/find_eigen.cmake)
 add_subdirectory(${VIRHC_ROOT}/runtime/core ${CMAKE_BINARY_DIR}/runtime/core)
 add_subdirectory(${VIRHC_ROOT}/runtime/firmware ${CMAKE_BINARY_DIR}/runtime/firmware)
 

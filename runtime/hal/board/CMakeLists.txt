@@ -19,7 +19,6 @@ target_compile_options(virhc_hal_board PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${VIRHC
 include(${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
 
 # Bring-up firmware: ASCII requests over UART0 exercising the HAL, the FPU and Eigen.
-find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_executable(board_selftest selftest_main.cpp)
 target_link_libraries(board_selftest PRIVATE Eigen3::Eigen)
 target_compile_options(board_selftest PRIVATE ${VIRHC_CXX_WARNINGS})

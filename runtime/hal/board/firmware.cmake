@@ -2,10 +2,14 @@
 #
 # Turns an executable target into board firmware <target>.elf: the mps2-an500 linker
 # script, a stack of STACK_SIZE bytes (default VIRHC_BOARD_STACK_SIZE), a link map
-# <target>.map beside it, and virhc_hal_board (startup, vector table, HAL). After every
+# <target>.map beside it, and virhc_hal_board (startup, vector table, HAL; with
+# VIRHC_BOARD_FPU_UL2D its uint64 -> double, int64_to_double.cpp). After every
 # link, check_elf.cmake fails the build if the ELF contains malloc/free/_sbrk, exception
 # or operator new symbols (and deletes it), and prints a size report.
 set(VIRHC_BOARD_STACK_SIZE 65536 CACHE STRING "Default stack size (bytes) of board firmware")
+# Linked into each firmware as an object, not from the HAL's archive: the archive is searched
+# before the core that needs the routine, and libgcc's would be taken instead.
+option(VIRHC_BOARD_FPU_UL2D "uint64 -> double on the FPU instead of libgcc's (840 B less text, same bits)" OFF)
 set(VIRHC_BOARD_DIR ${CMAKE_CURRENT_LIST_DIR} CACHE INTERNAL "runtime/hal/board")
 get_filename_component(_virhc_toolchain_bin ${CMAKE_CXX_COMPILER} DIRECTORY)
 find_program(VIRHC_ARM_SIZE NAMES arm-none-eabi-size HINTS ${_virhc_toolchain_bin} REQUIRED)
@@ -32,6 +36,9 @@ function(virhc_board_firmware target)
 
   set(ld ${VIRHC_BOARD_DIR}/mps2_an500.ld)
   target_link_libraries(${target} PRIVATE virhc_hal_board)
+  if(VIRHC_BOARD_FPU_UL2D)
+    target_sources(${target} PRIVATE ${VIRHC_BOARD_DIR}/int64_to_double.cpp)
+  endif()
   target_link_options(${target} PRIVATE
     "-T${ld}"
     "-Wl,--defsym=__stack_size=${arg_STACK_SIZE}"

@@ -161,6 +161,14 @@ void to_text(const Info& m, char* out, std::size_t cap) {
   t.add("%.17g", m.plausible_margin_m);
   t.add(" param_names=");
   for (std::size_t i = 0; m.param_names[i] != '\0'; ++i) t.add("%02x", static_cast<unsigned>(static_cast<unsigned char>(m.param_names[i])));
+  t.add(" input_min=");
+  for (std::size_t i = 0; i < kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.input_min[i]);
+  t.add(" input_max=");
+  for (std::size_t i = 0; i < kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.input_max[i]);
+  t.add(" input_speed_max=");
+  for (std::size_t i = 0; i < kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.input_speed_max[i]);
+  t.add(" discretization=");
+  for (std::size_t i = 0; m.discretization[i] != '\0'; ++i) t.add("%02x", static_cast<unsigned>(static_cast<unsigned char>(m.discretization[i])));
 }
 
 void to_text(const Started& m, char* out, std::size_t cap) {

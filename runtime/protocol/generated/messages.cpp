@@ -208,6 +208,10 @@ std::size_t encode(const Info& m, std::uint8_t* payload) {
   w.f64(m.workspace_m);
   w.f64(m.plausible_margin_m);
   w.chars(m.param_names, Info::kParamNamesLen);
+  for (std::size_t i = 0; i < kNu; ++i) w.f64(m.input_min[i]);
+  for (std::size_t i = 0; i < kNu; ++i) w.f64(m.input_max[i]);
+  for (std::size_t i = 0; i < kNu; ++i) w.f64(m.input_speed_max[i]);
+  w.chars(m.discretization, Info::kDiscretizationLen);
   return finish(w, Info::kSize);
 }
 
@@ -229,6 +233,10 @@ bool decode(const std::uint8_t* payload, std::size_t len, Info* out) {
   out->workspace_m = r.f64();
   out->plausible_margin_m = r.f64();
   r.chars(out->param_names, Info::kParamNamesLen);
+  for (std::size_t i = 0; i < kNu; ++i) out->input_min[i] = r.f64();
+  for (std::size_t i = 0; i < kNu; ++i) out->input_max[i] = r.f64();
+  for (std::size_t i = 0; i < kNu; ++i) out->input_speed_max[i] = r.f64();
+  r.chars(out->discretization, Info::kDiscretizationLen);
   return r.ok() && r.remaining() == 0;
 }
 

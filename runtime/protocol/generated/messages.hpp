@@ -149,10 +149,11 @@ static_assert(Ack::kSize <= kMaxPayload, "ACK must fit a packet for this model")
 /** INFO (device -> host): who the firmware is: protocol, model, capacities and limits. */
 struct Info {
   static constexpr MsgType kType = MsgType::Info;
-  static constexpr std::size_t kFieldCount = 15;  ///< fields in wire order
+  static constexpr std::size_t kFieldCount = 19;  ///< fields in wire order
   static constexpr std::size_t kModelNameLen = 16;
   static constexpr std::size_t kParamNamesLen = 48;
-  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48;
+  static constexpr std::size_t kDiscretizationLen = 8;
+  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48 + 8 * kNu + 8 * kNu + 8 * kNu + 8;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint8_t protocol_version;  ///< protocol version the firmware speaks
@@ -170,6 +171,10 @@ struct Info {
   double workspace_m;  ///< bound of every accepted position: abs(value) <= workspace_m [m]
   double plausible_margin_m;  ///< a measured kinematic configuration further than this outside its limits is implausible [m]
   char param_names[kParamNamesLen + 1];  ///< names of CONFIGURE `params`, comma-separated ASCII (NUL-terminated)
+  double input_min[kNu];  ///< the model's lower limit of each input (kinematic: position; force: force), CONFIGURE `limits`' default [input units]
+  double input_max[kNu];  ///< the model's upper limit of each input [input units]
+  double input_speed_max[kNu];  ///< the model's limit of each input's abs(rate); CONFIGURE `limits` may not exceed it [input units/s]
+  char discretization[kDiscretizationLen + 1];  ///< the discrete map the controller's model steps with: vi, vi-left, euler or rk4 (python -m codegen --discretization) (NUL-terminated)
 };
 static_assert(Info::kSize <= kMaxPayload, "INFO must fit a packet for this model");
 

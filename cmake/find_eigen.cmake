@@ -1,0 +1,16 @@
+# Eigen, with one minimum version for every target of a project that includes this file:
+# from CMAKE_PREFIX_PATH, a system install (Debian's libeigen3-dev), or else the cmeel-eigen
+# wheel of the repository's venv (`make setup`), so that a plain `cmake -S . -B build` works
+# after the Python setup without being told where Eigen is.
+set(VIRHC_EIGEN_MIN_VERSION 3.4)
+find_package(Eigen3 ${VIRHC_EIGEN_MIN_VERSION} QUIET NO_MODULE)
+if(NOT Eigen3_FOUND)
+  file(GLOB virhc_venv_eigen ${CMAKE_CURRENT_LIST_DIR}/../.venv/lib/python3*/site-packages/cmeel.prefix)
+  find_package(Eigen3 ${VIRHC_EIGEN_MIN_VERSION} QUIET NO_MODULE PATHS ${virhc_venv_eigen}
+               NO_CMAKE_FIND_ROOT_PATH)
+endif()
+if(NOT Eigen3_FOUND)
+  message(FATAL_ERROR "Eigen ${VIRHC_EIGEN_MIN_VERSION} or newer not found. Run `make setup` (installs the "
+                      "cmeel-eigen wheel into .venv, found from there), install libeigen3-dev, or pass "
+                      "-DCMAKE_PREFIX_PATH=<a prefix with share/eigen3/cmake>.")
+endif()
