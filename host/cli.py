@@ -5,37 +5,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from .arg_types import positive_float as _positive_float, positive_int as _positive_int, probability as _probability
+from .plant import SCENARIOS as CRANE_SCENARIOS  # another model has nominal and realistic
 from .settings import CONTROLLERS
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return v
-
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
-    return v
-
-
-def _probability(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0 <= v < 1:
-        raise argparse.ArgumentTypeError(f"must be in [0, 1), got {text}")
-    return v
 
 
 def _param(text: str) -> tuple[str, float]:
@@ -71,8 +43,10 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--horizon", type=_positive_int, metavar="N",
                    help="RHC window in steps (default: the model's; 15 for the crane)")
     p.add_argument("--duration", type=_positive_float, default=10.0, metavar="S", help="run length (default 10 s)")
-    p.add_argument("--scenario", choices=["nominal", "realistic", "servo", "sensing", "mismatch"], default="nominal",
-                   help="plant: nominal (ideal, exact) or realistic (camera noise, servo lag, mismatch)")
+    p.add_argument("--scenario", choices=list(CRANE_SCENARIOS), default="nominal",
+                   help="plant: nominal (ideal, exact), realistic (camera noise, 30 ms servo lag, mismatch), "
+                        "limited (realistic with servos at 1.5 m/s and 4 m/s^2), or one part of realistic "
+                        "(servo, sensing, mismatch); another model than the crane: nominal or realistic")
     p.add_argument("--target", default="host",
                    help="host (the firmware on a pty), qemu (the emulated board), or a pyserial URL / device path")
     p.add_argument("--seed", type=int, default=0, help="plant noise seed (default 0)")
@@ -89,6 +63,10 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
                    help="a model parameter of the controller (CONFIGURE params: calibration without a rebuild; "
                         "the simulated plant keeps its own), e.g. --param m=0.13; repeatable")
+    p.add_argument("--plant-param", type=_param, action="append", default=[], metavar="NAME=VALUE",
+                   help="another model than the crane: a parameter of the simulated plant (the true system; "
+                        "the controller keeps the model's or --param's), e.g. --plant-param m=0.15 for a "
+                        "heavier payload than the controller assumes; repeatable")
     p.add_argument("--corrupt-prob", type=_probability, default=0.0, metavar="P",
                    help="inject: flip one bit in this share of the MEASUREMENT frames sent (the firmware drops "
                         "them: a lost tick, the plant keeps the previous command)")
@@ -115,6 +93,11 @@ def _settings(args):
 
 
 def cmd_run(args) -> int:
+    from . import run_config
+
+    given = run_config.explicit_flags(args)  # before anything reads args: unwraps the defaults
+    if args.config is not None:  # every model, the crane too, on the generic path (host.model_run)
+        return run_config.run_from_cli(args, given)
     if args.model != "crane" or args.discretization != "vi":
         return _run_generic_model(args)
     from .experiment import run_one
@@ -199,11 +182,26 @@ def parser() -> argparse.ArgumentParser:
                "  python -m host table1 --out out/table1\n"
                "  python -m host fig1 --out out/fig1\n"
                "  python -m host soak --ticks 100000 --out out/soak\n"
-               "  python -m host models --out out/models")
+               "  python -m host models --out out/models\n"
+               "  python -m host ablation --out out/ablation\n"
+               "  python -m host sweep examples/robustness.toml --out out/robustness")
     sub = ap.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("run", help="one closed-loop run: summary.json, trace.csv, tracking.png")
+    p = sub.add_parser("run", help="one closed-loop run: summary.json, trace.csv, tracking.png",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       epilog="examples:\n"
+                              "  python -m host run --config run.toml --out out/run      # a run file (TOML)\n"
+                              "  python -m host run --config out/run/summary.json --seed 3   # repeat it, another seed\n"
+                              "run files: every CONFIGURE field by name plus the run's own keys; see "
+                              "host/run_config.py and docs/sweeps.md")
     _add_run_options(p)
     p.add_argument("--out", default="out/run", metavar="DIR", help="output directory (default out/run)")
+    p.add_argument("--config", metavar="FILE.toml|summary.json",
+                   help="a run file (TOML or JSON), or a summary.json whose `config` key it reads: the run it "
+                        "describes, with the flags given explicitly over it; runs on the generic path (also the "
+                        "crane: scenarios nominal, realistic)")
+    from .run_config import track_explicit
+
+    track_explicit(p)  # so that only flags given explicitly override a run file
     p.set_defaults(func=cmd_run)
     for name, func, help_ in (("table1", cmd_table1, "the paper's Table 1 and Fig. 2: 5 controllers x 3 rates "
                                                      "(another model: RMS tracking error)"),
@@ -213,7 +211,7 @@ def parser() -> argparse.ArgumentParser:
         _add_model_option(q)
         q.add_argument("--out", default=f"out/{name}", metavar="DIR")
         q.add_argument("--target", default="host", help="host, qemu, or a pyserial URL")
-        q.add_argument("--scenario", default="nominal", choices=["nominal", "realistic", "servo", "sensing", "mismatch"])
+        q.add_argument("--scenario", default="nominal", choices=list(CRANE_SCENARIOS))
         q.add_argument("--rates", type=_positive_float, nargs="+", default=[6.0, 10.0, 30.0] if name == "table1" else [10.0, 30.0])
         q.add_argument("--seed", type=int, default=0)
         q.add_argument("--no-progress", action="store_true")
@@ -240,6 +238,32 @@ def parser() -> argparse.ArgumentParser:
                                    "models.md and models.png.")
     add_models_arguments(m)
     m.set_defaults(func=cmd_models)
+    from .ablation import add_arguments as add_ablation_arguments, cmd_ablation
+
+    a = sub.add_parser("ablation", help="which properties of the VI matter: every discrete map x controller x rate x "
+                                        "scenario against the same plant",
+                       description="Run every discrete map (vi, vi-left, euler, rk4) behind the same firmware for "
+                                   "every controller, rate and plant scenario against the same continuous plant; "
+                                   "writes ablation.json, ablation.md, ablation.png and ablation_drift.png "
+                                   "(tracking, normed cost, the map's predicted constraint drift and error, its "
+                                   "undamped energy, the estimator's error, solver figures, failures as rows).")
+    add_ablation_arguments(a)
+    a.set_defaults(func=cmd_ablation)
+    from .sweep import add_arguments as add_sweep_arguments, cmd_sweep
+
+    w = sub.add_parser("sweep", help="many runs of one run file on Dask: a grid and/or Monte Carlo draws, resumable",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="Expand a sweep file ([base] run settings, [grid] lists, [monte_carlo] draws) "
+                                   "into runs, run each as a dask.distributed task (a LocalCluster of one "
+                                   "worker process per core, or --scheduler), and write DIR/sweep.parquet, "
+                                   "sweep.csv, sweep.md and sweep.png. Each finished run is saved in DIR/runs/; "
+                                   "started again, the sweep skips them.",
+                       epilog="examples:\n"
+                              "  python -m host sweep examples/robustness.toml --out out/robustness\n"
+                              "  python -m host sweep examples/robustness.toml --out out/robustness "
+                              "--scheduler tcp://host:8786")
+    add_sweep_arguments(w)
+    w.set_defaults(func=cmd_sweep)
     b = sub.add_parser("bench", help="benchmark: C++ solver, board, Python reference, CasADi/IPOPT")
     _add_model_option(b)
     b.add_argument("--out", default="out/bench", metavar="DIR")

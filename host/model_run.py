@@ -13,7 +13,9 @@ limits, the model's measurement noise, one 30 fps frame of latency, 3 % dropouts
 """
 from __future__ import annotations
 
+import contextlib
 import csv
+import fcntl
 import json
 import math
 import os
@@ -30,7 +32,7 @@ from codegen.models import get_model, is_model_path
 from .link import FaultInjection, Link, ProcessWatch
 from .model_loop import (ModelLoopResult, ModelLoopSettings, hello, model_codec, model_firmware_path,
                          nominal_plant, run_model_loop, start_model_firmware, summary)
-from .model_plant import ModelPlantConfig
+from .model_plant import ModelPlantConfig, true_params
 from .targets import ROOT, Target
 
 SCENARIOS = ("nominal", "realistic")
@@ -57,6 +59,19 @@ def _run(cmd: list[str], what: str, env: dict | None = None) -> None:
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
     if proc.returncode != 0:
         raise RuntimeError(f"{what} failed ({' '.join(cmd)}):\n{proc.stdout[-3000:]}{proc.stderr[-3000:]}")
+
+
+@contextlib.contextmanager
+def _build_lock(build: Path):
+    """One configure / build of a tree at a time across processes (a study's parallel runs each
+    ensure the firmware; the second one then finds it up to date)."""
+    build.mkdir(parents=True, exist_ok=True)
+    with open(build / ".virhc-build.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 def _eigen_prefix() -> str:
@@ -97,6 +112,11 @@ def ensure_host_firmware(model: MechanicalModel, spec: str, discretization: str 
     if model.name == DEFAULT_MODEL and discretization == "vi" and os.environ.get("VIRHC_FIRMWARE"):
         return Path(os.environ["VIRHC_FIRMWARE"])
     build = build_dir(model, discretization=discretization)
+    with _build_lock(build):
+        return _configure_and_build(model, spec, discretization, build)
+
+
+def _configure_and_build(model: MechanicalModel, spec: str, discretization: str, build: Path) -> Path:
     gen = generated_dir(model, spec, discretization)
     cache = build / "CMakeCache.txt"
     # (Re)configure when the tree is new, or was configured for other generated C.
@@ -113,12 +133,13 @@ def ensure_board_firmware(model: MechanicalModel, spec: str, discretization: str
     """The emulated board's ELF of ``model`` (stepped by ``discretization``), built with
     tools/build-board.sh as needed."""
     build = build_dir(model, board=True, discretization=discretization)
-    gen = generated_dir(model, spec, discretization)
-    env = dict(os.environ, BOARD_BUILD=str(build), VIRHC_MODEL=model.name)
-    if gen:
-        env["VIRHC_GENERATED_DIR"] = str(gen)
-    _run([str(ROOT / "tools" / "build-board.sh"), f"{model.name}_fw"], f"building the board's {model.name}_fw",
-         env=env)
+    with _build_lock(build):
+        gen = generated_dir(model, spec, discretization)
+        env = dict(os.environ, BOARD_BUILD=str(build), VIRHC_MODEL=model.name)
+        if gen:
+            env["VIRHC_GENERATED_DIR"] = str(gen)
+        _run([str(ROOT / "tools" / "build-board.sh"), f"{model.name}_fw"], f"building the board's {model.name}_fw",
+             env=env)
     return build / "runtime" / "hal" / "board" / f"{model.name}_fw.elf"
 
 
@@ -247,9 +268,14 @@ def run_model(spec: str, target: str, out: Path | None, settings: ModelLoopSetti
             "controller": settings.controller, "rate_hz": settings.rate_hz, "horizon": settings.horizon,
             "duration_s": settings.duration_s, "mode": "realtime" if settings.realtime else "lockstep",
             "reference": "mouse" if mouse else ("streamed" if settings.points is not None else "built-in"),
+            "plant_params": true_params(model, settings.plant, settings.plant_params),
             "wall_s": round(time.monotonic() - t0, 2), **summary(res)}
     if faults is not None and faults.active:
         info["injected"] = faults.report()
+    # Everything this run was configured with: `python -m host run --config summary.json` repeats it.
+    from .run_config import describe_run
+
+    info["config"] = describe_run(spec, target, scenario, settings, faults, mouse)
     if tgt.board is not None:
         info["board"] = board_figures(res, Path(tgt.board.elf))
     if out is None:
@@ -286,10 +312,11 @@ def check_generic_options(args) -> None:
 
 
 def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
-    params = dict(args.param)
-    unknown = sorted(set(params) - set(model.params))
-    if unknown:
-        raise ValueError(f"--param {', '.join(unknown)}: {model.name} has parameters {', '.join(model.params)}")
+    params, plant_params = dict(args.param), dict(args.plant_param)
+    for option, given in (("--param", params), ("--plant-param", plant_params)):
+        unknown = sorted(set(given) - set(model.params))
+        if unknown:
+            raise ValueError(f"{option} {', '.join(unknown)}: {model.name} has parameters {', '.join(model.params)}")
     defaults = model_codec(model).classes["Configure"]()
     overrides = {"tolerance": args.tolerance, "max_iterations": args.max_iterations, "budget_us": args.budget_us}
     if params:
@@ -308,7 +335,7 @@ def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
     return ModelLoopSettings(controller=args.controller, rate_hz=rate, horizon=horizon,
                              duration_s=args.duration, seed=args.seed, configure=overrides, points=points,
                              realtime=args.realtime or args.reference == "mouse",
-                             discretization=args.discretization)
+                             discretization=args.discretization, plant_params=plant_params or None)
 
 
 __all__ = ["SCENARIOS", "check_generic_options", "ensure_board_firmware", "ensure_host_firmware",

@@ -38,7 +38,10 @@ exact instant measurements, nominal mass and damping). ``realistic``: servos wit
 needs ~0.5 m/s); a 30 fps camera tracker with 3 mm noise on the payload, 1 mm on the robot and
 winch, one frame (33 ms) of latency and 3 % lost frames; the payload 10 % heavier and twice the
 nominal damping (drag and string friction are the least known parameters). ``servo``,
-``sensing`` and ``mismatch`` switch on one of those three groups alone.
+``sensing`` and ``mismatch`` switch on one of those three groups alone. ``limited`` is
+``realistic`` with servos that accelerate at 4 m/s^2 instead of 20 (a heavier carriage, issue 12):
+the unconstrained controllers ask for velocity changes such servos cannot make
+(docs/constraints.md has the measured effect).
 """
 from __future__ import annotations
 
@@ -90,6 +93,8 @@ _IDEAL = dict(servo_tau=0.0, accel_max=math.inf, speed_max=math.inf)
 _PERFECT_SENSING = dict(noise_std=(0.0, 0.0, 0.0, 0.0), latency_s=0.0, dropout_prob=0.0)
 # Realistic values: see the module docstring for why.
 _REAL_SERVO = dict(servo_tau=0.03, accel_max=20.0, speed_max=1.5)
+# Servos of a heavier carriage: what an input-bounded controller has to respect.
+_LIMITED_SERVO = dict(_REAL_SERVO, accel_max=4.0)
 _REAL_SENSING = dict(noise_std=(0.003, 0.003, 0.001, 0.001), latency_s=1 / 30, dropout_prob=0.03)
 _REAL_MISMATCH = dict(mass_scale=1.1, damping_scale=2.0)
 _NO_MISMATCH = dict(mass_scale=1.0, damping_scale=1.0)
@@ -100,6 +105,8 @@ SCENARIOS: dict[str, PlantConfig] = {
     "realistic": PlantConfig(**_REAL_SERVO, **_REAL_SENSING, **_REAL_MISMATCH,
                              description="30 ms servo lag, 1.5 m/s, 20 m/s^2; 3/1 mm noise, 1 frame "
                                          "latency at 30 fps, 3 % dropouts; mass +10 %, damping x2"),
+    "limited": PlantConfig(**_LIMITED_SERVO, **_REAL_SENSING, **_REAL_MISMATCH,
+                           description="realistic with servos at 1.5 m/s and 4 m/s^2"),
     # One factor at a time, to tell which imperfection costs what.
     "servo": PlantConfig(**_REAL_SERVO, **_PERFECT_SENSING, **_NO_MISMATCH,
                          description="realistic servos only"),

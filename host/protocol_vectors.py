@@ -85,7 +85,7 @@ def good_messages() -> list[tuple[str, int, Any]]:
             version_errors=5, unknown_type=6, bad_length=7, bad_value=8, bad_mode=9,
             rejected_measurements=10, missing_measurements=11, watchdog_trips=12,
             vi_failures=13, solver_failures=14, deadline_misses=15, reference_overflow=16,
-            stack_high_water_bytes=2048, stack_size_bytes=0xFFFFFFFF)),
+            stack_high_water_bytes=2048, stack_size_bytes=0xFFFFFFFF, clamped_commands=17)),
         ("reset", 7, p.Reset()),
         ("measurement", 9, p.Measurement(tick=123456, time=12.3456, flags=1,
                                          q=(0.1234, -0.5678, 0.25, 0.75))),

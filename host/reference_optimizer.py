@@ -11,6 +11,11 @@ a descent direction from a time-varying LQ with the steepest, quasi-Newton or
 Newton model; ``dcost = DJ . (dX, dU)`` with fallback Newton -> quasi -> steepest
 while ``dcost > 0`` or the LQ is not strictly convex; converged when
 ``|dcost| < tol``; else an Armijo search over projected trials.
+
+Optional box bounds on the kinematic inputs (:class:`InputBarrier`, the twin of
+``runtime/core/input_barrier.hpp``): relaxed log barriers added to the running cost with
+their exact gradient and Hessian, and a continuation that lowers their weight ``eps`` each
+time the iteration converges, down to ``eps_final`` (docs/constraints.md).
 """
 from __future__ import annotations
 
@@ -53,6 +58,92 @@ class QuadraticCost:
         return q, (U - self.uref) @ self.R.T
 
 
+def relaxed_log(z: float, delta: float) -> tuple[float, float, float]:
+    """``beta_delta(z)`` and its first two derivatives: ``-log z`` above ``delta``, below it the
+    quadratic with the same value, slope and curvature at ``delta`` (C2, finite everywhere)."""
+    if z > delta:
+        return -np.log(z), -1.0 / z, 1.0 / (z * z)
+    t = (z - 2.0 * delta) / delta
+    return 0.5 * (t * t - 1.0) - np.log(delta), t / delta, 1.0 / (delta * delta)
+
+
+@dataclass
+class InputBarrier:
+    """Bounds of the kinematic inputs as ``eps * beta_delta(z - margin)`` per bound and stage.
+
+    Every bound is affine in ``(x_k, u_k)``: the state holds the kinematic configuration
+    ``q_k`` (the previous input) and velocity ``v_k``. Per kinematic input ``i``, slack ``z``
+    normalized by the bound's scale: position ``min <= u <= max`` (scale half the range),
+    speed ``|(u - q)/dt| <= speed``, acceleration ``|((u - q)/dt - v)/dt| <= accel``; a bound
+    that is not finite or not > 0 is absent. ``delta = delta_per_eps * eps``.
+    """
+
+    umin: np.ndarray
+    umax: np.ndarray
+    speed: np.ndarray
+    accel: np.ndarray
+    dt: float
+    nd: int  # state = [q (nd dynamic, then nk kinematic), nd momenta, nk kinematic velocities]
+    nq: int
+    eps_start: float = 1e-2
+    eps_final: float = 1e-4
+    eps_factor: float = 0.1
+    delta_per_eps: float = 1.0
+    margin: float = 0.02
+
+    def bounds(self, x, u):
+        """Each bound as ``(z, i, cu, cq, cv)``: slack and its derivatives by ``u_i``, ``q_i``, ``v_i``."""
+        out = []
+        for i in range(len(self.umin)):
+            uq = u[i] - x[self.nd + i]
+            lo, hi, sp, ac = self.umin[i], self.umax[i], self.speed[i], self.accel[i]
+            if np.isfinite(lo) and np.isfinite(hi) and hi > lo:
+                h = 0.5 * (hi - lo)
+                out += [((hi - u[i]) / h, i, -1.0 / h, 0.0, 0.0), ((u[i] - lo) / h, i, 1.0 / h, 0.0, 0.0)]
+            if np.isfinite(sp) and sp > 0:
+                c = 1.0 / (sp * self.dt)
+                out += [(1.0 - uq * c, i, -c, c, 0.0), (1.0 + uq * c, i, c, -c, 0.0)]
+            if np.isfinite(ac) and ac > 0:
+                c, cv = 1.0 / (ac * self.dt**2), 1.0 / (ac * self.dt)
+                a = uq * c - x[self.nq + self.nd + i] * cv
+                out += [(1.0 - a, i, -c, c, cv), (1.0 + a, i, c, -c, -cv)]
+        return out
+
+    def stage(self, eps, x, u):
+        """``(f, gx, gu, hxx, hxu, huu)`` of one stage's barriers."""
+        nx, nu = len(x), len(u)
+        gx, gu = np.zeros(nx), np.zeros(nu)
+        hxx, hxu, huu = np.zeros((nx, nx)), np.zeros((nx, nu)), np.zeros((nu, nu))
+        f = 0.0
+        for z, i, cu, cq, cv in self.bounds(x, u):
+            b, d1, d2 = relaxed_log(z - self.margin, self.delta_per_eps * eps)
+            gxi = np.zeros(nx)
+            gxi[self.nd + i], gxi[self.nq + self.nd + i] = cq, cv
+            gui = np.zeros(nu)
+            gui[i] = cu
+            f += eps * b
+            gx += eps * d1 * gxi
+            gu += eps * d1 * gui
+            hxx += eps * d2 * np.outer(gxi, gxi)
+            hxu += eps * d2 * np.outer(gxi, gui)
+            huu += eps * d2 * np.outer(gui, gui)
+        return f, gx, gu, hxx, hxu, huu
+
+    def total(self, eps, X, U) -> float:
+        return float(sum(self.stage(eps, X[k], U[k])[0] for k in range(len(U))))
+
+    def lowered(self, eps) -> float | None:
+        """The next eps of the continuation, or None at ``eps_final``."""
+        if not eps > self.eps_final:
+            return None
+        nxt = eps * self.eps_factor
+        return self.eps_final if nxt < self.eps_final * (1 + 1e-9) else nxt
+
+    def violation(self, X, U) -> float:
+        """The largest violation in normalized slack without the margin (<= 0: every bound holds)."""
+        return max(-z for k in range(len(U)) for z, *_ in self.bounds(X[k], U[k]))
+
+
 @dataclass
 class Trajectory:
     """A dynamically feasible trajectory and the step solutions that produced it."""
@@ -70,6 +161,8 @@ class IterationReport:
     converged: bool
     trials: int = 0  # Armijo trials (0 when converged)
     line_search_failed: bool = False
+    barrier_lowered: bool = False  # |dcost| < tol above eps_final: eps lowered instead of stopping
+    eps: float = 0.0  # the barrier weight after the iteration (0 without barriers)
 
 
 def rollout(model: DiscreteModel, x0, U) -> Trajectory:
@@ -141,14 +234,42 @@ class ProjectionOptimizer:
     traj: Trajectory
     tolerance: float = 1e-6
     history: list = field(default_factory=list)
+    barrier: InputBarrier | None = None
+    eps: float = 0.0  # current barrier weight; starts at barrier.eps_start
+
+    def __post_init__(self):
+        if self.barrier is not None:
+            self.eps = self.barrier.eps_start
 
     @classmethod
-    def from_guess(cls, model, cost, x0, U0, tolerance=1e-6) -> "ProjectionOptimizer":
-        return cls(model, cost, rollout(model, x0, U0), tolerance)
+    def from_guess(cls, model, cost, x0, U0, tolerance=1e-6, barrier=None) -> "ProjectionOptimizer":
+        return cls(model, cost, rollout(model, x0, U0), tolerance, barrier=barrier)
+
+    def objective(self, traj: Trajectory) -> float:
+        """The tracking cost plus, with bounds, the barriers at the current eps."""
+        j = self.cost.total(traj.X, traj.U)
+        return j if self.barrier is None else j + self.barrier.total(self.eps, traj.X, traj.U)
 
     @property
     def J(self) -> float:
-        return self.cost.total(self.traj.X, self.traj.U)
+        return self.objective(self.traj)
+
+    def _gradients(self):
+        t = self.traj
+        q, r = self.cost.gradients(t.X, t.U)
+        if self.barrier is not None:
+            for k in range(len(t.U)):
+                _, gx, gu, *_ = self.barrier.stage(self.eps, t.X[k], t.U[k])
+                q[k] += gx
+                r[k] += gu
+        return q, r
+
+    def _barrier_hessians(self):
+        """Per stage ``(hxx, hxu, huu)`` of the barriers (zeros without bounds)."""
+        t, nx, nu = self.traj, self.model.nx, self.model.nu
+        if self.barrier is None:
+            return [(np.zeros((nx, nx)), np.zeros((nx, nu)), np.zeros((nu, nu)))] * len(t.U)
+        return [self.barrier.stage(self.eps, t.X[k], t.U[k])[3:] for k in range(len(t.U))]
 
     def _linearize(self):
         t, m = self.traj, self.model
@@ -160,8 +281,9 @@ class ProjectionOptimizer:
         c = self.cost
         if method == "steepest":
             return [np.eye(nx)] * N, [np.zeros((nx, nu))] * N, [np.eye(nu)] * N, np.eye(nx)
+        bh = self._barrier_hessians()  # exact and positive semidefinite: added to both models
         if method == "quasi":
-            return [c.Q] * N, [np.zeros((nx, nu))] * N, [c.R] * N, c.P
+            return [c.Q + h[0] for h in bh], [h[1] for h in bh], [c.R + h[2] for h in bh], c.P
         # Newton: the adjoint of the projected cost, then the VI's second derivatives.
         t = self.traj
         z = np.zeros((N + 1, nx))
@@ -171,9 +293,9 @@ class ProjectionOptimizer:
         Qs, Ss, Rs = [], [], []
         for k in range(N):
             hxx, hxu, huu = self.model.hessian_z(t.X[k], t.U[k], z[k + 1], t.W[k])
-            Qs.append(c.Q + hxx)
-            Ss.append(hxu)
-            Rs.append(c.R + huu)
+            Qs.append(c.Q + hxx + bh[k][0])
+            Ss.append(hxu + bh[k][1])
+            Rs.append(c.R + huu + bh[k][2])
         return Qs, Ss, Rs, c.P
 
     def direction(self, method, A, B, Kp, q, r):
@@ -200,11 +322,17 @@ class ProjectionOptimizer:
         A, B = self._linearize()
         nx, nu = self.model.nx, self.model.nu
         Kp = tv_lqr(A, B, np.eye(nx), np.eye(nu), np.eye(nx))
-        q, r = self.cost.gradients(t.X, t.U)
+        q, r = self._gradients()
         used, dX, dU, dcost = self.direction(method, A, B, Kp, q, r)
         J0 = self.J
         if abs(dcost) < self.tolerance:
-            rep = IterationReport(used, J0, dcost, True)
+            # Converged for this eps: lower it and go on, or stop at eps_final.
+            nxt = None if self.barrier is None else self.barrier.lowered(self.eps)
+            if nxt is not None:
+                self.eps = nxt
+                rep = IterationReport(used, self.J, dcost, False, barrier_lowered=True, eps=self.eps)
+            else:
+                rep = IterationReport(used, J0, dcost, True, eps=self.eps)
             self.history.append(rep)
             return rep
         for trial in range(ARMIJO_MAX_TRIALS):
@@ -213,13 +341,13 @@ class ProjectionOptimizer:
                 cand = project(self.model, t.X[0], t.X + lam * dX, t.U + lam * dU, Kp)
             except VIStepError:
                 continue  # a trial without a VI solution is a failed trial
-            J = self.cost.total(cand.X, cand.U)
+            J = self.objective(cand)
             if J < J0 + ARMIJO_ALPHA * lam * dcost:
                 self.traj = cand
-                rep = IterationReport(used, J, dcost, False, trial + 1)
+                rep = IterationReport(used, J, dcost, False, trial + 1, eps=self.eps)
                 self.history.append(rep)
                 return rep
-        rep = IterationReport(used, J0, dcost, False, ARMIJO_MAX_TRIALS, line_search_failed=True)
+        rep = IterationReport(used, J0, dcost, False, ARMIJO_MAX_TRIALS, line_search_failed=True, eps=self.eps)
         self.history.append(rep)
         return rep
 

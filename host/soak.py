@@ -25,9 +25,10 @@ from .settings import RunSettings
 
 # FAULTS fields that are no faults: frames_ok counts good frames, the stack figures are sizes
 # (0 on the host build), input_gap_max_us is a duration; stop_reason is checked on its own
-# (STOP, the host's, is the expected one).
+# (STOP, the host's, is the expected one); clamped_commands is the last line doing its job
+# (without the optimizer's input bounds, off by default, RHC's plan may reach past a limit).
 NOT_FAULTS = frozenset({"frames_ok", "stack_high_water_bytes", "stack_size_bytes", "input_gap_max_us",
-                        "stop_reason"})
+                        "stop_reason", "clamped_commands"})
 
 
 def unexpected_faults(faults: dict) -> dict:

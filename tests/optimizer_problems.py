@@ -9,11 +9,36 @@ import numpy as np
 
 import codegen
 from host.reference import Superellipse
-from host.reference_optimizer import QuadraticCost
+from host.reference_optimizer import InputBarrier, QuadraticCost
 from host.settings import Q_DIAG, R_DIAG
 
 WEIGHTS_Q = np.array(Q_DIAG)
 WEIGHTS_R = np.array(R_DIAG)
+
+
+@dataclass
+class Bounds:
+    """Kinematic input bounds and barrier settings (inf / 0: a bound absent); see InputBarrier."""
+
+    umin: tuple = (-np.inf, -np.inf)
+    umax: tuple = (np.inf, np.inf)
+    speed: tuple = (0.0, 0.0)
+    accel: tuple = (0.0, 0.0)
+    eps_start: float = 1e-2
+    eps_final: float = 1e-4
+    eps_factor: float = 0.1
+    delta_per_eps: float = 1.0
+    margin: float = 0.02
+
+    def barrier(self, dt: float) -> InputBarrier:
+        return InputBarrier(np.array(self.umin, float), np.array(self.umax, float), np.array(self.speed, float),
+                            np.array(self.accel, float), dt, nd=2, nq=4, eps_start=self.eps_start,
+                            eps_final=self.eps_final, eps_factor=self.eps_factor, delta_per_eps=self.delta_per_eps,
+                            margin=self.margin)
+
+    def numbers(self) -> list[float]:
+        return [*self.umin, *self.umax, *self.speed, *self.accel, self.eps_start, self.eps_final, self.eps_factor,
+                self.delta_per_eps, self.margin]
 
 
 @dataclass
@@ -26,6 +51,7 @@ class Problem:
     q: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())
     r: np.ndarray = field(default_factory=lambda: WEIGHTS_R.copy())
     p: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())
+    bounds: Bounds | None = None
 
     @property
     def dt(self) -> float:
@@ -40,6 +66,9 @@ class Problem:
 
     def cost(self) -> QuadraticCost:
         return QuadraticCost(np.diag(self.q), np.diag(self.r), np.diag(self.p), self.xref, self.uref)
+
+    def barrier(self) -> InputBarrier | None:
+        return None if self.bounds is None else self.bounds.barrier(self.dt)
 
 
 def reference_window(rate: float, start: int, n: int, x0=None, ref=Superellipse()) -> Problem:
@@ -60,6 +89,31 @@ def full_horizon(rate: float, duration: float = 10.0) -> Problem:
     return reference_window(rate, 0, int(round(duration * rate)))
 
 
+# Servos of the realistic plant (host/plant.py): 1.5 m/s on both axes.
+SERVO_SPEED = (1.5, 1.5)
+
+
+def bounded_problems() -> dict[str, Problem]:
+    """Windows whose unconstrained optimum violates a bound (tests/test_constraints.py checks that),
+    and one warm start that violates its bound from the first stage."""
+    cases = {}
+    pb = reference_window(30, 0, 15)  # the start asks 3.8 m/s of the robot
+    pb.bounds = Bounds(speed=SERVO_SPEED)
+    cases["speed 30 Hz N=15 at t=0"] = pb
+    pb = reference_window(10, 0, 15)  # the robot goes to -0.38 m
+    pb.bounds = Bounds(umin=(-0.25, 0.3), umax=(1.0, 1.5), speed=SERVO_SPEED)
+    cases["position and speed 10 Hz N=15 at t=0"] = pb
+    pb = reference_window(10, 20, 15)  # 3.3 m/s^2 asked of the robot
+    pb.bounds = Bounds(accel=(2.0, 2.0))
+    cases["acceleration 10 Hz N=15 at t=2 s"] = pb
+    pb = reference_window(10, 20, 15)
+    pb.bounds = Bounds(speed=SERVO_SPEED)
+    pb.guess = pb.guess.copy()
+    pb.guess[0, 0] += 0.3  # 3 m/s in the first step: twice the bound
+    cases["infeasible warm start 10 Hz"] = pb
+    return cases
+
+
 class OptimizerDriver:
     """The C++ optimizer through tests/cpp/optimizer_driver.cpp."""
 
@@ -72,8 +126,10 @@ class OptimizerDriver:
 
     def optimize(self, pb: Problem, tol: float, schedule=(1, 2, 2), max_iterations: int = 50):
         first, first_iters, second = schedule
-        nums = np.concatenate([pb.x0, pb.q, pb.r, pb.p, pb.xref.ravel(), pb.uref.ravel(), pb.guess.ravel()])
-        head = f"optimize {pb.dt!r} {pb.horizon} {tol!r} {first} {first_iters} {second} {max_iterations}"
+        nums = np.concatenate([pb.x0, pb.q, pb.r, pb.p, pb.xref.ravel(), pb.uref.ravel(), pb.guess.ravel(),
+                               [] if pb.bounds is None else pb.bounds.numbers()])
+        request = "optimize" if pb.bounds is None else "optimize_bounded"
+        head = f"{request} {pb.dt!r} {pb.horizon} {tol!r} {first} {first_iters} {second} {max_iterations}"
         rows = self.run(head + " " + " ".join(repr(float(v)) for v in nums))
         result = {"iterations": [], "start": None}
         for row in rows:
@@ -82,11 +138,14 @@ class OptimizerDriver:
             elif row[0] == "iter":
                 result["iterations"].append(dict(method=int(row[2]), cost=float(row[3]), dcost=float(row[4]),
                                                  trials=int(row[5]), converged=bool(int(row[6])),
-                                                 status=int(row[7])))
+                                                 status=int(row[7]), barrier_lowered=bool(int(row[8])),
+                                                 eps=float(row[9])))
             elif row[0] == "X":
                 result["X"] = np.array(row[1:], float).reshape(pb.horizon + 1, 8)
             elif row[0] == "U":
                 result["U"] = np.array(row[1:], float).reshape(pb.horizon, 2)
+            elif row[0] == "violation":
+                result["violation"] = float(row[1])
             elif row[0] == "done":
                 result["done"] = " ".join(row[1:])
         return result

@@ -82,3 +82,17 @@ def test_models_table_for_one_model(tmp_path):
     table = (tmp_path / "models.md").read_text()
     assert table.startswith("| model |") and "| pendcart | 2 / 4 / 1 / 1 | 10 Hz, 15 |" in table
     assert (tmp_path / "models.png").stat().st_size > 10_000
+
+
+def test_plant_parameters_differ_from_the_controllers(tmp_path):
+    """--plant-param changes the simulated system only: the controller keeps the model's pole
+    length (0.5 m) while the plant's is 0.6 m, so LQR tracks worse than with a matched plant
+    (measured over 3 s: 7.3 cm RMS against 5.9 cm), and summary.json records the plant's."""
+    runs = {}
+    for name, extra in (("matched", []), ("longer", ["--plant-param", "l=0.6"])):
+        out = host("run", "--model", "pendcart", "--controller", "lqr", "--duration", "3", *extra, "--no-progress",
+                   "--out", str(tmp_path / name))
+        assert out.returncode == 0, out.stderr[-3000:]
+        runs[name] = json.loads((tmp_path / name / "summary.json").read_text())
+    assert runs["longer"]["plant_params"]["l"] == 0.6 and runs["matched"]["plant_params"]["l"] == 0.5
+    assert runs["longer"]["rms_error"] > 1.1 * runs["matched"]["rms_error"], runs

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 
 from host.reference_optimizer import METHODS, ProjectionOptimizer, rollout
-from optimizer_problems import OptimizerDriver, full_horizon, reference_window
+from optimizer_problems import OptimizerDriver, bounded_problems, full_horizon, reference_window
 
 
 def _python(pb, tol, schedule, max_iterations=50):
     mdl = pb.model()
-    opt = ProjectionOptimizer.from_guess(mdl, pb.cost(), pb.x0, pb.guess, tolerance=tol)
+    opt = ProjectionOptimizer.from_guess(mdl, pb.cost(), pb.x0, pb.guess, tolerance=tol, barrier=pb.barrier())
     first, first_iters, second = schedule
     reps = []
     for i in range(max_iterations):
@@ -31,6 +31,10 @@ CASES = [
     ("window 6 Hz N=10 at t=5 s", lambda: reference_window(6, 30, 10), 1e-6, (0, 1, 2)),
     ("full horizon 10 Hz", lambda: full_horizon(10), 1e-6, (1, 2, 2)),
     ("full horizon 6 Hz quasi only", lambda: full_horizon(6), 1e-6, (1, 50, 1)),
+] + [
+    # Input bounds as barriers, active at the optimum (and one infeasible warm start).
+    (f"bounded: {name}", lambda name=name: bounded_problems()[name], 1e-6, (0, 1, 2))
+    for name in bounded_problems()
 ]
 
 
@@ -38,12 +42,13 @@ CASES = [
 def test_cpp_matches_python_reference(built, name, make, tol, schedule):
     pb = make()
     py_opt, py_reps = _python(pb, tol, schedule)
-    cpp = OptimizerDriver(built).optimize(pb, tol, schedule)
+    cpp = OptimizerDriver(built).optimize(pb, tol, schedule, max_iterations=50)
     assert cpp["done"] == "ok"
     assert len(cpp["iterations"]) == len(py_reps), "different iteration counts"
     for i, (c, p) in enumerate(zip(cpp["iterations"], py_reps)):
         assert METHODS[c["method"]] == p.method, f"iteration {i}: method"
         assert c["converged"] == p.converged and c["trials"] == p.trials, f"iteration {i}"
+        assert c["barrier_lowered"] == p.barrier_lowered and c["eps"] == pytest.approx(p.eps, rel=1e-15)
         assert abs(c["cost"] - p.cost) <= 1e-8 * abs(p.cost), f"iteration {i}: cost {c['cost']} vs {p.cost}"
         assert abs(c["dcost"] - p.dcost) <= 1e-8 * max(abs(p.dcost), 1e-6), f"iteration {i}: dcost"
     assert _rel(cpp["X"], py_opt.traj.X) <= 1e-8

@@ -453,11 +453,11 @@ def test_field_layout_bytes() -> None:
     """Spot-check the byte layout against a hand-built struct (offsets of protocol.md)."""
     msg = p.Command(tick=0x01020304, mode=3, flags=6, velocity=(1.5, -2.0), target=(0.25, 4.0))
     assert p.encode_payload(msg) == struct.pack("<IBB4d", 0x01020304, 3, 6, 1.5, -2.0, 0.25, 4.0)
-    info = p.Info(protocol_version=4, generator_version=0x0102, model_name="crane",
+    info = p.Info(protocol_version=5, generator_version=0x0102, model_name="crane",
                   model_hash=0x1122334455667788, nq=4, nx=8, nu=2, ny=2, nr=5, horizon_capacity=0x0304,
                   reference_capacity=0x0506, target=1, workspace_m=5.0, plausible_margin_m=0.25,
                   param_names="m,g", input_min=(-1.0, 0.3), input_max=(1.0, 1.5), input_speed_max=(3.0, 2.0))
-    assert p.encode_payload(info) == (b"\x04\x02\x01" + b"crane" + bytes(11)
+    assert p.encode_payload(info) == (b"\x05\x02\x01" + b"crane" + bytes(11)
                                       + bytes.fromhex("8877665544332211") + b"\x04\x08\x02\x02\x05"
                                       + b"\x04\x03" + b"\x06\x05" + b"\x01"
                                       + struct.pack("<dd", 5.0, 0.25) + b"m,g" + bytes(45)
@@ -527,20 +527,21 @@ def test_catalog_matches_the_brief() -> None:
     assert sizes == {"Hello": 0, "Configure": 402, "Start": 0, "Stop": 0, "Estop": 0,
                      "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
                      "Ack": 2, "Info": 157, "Started": 24, "Command": 38, "Telemetry": 101,
-                     "Faults": 92, "Log": 121, "Error": 52}
+                     "Faults": 96, "Log": 121, "Error": 52}
     assert [f.name for f in dataclasses.fields(p.Faults)][:5] == LINK_COUNTERS
     assert list(p.ConfigureField.__members__) == [
         spec.name.upper() for spec in p.Configure.LAYOUT]
 
 
-# --- protocol version 4: what the schema says a receiver accepts ---------------------------
-def test_version_4_header_and_info() -> None:
-    assert p.VERSION == 4
-    assert p.encode_packet(p.Hello(), 1)[0] == 4
+# --- protocol version 5: what the schema says a receiver accepts ---------------------------
+def test_version_5_header_and_info() -> None:
+    assert p.VERSION == 5
+    assert p.encode_packet(p.Hello(), 1)[0] == 5
     assert [s.name for s in p.Info.LAYOUT][-9:] == ["reference_capacity", "target", "workspace_m",
                                                      "plausible_margin_m", "param_names", "input_min",
                                                      "input_max", "input_speed_max", "discretization"]
-    assert p.Info().protocol_version == 4 and p.Info().discretization == "vi"
+    assert p.Info().protocol_version == 5 and p.Info().discretization == "vi"
+    assert [s.name for s in p.Faults.LAYOUT][-1] == "clamped_commands"
     assert len(p.encode_payload(p.Info())) == 101 + 3 * 8 * p.DIMS["nu"] + 8
     assert [s.name for s in p.Info.LAYOUT][4:9] == ["nq", "nx", "nu", "ny", "nr"]
     assert p.FAULT_COUNTERS == tuple(f.name for f in dataclasses.fields(p.Faults))

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from .schema import MODEL_DEFAULT, Constant, EnumDef, Field, Member, Message, Range, Schema
 
-VERSION = 4
+VERSION = 5
 NO_FIELD = 255  # ERROR.field when no field is to blame
 MAX_PACKET = 1024  # bytes of header + payload + CRC; the longest CONFIGURE of any model must fit
 # Its worst-case COBS size (before the 0x00 delimiter): one code byte per started 254-byte run,
@@ -277,6 +277,8 @@ MESSAGES = (
         Field("stop_reason", "u32", "why the last run left RUN", enum="StopReason"),
         Field("input_gap_max_us", "u32", "longest time the busy firmware did not look at its input",
               unit="us"),
+        _count("clamped_commands", "commands the final clamp changed to keep them within the limits (COMMAND "
+               "flag clamped; a safe hold is not counted): the optimizer's plan went beyond a limit"),
     )),
     Message("LOG", 0x9F, False, "a line of text from the device (seq 0); variable length", fields=(
         Field("level", "u8", "severity", enum="LogLevel"),

@@ -28,6 +28,11 @@ option(VIRHC_STORE_LINEARIZATION
 if(NOT VIRHC_STORE_LINEARIZATION)
   target_compile_definitions(virhc_core PUBLIC VIRHC_STORE_LINEARIZATION=0)
 endif()
+option(VIRHC_INPUT_BARRIERS
+       "RHC keeps the kinematic inputs within their limits by log barriers (OFF: the final clamp alone)" OFF)
+if(VIRHC_INPUT_BARRIERS)
+  target_compile_definitions(virhc_core PUBLIC VIRHC_INPUT_BARRIERS=1)
+endif()
 target_include_directories(virhc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(virhc_core PUBLIC virhc_generated virhc_protocol Eigen3::Eigen)
 target_compile_options(virhc_core PRIVATE ${VIRHC_CXX_WARNINGS})

@@ -80,6 +80,15 @@ StartReport ControlCore::start() {
   rhc_next_valid_ = false;
   time_ = 0.0;
   stop_reason_ = StopReason::None;
+  // RHC optimizes within the configured limits when the barriers are built on (input_barrier.hpp);
+  // the other controllers, the full-horizon plan included, stay unconstrained.
+  InputBounds bounds;
+  bounds.min = cfg_.limits.min;
+  bounds.max = cfg_.limits.max;
+  bounds.speed = cfg_.limits.speed;
+  BarrierSettings barrier = barrier_;
+  barrier.enabled = barrier.enabled && cfg_.controller == ControllerKind::Rhc;
+  opt_.set_barrier(bounds, barrier);
   // Every controller predicts with the VI at this rate: refuse a rate at which even
   // standing still where the reference starts has no step solution.
   State x0, x1;
@@ -220,7 +229,11 @@ CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, co
     cmd.velocity[i] = clamp((goal - here[i]) / dt_, v_lo, v_hi);
     cmd.target[i] = clamp(here[i] + cmd.velocity[i] * dt_, lo[i], hi[i]);
   }
-  if ((cmd.target - wanted).cwiseAbs().maxCoeff() > 1e-12) flags |= kCmdClamped;
+  // The last line behind the optimizer's own bounds: count every time it acts.
+  if ((cmd.target - wanted).cwiseAbs().maxCoeff() > 1e-12) {
+    flags |= kCmdClamped;
+    ++counters_.clamped_commands;
+  }
   cmd.flags = flags;
   hold_ = cmd.target;
   return cmd;

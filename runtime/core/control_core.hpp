@@ -79,6 +79,7 @@ struct CoreCounters {
   std::uint32_t reference_overflow = 0;  ///< streamed points dropped while still needed
   std::uint32_t estimator_resets = 0;    ///< estimates re-initialized after being lost
   std::uint32_t nonfinite_faults = 0;    ///< non-finite estimate or prediction caught
+  std::uint32_t clamped_commands = 0;    ///< commands the final clamp changed (kCmdClamped; safe holds not counted)
 };
 
 class ControlCore {
@@ -116,6 +117,13 @@ class ControlCore {
 
   const CoreCounters& counters() const { return counters_; }
 
+  /**
+   * @brief RHC's input bounds (CONFIGURE-free: the default is the build's, input_barrier.hpp);
+   * they take effect at the next START, with the configured position and speed limits.
+   */
+  void set_barrier(const BarrierSettings& s) { barrier_ = s; }
+  const BarrierSettings& barrier() const { return barrier_; }
+
  private:
   Input controller_input(std::uint32_t tick, double time, const State& xhat);
   /** @brief The command for @p wanted from @p here, kept within every limit (see the file comment). */
@@ -152,6 +160,7 @@ class ControlCore {
   RecedingHorizon rhc_;
   Ekf ekf_;
   CoreCounters counters_;
+  BarrierSettings barrier_;
   double dt_ = 0.1;
   std::uint32_t budget_us_ = 0;
 

@@ -7,6 +7,56 @@
 
 namespace virhc {
 
+// The barriers of input_barrier.hpp (see there for the bounds and their scales).
+double stage_barrier(const InputBounds& b, const BarrierSettings& s, double eps, double dt, const State& x,
+                     const Input& u, const BarrierDerivatives& out) {
+  const double delta = s.delta_per_eps * eps;
+  double f = 0.0;
+  // One bound: slack z = (its value at (x, u)) with dz/du_i = cu, dz/dx_iq = cq, dz/dx_iv = cv.
+  auto bound = [&](double z, int i, double cu, double cq, double cv) {
+    const int iq = kKinematicConfigIndex + i, iv = kKinematicVelocityIndex + i;
+    const BarrierTerm t = out.value ? relaxed_log(z - s.margin, delta) : relaxed_log_slope(z - s.margin, delta);
+    const double d1 = eps * t.d1, d2 = eps * t.d2;
+    if (out.gu) (*out.gu)[i] += d1 * cu;
+    if (out.gx) {
+      (*out.gx)[iq] += d1 * cq;
+      (*out.gx)[iv] += d1 * cv;
+    }
+    if (out.huu) (*out.huu)(i, i) += d2 * cu * cu;
+    if (out.hxx) {
+      (*out.hxx)(iq, iq) += d2 * cq * cq;
+      (*out.hxx)(iq, iv) += d2 * cq * cv;
+      (*out.hxx)(iv, iq) += d2 * cv * cq;
+      (*out.hxx)(iv, iv) += d2 * cv * cv;
+    }
+    if (out.hxu) {
+      (*out.hxu)(iq, i) += d2 * cq * cu;
+      (*out.hxu)(iv, i) += d2 * cv * cu;
+    }
+    f += eps * t.f;
+  };
+  for (int i = 0; i < kNk; ++i) {
+    const double uq = u[i] - x[kKinematicConfigIndex + i];  // the step's displacement
+    if (std::isfinite(b.min[i]) && std::isfinite(b.max[i]) && b.max[i] > b.min[i]) {
+      const double h = 0.5 * (b.max[i] - b.min[i]);
+      bound((b.max[i] - u[i]) / h, i, -1.0 / h, 0.0, 0.0);
+      bound((u[i] - b.min[i]) / h, i, 1.0 / h, 0.0, 0.0);
+    }
+    if (std::isfinite(b.speed[i]) && b.speed[i] > 0.0) {
+      const double c = 1.0 / (b.speed[i] * dt);  // d(velocity / speed) / du_i
+      bound(1.0 - uq * c, i, -c, c, 0.0);
+      bound(1.0 + uq * c, i, c, -c, 0.0);
+    }
+    if (std::isfinite(b.accel[i]) && b.accel[i] > 0.0) {
+      const double c = 1.0 / (b.accel[i] * dt * dt), cv = 1.0 / (b.accel[i] * dt);
+      const double a = uq * c - x[kKinematicVelocityIndex + i] * cv;  // acceleration / accel
+      bound(1.0 - a, i, -c, c, cv);
+      bound(1.0 + a, i, c, -c, -cv);
+    }
+  }
+  return f;
+}
+
 Status Optimizer::set_horizon(int n) {
   if (n < 1 || n > kMaxHorizon) return Status::BadArgument;
   if (n != n_) have_gains_ = false;
@@ -17,12 +67,45 @@ Status Optimizer::set_horizon(int n) {
 
 double Optimizer::total_cost() const {
   double j = 0.0;
-  for (int k = 0; k < n_; ++k) j += running_cost(weights_, x_[k] - xref_[k], u_[k] - uref_[k]);
+  for (int k = 0; k < n_; ++k) j += stage_cost(k, x_[k], u_[k]);
   return j + terminal_cost(weights_, x_[n_] - xref_[n_]);
+}
+
+double Optimizer::bound_violation() const {
+  // The barrier's slack without its margin: z < 0 is outside a bound.
+  double worst = -INFINITY;
+  const double dt = vi_->dt();
+  for (int k = 0; k < n_; ++k) {
+    for (int i = 0; i < kNk; ++i) {
+      const double uq = u_[k][i] - x_[k][kKinematicConfigIndex + i];
+      const InputBounds& b = bounds_;
+      if (std::isfinite(b.min[i]) && std::isfinite(b.max[i]) && b.max[i] > b.min[i]) {
+        const double out = std::fmax(u_[k][i] - b.max[i], b.min[i] - u_[k][i]);
+        worst = std::fmax(worst, out / (0.5 * (b.max[i] - b.min[i])));
+      }
+      if (std::isfinite(b.speed[i]) && b.speed[i] > 0.0)
+        worst = std::fmax(worst, std::fabs(uq / dt) / b.speed[i] - 1.0);
+      if (std::isfinite(b.accel[i]) && b.accel[i] > 0.0) {
+        const double a = (uq / dt - x_[k][kKinematicVelocityIndex + i]) / dt;
+        worst = std::fmax(worst, std::fabs(a) / b.accel[i] - 1.0);
+      }
+    }
+  }
+  return worst;
+}
+
+bool Optimizer::lower_barrier() {
+  if (!barrier_.enabled || !(eps_ > barrier_.eps_final)) return false;
+  const double next = eps_ * barrier_.eps_factor;
+  // Within rounding of eps_final is eps_final: no extra continuation step for the last bit.
+  eps_ = next < barrier_.eps_final * (1.0 + 1e-9) ? barrier_.eps_final : next;
+  cost_ = total_cost();
+  return true;
 }
 
 Status Optimizer::start_rollout(const State& x0, const Input* inputs) {
   feasible_ = false;
+  eps_ = barrier_.eps_start;  // a new problem: the continuation starts again
   x_[0] = x0;
   for (int k = 0; k < n_; ++k) {
     if (preempted(k)) return Status::Preempted;
@@ -38,6 +121,7 @@ Status Optimizer::start_rollout(const State& x0, const Input* inputs) {
 Status Optimizer::start_cold(const State& x0) { return start_rollout(x0, uref_.data()); }
 
 Status Optimizer::start_shifted(const State& x0) {
+  // A shifted solution keeps its barrier weight: the continuation goes on across windows.
   if (!feasible_ || !have_gains_ || n_ < 2) return start_cold(x0);
   // Shift into the trial buffers as the target (bX, bU) and gains, then project.
   for (int k = 0; k + 1 < n_; ++k) {
@@ -94,6 +178,10 @@ void Optimizer::cost_gradients() {
   for (int k = 0; k < n_; ++k) {
     q_[k] = weights_.q.cwiseProduct(x_[k] - xref_[k]);
     r_[k] = weights_.r.cwiseProduct(u_[k] - uref_[k]);
+    if (barrier_.enabled) {
+      const BarrierDerivatives gradient{&q_[k], &r_[k], nullptr, nullptr, nullptr, false};
+      stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x_[k], u_[k], gradient);
+    }
   }
   q_[n_] = weights_.p.cwiseProduct(x_[n_] - xref_[n_]);
 }
@@ -134,6 +222,7 @@ Status Optimizer::descent(Method m) {
         qq = weights_.q.asDiagonal();
         s.setZero();
         rr = weights_.r.asDiagonal();
+        add_barrier_hessian(k, &qq, &s, &rr);  // exact and positive semidefinite: the model stays convex
         break;
       case Method::Newton: {
         // The VI's curvature contracted with the adjoint of the projected cost.
@@ -141,6 +230,7 @@ Status Optimizer::descent(Method m) {
         if (st != Status::Ok) return st;
         qq.diagonal() += weights_.q;
         rr.diagonal() += weights_.r;
+        add_barrier_hessian(k, &qq, &s, &rr);
         break;
       }
     }
@@ -179,7 +269,7 @@ Status Optimizer::project_trial(double lam, double* cost) {
     ut_[k] = bu - kp_[k] * (xt_[k] - bx);
     const Status st = vi_->step(xt_[k], ut_[k], &xt_[k + 1], &wt_[k]);
     if (st != Status::Ok) return st;
-    j += running_cost(weights_, xt_[k] - xref_[k], ut_[k] - uref_[k]);
+    j += stage_cost(k, xt_[k], ut_[k]);
   }
   *cost = j + terminal_cost(weights_, xt_[n_] - xref_[n_]);
   return Status::Ok;
@@ -219,7 +309,10 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
   dcost_ = dcost;
   rep.dcost = dcost;
   if (std::fabs(dcost) < tolerance_) {
-    rep.converged = true;
+    // Converged for this eps: lower it and go on, or stop at eps_final.
+    rep.barrier_lowered = lower_barrier();
+    rep.converged = !rep.barrier_lowered;
+    rep.cost = cost_;
     return rep;
   }
 

@@ -10,6 +10,10 @@
  * search over projected trials. Every accepted iterate is a rollout of the VI,
  * so stopping after any iteration leaves valid controls. The Python twin is
  * host/reference_optimizer.py; tests hold the two to 1e-8.
+ *
+ * Optional box bounds on the kinematic inputs (input_barrier.hpp, off by default): relaxed
+ * log barriers in the running cost with exact gradient and Hessian, eps lowered each time
+ * the iteration converges until eps_final (docs/constraints.md).
  */
 #pragma once
 
@@ -17,6 +21,7 @@
 #include <cstdint>
 
 #include "cost.hpp"
+#include "input_barrier.hpp"
 #include "model.hpp"
 #include "preempt.hpp"
 
@@ -56,7 +61,8 @@ struct ArmijoSettings {
 struct IterationReport {
   Status status = Status::Ok;  ///< Ok, LineSearchFailed, BudgetExhausted, or a VI failure while linearizing
   Method method = Method::Steepest;  ///< the model finally used
-  bool converged = false;            ///< |dcost| < tolerance: no step taken
+  bool converged = false;            ///< |dcost| < tolerance (at the final barrier weight): no step taken
+  bool barrier_lowered = false;      ///< |dcost| < tolerance above the final barrier weight: eps lowered instead
   int trials = 0;                    ///< Armijo trials evaluated
   double cost = 0.0;                 ///< cost after the iteration
   double dcost = 0.0;                ///< directional derivative of the direction found
@@ -78,6 +84,16 @@ class Optimizer {
   void set_tolerance(double tol) { tolerance_ = tol; }
   void set_armijo(const ArmijoSettings& a) { armijo_ = a; }
   void set_preempt(PreemptFn f) { preempt_ = f; }
+  /** @brief Input bounds as barriers (used when @p s.enabled); the next start begins at eps_start. */
+  void set_barrier(const InputBounds& b, const BarrierSettings& s) {
+    bounds_ = b;
+    barrier_ = s;
+    eps_ = s.eps_start;
+  }
+  const BarrierSettings& barrier() const { return barrier_; }
+  const InputBounds& bounds() const { return bounds_; }
+  /** @brief The barrier weight the current cost is computed with (0 when the barriers are off). */
+  double barrier_eps() const { return barrier_.enabled ? eps_ : 0.0; }
   PreemptFn preempt() const { return preempt_; }
 
   /** @brief Reference states x_ref(0..N) and inputs u_ref(0..N-1), written in place by the caller. */
@@ -112,8 +128,11 @@ class Optimizer {
   /** @brief TV-LQR gains along the current iterate with the cost weights (full-horizon feedback). */
   Status tracking_gains(Gain* out) const;
 
-  /** @brief Total cost of the current trajectory (recomputed). */
+  /** @brief Total cost of the current trajectory (recomputed; barriers included when on). */
   double total_cost() const;
+
+  /** @brief The largest bound violation of the current iterate, in each bound's normalized slack (<= 0: none). */
+  double bound_violation() const;
 
  private:
   Status linearize_all();
@@ -123,6 +142,18 @@ class Optimizer {
   Status simulate_direction(double* dcost);
   Status adjoint();
   Status project_trial(double lam, double* cost);
+  /** @brief Stage cost: tracking plus, when on, the barriers at the current eps. */
+  double stage_cost(int k, const State& x, const Input& u) const {
+    const double j = running_cost(weights_, x - xref_[k], u - uref_[k]);
+    return barrier_.enabled ? j + stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x, u) : j;
+  }
+  /** @brief Adds the barriers' Hessian at stage @p k into the LQ's model terms (when on). */
+  void add_barrier_hessian(int k, MatA* qq, MatB* s, MatUU* rr) const {
+    if (!barrier_.enabled) return;
+    stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x_[k], u_[k], {nullptr, nullptr, qq, s, rr, false});
+  }
+  /** @brief Continuation: eps times eps_factor, not below eps_final; false if already there. */
+  bool lower_barrier();
   bool preempted(int k) const { return preempt_due(preempt_, k); }
   /** @brief Where stage @p k's A, B are (a_[*slot], b_[*slot]); see kStoreLinearization. */
   Status linearization(int k, int* slot) {
@@ -140,6 +171,9 @@ class Optimizer {
   CostWeights weights_;
   double tolerance_ = 1e-6;
   ArmijoSettings armijo_;
+  InputBounds bounds_;
+  BarrierSettings barrier_;
+  double eps_ = 0.0;
   bool feasible_ = false;
   bool have_gains_ = false;
   double cost_ = 0.0;

@@ -163,7 +163,7 @@ proto::Command to_message(const CommandOut& c) {
   return m;
 }
 
-static_assert(proto::Faults::kFieldCount == 23, "a FAULTS field was added: fill it in faults()");
+static_assert(proto::Faults::kFieldCount == 24, "a FAULTS field was added: fill it in faults()");
 proto::Faults faults() {
   const proto::LinkCounters& l = g_decoder.counters();
   const CoreCounters& c = g_core.counters();
@@ -189,6 +189,7 @@ proto::Faults faults() {
   f.stack_size_bytes = hal::stack_size_bytes();
   f.estimator_resets = c.estimator_resets;
   f.nonfinite_faults = c.nonfinite_faults;
+  f.clamped_commands = c.clamped_commands;
   f.stop_reason = static_cast<std::uint32_t>(g_core.stop_reason());
   f.input_gap_max_us = g_faults.input_gap_max_us;
   return f;

@@ -279,6 +279,8 @@ void to_text(const Faults& m, char* out, std::size_t cap) {
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.stop_reason));
   t.add(" input_gap_max_us=");
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.input_gap_max_us));
+  t.add(" clamped_commands=");
+  t.add("%" PRIu64, static_cast<std::uint64_t>(m.clamped_commands));
 }
 
 void to_text(const Log& m, char* out, std::size_t cap) {

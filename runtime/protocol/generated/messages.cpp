@@ -346,6 +346,7 @@ std::size_t encode(const Faults& m, std::uint8_t* payload) {
   w.u32(m.nonfinite_faults);
   w.u32(m.stop_reason);
   w.u32(m.input_gap_max_us);
+  w.u32(m.clamped_commands);
   return finish(w, Faults::kSize);
 }
 
@@ -375,6 +376,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Faults* out) {
   out->nonfinite_faults = r.u32();
   out->stop_reason = r.u32();
   out->input_gap_max_us = r.u32();
+  out->clamped_commands = r.u32();
   return r.ok() && r.remaining() == 0;
 }
 

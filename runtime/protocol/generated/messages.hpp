@@ -233,8 +233,8 @@ static_assert(Telemetry::kSize <= kMaxPayload, "TELEMETRY must fit a packet for 
 /** FAULTS (device -> host): reply to GET_FAULTS: every counter since power-up. */
 struct Faults {
   static constexpr MsgType kType = MsgType::Faults;
-  static constexpr std::size_t kFieldCount = 23;  ///< fields in wire order
-  static constexpr std::size_t kSize = 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4;
+  static constexpr std::size_t kFieldCount = 24;  ///< fields in wire order
+  static constexpr std::size_t kSize = 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4 + 4;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint32_t frames_ok;  ///< CRC-good packets received
@@ -260,6 +260,7 @@ struct Faults {
   std::uint32_t nonfinite_faults;  ///< non-finite estimates or predictions caught (a safe command was sent)
   std::uint32_t stop_reason;  ///< why the last run left RUN
   std::uint32_t input_gap_max_us;  ///< longest time the busy firmware did not look at its input [us]
+  std::uint32_t clamped_commands;  ///< commands the final clamp changed to keep them within the limits (COMMAND flag clamped; a safe hold is not counted): the optimizer's plan went beyond a limit
 };
 static_assert(Faults::kSize <= kMaxPayload, "FAULTS must fit a packet for this model");
 

@@ -10,7 +10,7 @@
 namespace virhc::proto {
 
 /** Protocol version carried in the first byte of every packet. */
-constexpr std::uint8_t kVersion = 4;
+constexpr std::uint8_t kVersion = 5;
 /** Largest packet before COBS: header, payload and CRC. */
 constexpr std::size_t kMaxPacket = 1024;
 /** Bytes of header (version, type, seq) in front of the payload. */
