@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.16)
-project(virhc LANGUAGES C CXX)
+# One version for the Python packages and the CMake package: pyproject.toml's.
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml virhc_version_line REGEX "^version = \"[0-9.]+\"")
+string(REGEX REPLACE "^version = \"([0-9.]+)\".*" "\\1" virhc_version "${virhc_version_line}")
+project(virhc VERSION ${virhc_version} LANGUAGES C CXX)
+include(GNUInstallDirs)  # CMAKE_INSTALL_INCLUDEDIR / LIBDIR, used by the targets' install interfaces
 
 # One build for the host (POSIX) and, with cmake/arm-none-eabi.cmake, the board.
 option(VIRHC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
@@ -33,8 +37,17 @@ foreach(model ${VIRHC_MODELS})
   list(APPEND generated_sources ${VIRHC_GENERATED_DIR}/${model}_vi.c)
 endforeach()
 add_library(virhc_generated STATIC ${generated_sources})
-target_include_directories(virhc_generated PUBLIC ${VIRHC_GENERATED_DIR})
+add_library(virhc::generated ALIAS virhc_generated)
+set_target_properties(virhc_generated PROPERTIES EXPORT_NAME generated)
+target_include_directories(virhc_generated PUBLIC
+  $<BUILD_INTERFACE:${VIRHC_GENERATED_DIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/virhc/generated>)
 virhc_select_model(virhc_generated ${VIRHC_GENERATED_DIR})
+# virhc_select_model adds <build>/generated (virhc_model.h) as a plain path; an exported
+# target may name build-tree paths only inside $<BUILD_INTERFACE:>, so wrap what is there.
+get_target_property(virhc_generated_includes virhc_generated INTERFACE_INCLUDE_DIRECTORIES)
+list(TRANSFORM virhc_generated_includes REPLACE "^(/.*)$" "$<BUILD_INTERFACE:\\1>")
+set_property(TARGET virhc_generated PROPERTY INTERFACE_INCLUDE_DIRECTORIES ${virhc_generated_includes})
 set_target_properties(virhc_generated PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # CasADi's calling convention passes work pointers the SX code never uses.
 target_compile_options(virhc_generated PRIVATE -Wall -Wextra -Wno-unused-parameter -pedantic -Werror)
@@ -61,7 +74,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   foreach(model ${VIRHC_MODELS})
     string(TOUPPER ${model} model_upper)
     add_executable(vi_driver_${model} tests/c/vi_driver.c)
-    target_link_libraries(vi_driver_${model} PRIVATE virhc_generated)
+    target_link_libraries(vi_driver_${model} PRIVATE virhc::generated)
     target_compile_definitions(vi_driver_${model} PRIVATE
       VI_MODEL=${model} VI_UP=${model_upper}
       VI_HEADER_H="${model}_vi.h" VI_DIMS_H="${model}_dims.h")
@@ -69,4 +82,35 @@ if(NOT CMAKE_CROSSCOMPILING)
       RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
     target_compile_options(vi_driver_${model} PRIVATE -Wall -Wextra -Werror)
   endforeach()
+endif()
+
+# --- install / export: find_package(virhc) and virhc::core for other CMake projects ----
+# Host builds only: the board build links firmware images, not a package for others.
+# The package is of this build's model and discretization (VIRHC_MODEL, VIRHC_DISCRETIZATION):
+# virhc_model.h and the generated C are that model's.
+if(NOT CMAKE_CROSSCOMPILING)
+  include(CMakePackageConfigHelpers)
+  set(virhc_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/virhc)
+  install(TARGETS virhc_generated virhc_protocol_enums virhc_protocol virhc_core virhc_firmware
+          EXPORT virhcTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  # Headers under include/virhc/ as they lie under runtime/, so that the same #include lines
+  # resolve (the include directories above mirror these).
+  set(virhc_include_dir ${CMAKE_INSTALL_INCLUDEDIR}/virhc)
+  install(DIRECTORY runtime/core/ DESTINATION ${virhc_include_dir}/core FILES_MATCHING PATTERN "*.hpp")
+  install(DIRECTORY runtime/protocol/ DESTINATION ${virhc_include_dir}/protocol FILES_MATCHING PATTERN "*.hpp"
+          PATTERN "message_text.hpp" EXCLUDE)  # the text form is for the tests only
+  install(FILES runtime/firmware/firmware.hpp DESTINATION ${virhc_include_dir}/firmware)
+  install(FILES runtime/hal/hal.hpp DESTINATION ${virhc_include_dir}/hal)  # what a user's HAL implements
+  file(GLOB virhc_generated_headers ${VIRHC_GENERATED_DIR}/*.h)
+  install(FILES ${virhc_generated_headers} ${CMAKE_BINARY_DIR}/generated/virhc_model.h
+          DESTINATION ${virhc_include_dir}/generated)
+  install(EXPORT virhcTargets NAMESPACE virhc:: DESTINATION ${virhc_cmake_dir})
+  configure_package_config_file(cmake/virhcConfig.cmake.in ${CMAKE_BINARY_DIR}/virhcConfig.cmake
+                                INSTALL_DESTINATION ${virhc_cmake_dir})
+  # 0.x: a minor version may break the interface.
+  write_basic_package_version_file(${CMAKE_BINARY_DIR}/virhcConfigVersion.cmake
+                                   COMPATIBILITY SameMinorVersion)
+  install(FILES ${CMAKE_BINARY_DIR}/virhcConfig.cmake ${CMAKE_BINARY_DIR}/virhcConfigVersion.cmake
+          DESTINATION ${virhc_cmake_dir})
 endif()

@@ -11,6 +11,25 @@ from .discretizations import DISCRETIZATIONS
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "generated_c"
 
 
+def version_line() -> str:
+    """``virhc <version> (protocol v<N>, generator <G>)``: the package's version from its installed
+    metadata, else (a checkout that was never installed) pyproject.toml's; the wire protocol's
+    version (host.protocol.VERSION is this schema's) and the emitted C interface's."""
+    import re
+    from importlib import metadata
+
+    from .protocol import SCHEMA
+    from .version import GENERATOR_VERSION
+
+    try:
+        version = metadata.version("virhc")
+    except metadata.PackageNotFoundError:
+        pyproject = Path(__file__).resolve().parent.parent / "pyproject.toml"
+        found = re.search(r'^version\s*=\s*"([^"]+)"', pyproject.read_text(), re.M) if pyproject.is_file() else None
+        version = found.group(1) if found else "unknown"
+    return f"virhc {version} (protocol v{SCHEMA.version}, generator {GENERATOR_VERSION})"
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="python -m codegen",
@@ -28,6 +47,7 @@ def _parser() -> argparse.ArgumentParser:
             "                               RK4 behind the VI's names, for an ablation (never into generated_c/)\n"
             "  python -m codegen bench      microseconds per call of the compiled C functions"),
         formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=version_line())
     ap.add_argument("command", nargs="?", choices=["generate", "bench"], default="generate",
                     help="generate (default) or bench")
     ap.add_argument("--check", action="store_true",

@@ -185,6 +185,9 @@ def parser() -> argparse.ArgumentParser:
                "  python -m host models --out out/models\n"
                "  python -m host ablation --out out/ablation\n"
                "  python -m host sweep examples/robustness.toml --out out/robustness")
+    from codegen.__main__ import version_line  # one version line for both CLIs
+
+    ap.add_argument("--version", action="version", version=version_line())
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("run", help="one closed-loop run: summary.json, trace.csv, tracking.png",
                        formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -12,6 +12,9 @@ add_library(virhc_core STATIC
   config_message.cpp
   control_core.cpp
 )
+# virhc::core for users in this tree and, exported under that name, for find_package(virhc).
+add_library(virhc::core ALIAS virhc_core)
+set_target_properties(virhc_core PROPERTIES EXPORT_NAME core)
 # --- build options: what a small board leaves out (docs/board.md, "Small builds") ---
 set(VIRHC_CONTROLLERS all CACHE STRING
     "Controllers built in: all, or rhc (ik, lqr, rhc; no full-horizon plan in RAM)")
@@ -33,8 +36,15 @@ option(VIRHC_INPUT_BARRIERS
 if(VIRHC_INPUT_BARRIERS)
   target_compile_definitions(virhc_core PUBLIC VIRHC_INPUT_BARRIERS=1)
 endif()
-target_include_directories(virhc_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(virhc_core PUBLIC virhc_generated virhc_protocol Eigen3::Eigen)
+# Source-tree paths for the build, the mirrored include/virhc/ layout once installed.
+target_include_directories(virhc_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/..>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/virhc/core>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/virhc>)
+target_compile_features(virhc_core PUBLIC cxx_std_17)  # carried to users of the installed package
+# Eigen is public (the core's headers use it): virhcConfig.cmake finds it for its users.
+target_link_libraries(virhc_core PUBLIC virhc::generated virhc::protocol Eigen3::Eigen)
 target_compile_options(virhc_core PRIVATE ${VIRHC_CXX_WARNINGS})
 # Same arithmetic on host and board: no exceptions, Eigen's lazy products for every
 # size used here (its cache-friendly path links a heap fallback), no vectorization

@@ -27,7 +27,7 @@ virhc_board_firmware(board_selftest)
 # The controller firmware: the portable firmware loop on this board's HAL.
 if(TARGET virhc_firmware)
   add_executable(${VIRHC_MODEL}_fw board_main.cpp)
-  target_link_libraries(${VIRHC_MODEL}_fw PRIVATE virhc_firmware)
+  target_link_libraries(${VIRHC_MODEL}_fw PRIVATE virhc::firmware)
   target_compile_options(${VIRHC_MODEL}_fw PRIVATE ${VIRHC_CXX_WARNINGS})
   virhc_board_firmware(${VIRHC_MODEL}_fw)
 endif()
