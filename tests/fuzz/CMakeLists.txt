@@ -50,6 +50,7 @@ endif()
 
 # --- generated C (as in the top CMakeLists.txt; only the crane model is needed) ---------
 add_library(virhc_generated STATIC ${VIRHC_ROOT}/generated_c/crane_vi.c)
+add_library(virhc::generated ALIAS virhc_generated)  # the name runtime/ links it by
 target_include_directories(virhc_generated PUBLIC ${VIRHC_ROOT}/generated_c)
 include(${VIRHC_ROOT}/cmake/select_model.cmake)
 virhc_select_model(virhc_generated ${VIRHC_ROOT}/generated_c)
