@@ -52,6 +52,20 @@ def _midpoint_energy(mdl, xs):
     return np.array([mdl.energy(a, b) for a, b in zip(qm, qd)])
 
 
+def _energy_swing_and_drift(mdl, xs) -> tuple[float, float]:
+    """The midpoint energy's largest excursion and its drift (mean of the last tenth against
+    the first) along states ``xs``, both relative to the largest kinetic energy: the energy
+    swapped with potential energy over a swing (the potential's zero is arbitrary, so |E|
+    itself is no scale)."""
+    q = xs[:, :mdl.nq]
+    energy = _midpoint_energy(mdl, xs)
+    qd = (q[1:] - q[:-1]) / mdl.dt
+    scale = np.array([mdl.energy(a, b) - mdl.energy(a, 0 * b) for a, b in zip(q[1:], qd)]).max()
+    tenth = len(energy) // 10
+    return (float(np.abs(energy - energy[0]).max() / scale),
+            float(abs(energy[-tenth:].mean() - energy[:tenth].mean()) / scale))
+
+
 @pytest.mark.parametrize("model", MODELS)
 def test_energy_is_bounded_without_drift_when_undamped(built, model):
     case = CASES[model]
@@ -64,16 +78,7 @@ def test_energy_is_bounded_without_drift_when_undamped(built, model):
         xs = drv.rollout(x0, mdl.prm, us, mdl.nx)
     finally:
         drv.close()
-    q = np.vstack([x0, xs])[:, :mdl.nq]
-    energy = _midpoint_energy(mdl, np.vstack([x0, xs]))
-    # Scale: the kinetic energy swapped with potential energy over a swing (the
-    # potential's zero is arbitrary, so |E| itself is no scale).
-    qd = (q[1:] - q[:-1]) / mdl.dt
-    kinetic = np.array([mdl.energy(a, b) - mdl.energy(a, 0 * b) for a, b in zip(q[1:], qd)])
-    scale = kinetic.max()
-    swing = np.abs(energy - energy[0]).max() / scale
-    tenth = len(energy) // 10
-    drift = abs(energy[-tenth:].mean() - energy[:tenth].mean()) / scale
+    swing, drift = _energy_swing_and_drift(mdl, np.vstack([x0, xs]))
     print(f"{model}: energy oscillation {swing:.3g}, drift {drift:.3g} of the kinetic scale")
     # A symplectic method's energy error oscillates with an O(dt^2) amplitude and
     # does not drift; a non-symplectic one of this order drifts by O(1) here.
@@ -138,13 +143,7 @@ def test_unforced_cartpole_energy_is_bounded_without_drift(built):
     finally:
         drv.close()
     assert np.all(np.isfinite(xs))
-    q = np.vstack([x0, xs])[:, :mdl.nq]
-    energy = _midpoint_energy(mdl, np.vstack([x0, xs]))
-    qd = (q[1:] - q[:-1]) / mdl.dt
-    scale = np.array([mdl.energy(a, b) - mdl.energy(a, 0 * b) for a, b in zip(q[1:], qd)]).max()
-    swing = np.abs(energy - energy[0]).max() / scale
-    tenth = len(energy) // 10
-    drift = abs(energy[-tenth:].mean() - energy[:tenth].mean()) / scale
+    swing, drift = _energy_swing_and_drift(mdl, np.vstack([x0, xs]))
     print(f"cartpole: energy oscillation {swing:.3g}, drift {drift:.3g} of the kinetic scale")
     assert swing < 0.1, f"energy error {swing:.3g}"
     assert drift < 1e-3, f"energy drift {drift:.3g} (oscillation {swing:.3g})"
