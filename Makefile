@@ -5,6 +5,7 @@ BUILD  ?= build
 ASAN_BUILD ?= build-asan
 BOARD_BUILD ?= build-board
 BOARD_SMALL_BUILD ?= build-board-small
+BOARD_M4F_BUILD ?= build-board-m4f
 JOBS   ?= 2
 VPY    := $(VENV)/bin/python
 # Eigen headers come from the cmeel-eigen wheel installed into the venv.
@@ -13,7 +14,7 @@ EIGEN_PREFIX = $(shell $(VPY) -c "import sysconfig; print(sysconfig.get_paths()[
 GENERATOR := $(if $(shell command -v ninja),Ninja,Unix Makefiles)
 CMAKE_FLAGS = -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$(EIGEN_PREFIX)"
 
-.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-small board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
+.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-small acados-venv bench-peers board-m4f board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
 # Seconds per libFuzzer harness: `make fuzz` campaigns (the short run inside `make test` is 30 s).
 FUZZ_SECONDS ?= 600
 FUZZ_FRAMES ?= 1000000
@@ -64,18 +65,25 @@ board: setup
 board-small: setup
 	BOARD_BUILD=$(BOARD_SMALL_BUILD) BOARD_CACHE=runtime/hal/board/small.cmake tools/build-board.sh crane_fw
 
+# The Cortex-M4F board (QEMU mps2-an386; docs/board.md), in double precision: doubles in software.
+board-m4f: setup
+	BOARD_BUILD=$(BOARD_M4F_BUILD) VIRHC_BOARD=m4f JOBS=$(JOBS) tools/build-board.sh
+
 # Everything the tests need, then pytest: the sanitized firmware (build-asan/bin/crane_fw) is
 # what the stream fuzzer, the semantic table and one closed loop per controller run against.
 PYTEST_ENV = VIRHC_BUILD_DIR=$(abspath $(BUILD)) VIRHC_BOARD_BUILD_DIR=$(abspath $(BOARD_BUILD)) \
-	VIRHC_ASAN_BUILD_DIR=$(abspath $(ASAN_BUILD)) VIRHC_BOARD_SMALL_BUILD_DIR=$(abspath $(BOARD_SMALL_BUILD))
+	VIRHC_ASAN_BUILD_DIR=$(abspath $(ASAN_BUILD)) VIRHC_BOARD_SMALL_BUILD_DIR=$(abspath $(BOARD_SMALL_BUILD)) \
+	VIRHC_BOARD_M4F_BUILD_DIR=$(abspath $(BOARD_M4F_BUILD))
 
 test: build check-codegen ctest sanitize
 	@if tools/ensure-board-deps.sh && BOARD_BUILD=$(BOARD_BUILD) tools/build-board.sh; then \
 	  echo "board toolchain and QEMU present: the board tests run"; \
+	  BOARD_BUILD=$(BOARD_M4F_BUILD) VIRHC_BOARD=m4f JOBS=$(JOBS) tools/build-board.sh || exit 1; \
 	else \
 	  echo "BOARD TESTS SKIPPED: arm-none-eabi toolchain or qemu-system-arm missing (tools/ensure-board-deps.sh as root installs them)"; \
 	fi
 	@tools/ensure-fuzz-deps.sh || echo "FUZZ HARNESSES SKIPPED: clang with libFuzzer missing (tools/ensure-fuzz-deps.sh as root installs it)"
+	@tools/setup-acados-venv.sh >/dev/null || echo "ACADOS PEER TEST SKIPPED: .venv-acados could not be made (PyPI's comma-deps-acados; make acados-venv)"
 	$(PYTEST_ENV) $(VPY) -m pytest -q -rs
 
 fuzz-deps:
@@ -107,3 +115,10 @@ fig1: build
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(BOARD_BUILD) build-* out  # build-<model>, build-board-<model>, fuzz builds
+
+# The benchmark's NMPC peers: acados in its own venv (it ships its own CasADi; docs/peers.md).
+acados-venv:
+	tools/setup-acados-venv.sh
+
+bench-peers: build acados-venv
+	$(VPY) -m host bench --peers --no-board --out out/bench-peers

@@ -1,7 +1,9 @@
-# Toolchain file for the board: bare-metal Cortex-M7 with a double-precision FPU
-# (QEMU mps2-an500, see docs/board.md). Use with
+# Toolchain file for the boards: bare-metal Cortex-M, one of (VIRHC_BOARD, see docs/board.md)
+#   m7   Cortex-M7 with a double-precision FPU (QEMU mps2-an500), the default
+#   m4f  Cortex-M4F with a single-precision FPU (QEMU mps2-an386)
+# Use with
 #   cmake -S . -B build-board -G Ninja -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
-#         -DCMAKE_PREFIX_PATH=<cmeel prefix with Eigen>
+#         -DCMAKE_PREFIX_PATH=<cmeel prefix with Eigen> [-DVIRHC_BOARD=m4f]
 # or `cmake --preset board`. tools/build-board.sh does the former.
 set(CMAKE_SYSTEM_NAME Generic)
 set(CMAKE_SYSTEM_PROCESSOR arm)
@@ -13,9 +15,27 @@ set(CMAKE_ASM_COMPILER arm-none-eabi-gcc)
 # (added per firmware by virhc_board_firmware) a test executable cannot be linked.
 set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 
-# Cortex-M7 with FPv5-D16: doubles run in hardware. The Cortex-M4 boards would emulate
-# them in software at about 20x the instruction count.
-set(VIRHC_BOARD_CPU_FLAGS "-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard")
+# The board is chosen here, not in runtime/hal/board: the CPU flags must be known before
+# project() checks the compiler. A tree is configured for one board (its own build directory).
+set(VIRHC_BOARD m7 CACHE STRING "Board the firmware is built for: m7 (mps2-an500) or m4f (mps2-an386)")
+set_property(CACHE VIRHC_BOARD PROPERTY STRINGS m7 m4f)
+# try_compile projects read this file again; they must see the same board.
+list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES VIRHC_BOARD)
+if(VIRHC_BOARD STREQUAL "m7")
+  # Cortex-M7 with FPv5-D16: doubles run in hardware.
+  set(VIRHC_BOARD_CPU_FLAGS "-mcpu=cortex-m7 -mthumb -mfpu=fpv5-d16 -mfloat-abi=hard")
+  set(VIRHC_BOARD_MACHINE mps2-an500)
+  set(VIRHC_BOARD_DOUBLE_FPU ON)
+elseif(VIRHC_BOARD STREQUAL "m4f")
+  # Cortex-M4 with FPv4-SP-D16: floats in hardware, doubles in libgcc's software routines
+  # (23 to 25 times the M7's instructions per optimizer iteration, docs/board.md). The
+  # hard-float ABI still passes floats and doubles in FPU registers.
+  set(VIRHC_BOARD_CPU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard")
+  set(VIRHC_BOARD_MACHINE mps2-an386)
+  set(VIRHC_BOARD_DOUBLE_FPU OFF)
+else()
+  message(FATAL_ERROR "VIRHC_BOARD=${VIRHC_BOARD}: expected m7 or m4f")
+endif()
 set(CMAKE_C_FLAGS_INIT "${VIRHC_BOARD_CPU_FLAGS} -ffunction-sections -fdata-sections")
 # No exceptions, RTTI, guard variables or __cxa_atexit: each would pull in runtime
 # support (and with it malloc) that the firmware must not contain.

@@ -121,10 +121,14 @@ class DiscreteModel:
             w = w_next
         raise VIStepError("Newton did not converge", x, u, NEWTON_MAX_ITER, res)
 
+    def state(self, x, u, w) -> np.ndarray:
+        """``x_{k+1}`` from ``x_k``, ``u_k`` and the step's converged ``w``."""
+        return np.asarray(self.fn.state(x, u, w, self.prm)).reshape(-1)
+
     def step(self, x, u) -> np.ndarray:
         """``x_{k+1}`` from ``x_k`` and ``u_k = rho_{k+1}``; raises VIStepError."""
         w, _ = self.solve(x, u)
-        return np.asarray(self.fn.state(x, u, w, self.prm)).reshape(-1)
+        return self.state(x, u, w)
 
     def _w(self, x, u, w):
         return self.solve(x, u)[0] if w is None else _vec(w, self.nw, "w")

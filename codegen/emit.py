@@ -27,6 +27,7 @@ import casadi as ca
 from .api import NEWTON_MAX_ITER, NEWTON_TOL, REFERENCE_MAX_ITER, REFERENCE_TOL
 from .discretizations import W_LAYOUT, build, check_discretization
 from .model import MechanicalModel
+from .protocol import model_defaults
 from .version import GENERATOR_VERSION
 from .vi import VIFunctions
 
@@ -161,6 +162,13 @@ def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "
     define("MEASURED", _array("1" if n in measured else "0" for n in model.configs), "per configuration")
     define("MEAS_STD_DEFAULT", _array(_c_double(measured.get(n, 0.0)) for n in model.configs),
            "default measurement noise std, per configuration (0 if not measured)")
+    # The estimator's noise as CONFIGURE sends it by default (the model's tuning): the core's
+    # own default, so a configuration built in C++ and one from the host agree.
+    tuning = model_defaults(model)
+    define("FILTER_MEAS_STD", _array(_c_double(v) for v in tuning["meas_std"]),
+           "CONFIGURE meas_std default, per configuration")
+    define("FILTER_PROC_STD", _array(_c_double(v) for v in tuning["proc_std"]),
+           "CONFIGURE proc_std default, per state")
     define("PLAUSIBLE_MIN", _array(_c_double(b[0]) for b in bounds), "plausibility bounds, per configuration")
     define("PLAUSIBLE_MAX", _array(_c_double(b[1]) for b in bounds))
     refs = model.reference_defaults

@@ -61,6 +61,8 @@
 #define CARTPOLE_NMEAS 2  /* measured configurations */
 #define CARTPOLE_MEASURED {1, 1}  /* per configuration */
 #define CARTPOLE_MEAS_STD_DEFAULT {0.001, 0.002}  /* default measurement noise std, per configuration (0 if not measured) */
+#define CARTPOLE_FILTER_MEAS_STD {0.002, 0.003}  /* CONFIGURE meas_std default, per configuration */
+#define CARTPOLE_FILTER_PROC_STD {0.001, 0.001, 0.01, 0.01}  /* CONFIGURE proc_std default, per state */
 #define CARTPOLE_PLAUSIBLE_MIN {-2.0, -1.5707963267948966}  /* plausibility bounds, per configuration */
 #define CARTPOLE_PLAUSIBLE_MAX {2.0, 1.5707963267948966}
 #define CARTPOLE_NR 2  /* parameters of the built-in reference */

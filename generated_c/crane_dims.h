@@ -63,6 +63,8 @@
 #define CRANE_NMEAS 4  /* measured configurations */
 #define CRANE_MEASURED {1, 1, 1, 1}  /* per configuration */
 #define CRANE_MEAS_STD_DEFAULT {0.002, 0.002, 0.0005, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */
+#define CRANE_FILTER_MEAS_STD {0.003, 0.003, 0.001, 0.001}  /* CONFIGURE meas_std default, per configuration */
+#define CRANE_FILTER_PROC_STD {0.001, 0.001, 0.001, 0.001, 0.005, 0.005, 0.1, 0.1}  /* CONFIGURE proc_std default, per state */
 #define CRANE_PLAUSIBLE_MIN {-5.0, -5.0, -1.25, 0.001}  /* plausibility bounds, per configuration */
 #define CRANE_PLAUSIBLE_MAX {5.0, 5.0, 1.25, 1.75}
 #define CRANE_NR 5  /* parameters of the built-in reference */

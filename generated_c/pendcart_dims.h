@@ -57,6 +57,8 @@
 #define PENDCART_NMEAS 2  /* measured configurations */
 #define PENDCART_MEASURED {1, 1}  /* per configuration */
 #define PENDCART_MEAS_STD_DEFAULT {0.002, 0.0005}  /* default measurement noise std, per configuration (0 if not measured) */
+#define PENDCART_FILTER_MEAS_STD {0.002, 0.0005}  /* CONFIGURE meas_std default, per configuration */
+#define PENDCART_FILTER_PROC_STD {0.001, 0.001, 0.001, 0.001}  /* CONFIGURE proc_std default, per state */
 #define PENDCART_PLAUSIBLE_MIN {-6.283185307179586, -1.25}  /* plausibility bounds, per configuration */
 #define PENDCART_PLAUSIBLE_MAX {6.283185307179586, 1.25}
 #define PENDCART_NR 2  /* parameters of the built-in reference */

@@ -34,7 +34,7 @@ from codegen.discretizations import DISCRETIZATIONS
 from codegen.models import get_model
 
 from .arg_types import positive_float
-from .model_loop import ModelLoopSettings
+from .model_loop import ModelLoopSettings, model_codec
 from .model_run import SCENARIOS, ensure_board_firmware, ensure_host_firmware, run_model
 from .settings import CONTROLLER_LABELS
 
@@ -96,9 +96,14 @@ def _run_once(case: dict) -> dict:
 
     spec = case["spec"]
     model = get_model(spec)
+    # The study compares discrete maps under one and the same prediction: ideal actuators and
+    # no latency compensation, the model's limits (docs/ablation.md was measured so), whatever
+    # the plant; a case's own configure overrides that.
+    codec_defaults = model_codec(model).classes["Configure"]()
+    ideal = {"servo_tau": (0.0,) * model.nu, "latency_s": 0.0, "limits": codec_defaults.limits}
     settings = ModelLoopSettings(controller=case["controller"], rate_hz=case["rate_hz"], horizon=case["horizon"],
                                  duration_s=case["duration_s"], discretization=case["discretization"],
-                                 seed=case["seed"], configure=case.get("configure") or {})
+                                 seed=case["seed"], configure={**ideal, **(case.get("configure") or {})})
     key = {k: v for k, v in case.items() if k not in ("spec", "configure")}
     t0 = time.monotonic()
     try:

@@ -194,11 +194,15 @@ def model_bench_point(spec: str, rate: float, n: int, duration: float, board: bo
     return rows
 
 
-def run_bench(out: Path, quick: bool = False, board: bool = True, progress: bool = True, model: str = "crane") -> int:
+def run_bench(out: Path, quick: bool = False, board: bool = True, progress: bool = True, model: str = "crane",
+              peers: bool = False) -> int:
     """Every (rate, N) of the benchmark; ``model`` other than the crane: the firmware rows only
-    (:func:`model_bench_point`), at the model's own rate and 1/2x, 1x, 2x its horizon."""
+    (:func:`model_bench_point`), at the model's own rate and 1/2x, 1x, 2x its horizon.
+    ``peers``: also the closed-loop peers (host/peers/bench_peers.py), crane only."""
     from .bench_report import write_report
 
+    if peers and model != "crane":
+        raise ValueError("--peers runs the crane's peers only (their model is host/peers/continuous_crane.py)")
     out.mkdir(parents=True, exist_ok=True)
     if model != "crane":
         import shutil
@@ -232,6 +236,10 @@ def run_bench(out: Path, quick: bool = False, board: bool = True, progress: bool
     for rate, n in it:
         rows += bench_point(rate, n, duration, subset, board, progress)
     report = {"machine": machine(), "tolerance": TOLERANCE, "quick": quick, "board": board, "rows": rows}
+    if peers:
+        from .peers.bench_peers import run_peer_bench
+
+        report["peers"] = run_peer_bench(out, quick=quick, progress=progress)
     (out / "bench.json").write_text(json.dumps(report, indent=2) + "\n")
     write_report(report, out)
     print((out / "bench.md").read_text())

@@ -32,6 +32,10 @@ def write_report(report: dict, out: Path) -> None:
         lines.append(f"| {r['rate_hz']:g} Hz | {r['horizon']} | {r['solver']} | {_us(r['solve_us_median'])} | "
                      f"{_us(r['solve_us_p99'])} | {_us(r['solve_us_max'])} | {it} | {ins} | {cost} | {ratio} |")
     lines += ["", "Solvers: " + "; ".join(f"`{k}` = {v}" for k, v in LABELS.items()) + "."]
+    if report.get("peers"):
+        from .peers.bench_peers import report_lines
+
+        lines += report_lines(report["peers"])
     (out / "bench.md").write_text("\n".join(lines) + "\n")
     _plots(rows, out)
 

@@ -5,9 +5,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from .arg_types import positive_float as _positive_float, positive_int as _positive_int, probability as _probability
+from .arg_types import nonnegative_float as _nonnegative_float, positive_float as _positive_float, \
+    positive_int as _positive_int, probability as _probability
 from .plant import SCENARIOS as CRANE_SCENARIOS  # another model has nominal and realistic
+from .qemu import BOARDS, DEFAULT_BOARD, BoardAction
 from .settings import CONTROLLERS
+
+_BOARD_HELP = ("the emulated board of --target qemu: m7 (Cortex-M7, mps2-an500, default) or m4f (Cortex-M4F, "
+               "mps2-an386, doubles in software; the crane's firmware of make board-m4f)")
 
 
 def _param(text: str) -> tuple[str, float]:
@@ -49,6 +54,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                         "(servo, sensing, mismatch); another model than the crane: nominal or realistic")
     p.add_argument("--target", default="host",
                    help="host (the firmware on a pty), qemu (the emulated board), or a pyserial URL / device path")
+    p.add_argument("--board", choices=list(BOARDS), default=DEFAULT_BOARD, action=BoardAction, help=_BOARD_HELP)
     p.add_argument("--seed", type=int, default=0, help="plant noise seed (default 0)")
     p.add_argument("--realtime", action="store_true",
                    help="pace ticks by the wall clock; late commands are deadline misses (default: lockstep)")
@@ -67,6 +73,17 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="another model than the crane: a parameter of the simulated plant (the true system; "
                         "the controller keeps the model's or --param's), e.g. --plant-param m=0.15 for a "
                         "heavier payload than the controller assumes; repeatable")
+    p.add_argument("--servo-tau", type=_nonnegative_float, metavar="S",
+                   help="the controller's model of its actuators: each kinematic input's velocity servo lags "
+                        "with this time constant (0 = ideal); default: the scenario's (30 ms on realistic, "
+                        "0 on nominal)")
+    p.add_argument("--latency", type=_nonnegative_float, metavar="S",
+                   help="the age of each measurement on arrival, which the estimator compensates (at most one "
+                        "period; 0 = none); default: the scenario's (one 30 fps frame on realistic)")
+    p.add_argument("--input-bounds", action=argparse.BooleanOptionalAction, default=None,
+                   help="RHC plans within the speed and acceleration limits (relaxed log barriers; "
+                        "docs/constraints.md) instead of leaving them to the final clamp; default: as the "
+                        "scenario asks (on for limited)")
     p.add_argument("--corrupt-prob", type=_probability, default=0.0, metavar="P",
                    help="inject: flip one bit in this share of the MEASUREMENT frames sent (the firmware drops "
                         "them: a lost tick, the plant keeps the previous command)")
@@ -89,7 +106,8 @@ def _settings(args):
                        scenario=args.scenario, seed=args.seed, cold_start=args.cold_start,
                        max_iterations=args.max_iterations, budget_us=args.budget_us, tolerance=args.tolerance,
                        realtime=args.realtime or args.reference == "mouse", reference=args.reference,
-                       params=dict(args.param))
+                       params=dict(args.param), servo_tau=args.servo_tau, latency_s=args.latency,
+                       input_bounds=args.input_bounds)
 
 
 def cmd_run(args) -> int:
@@ -165,7 +183,7 @@ def cmd_bench(args) -> int:
     from .bench import run_bench
 
     return run_bench(Path(args.out), quick=args.quick, board=not args.no_board, progress=not args.no_progress,
-                     model=args.model)
+                     model=args.model, peers=args.peers)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -214,6 +232,7 @@ def parser() -> argparse.ArgumentParser:
         _add_model_option(q)
         q.add_argument("--out", default=f"out/{name}", metavar="DIR")
         q.add_argument("--target", default="host", help="host, qemu, or a pyserial URL")
+        q.add_argument("--board", choices=list(BOARDS), default=DEFAULT_BOARD, action=BoardAction, help=_BOARD_HELP)
         q.add_argument("--scenario", default="nominal", choices=list(CRANE_SCENARIOS))
         q.add_argument("--rates", type=_positive_float, nargs="+", default=[6.0, 10.0, 30.0] if name == "table1" else [10.0, 30.0])
         q.add_argument("--seed", type=int, default=0)
@@ -272,6 +291,10 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--out", default="out/bench", metavar="DIR")
     b.add_argument("--quick", action="store_true", help="a smoke run: small N, few steps")
     b.add_argument("--no-board", action="store_true", help="skip the emulated board")
+    b.add_argument("--peers", action="store_true",
+                   help="also run peer NMPC controllers closed loop on the same plant (acados SQP-RTI and SQP in "
+                        ".venv-acados, made by tools/setup-acados-venv.sh; CasADi + IPOPT) next to the firmware's "
+                        "RHC: tracking, limit violations, time per step (docs/peers.md)")
     b.add_argument("--no-progress", action="store_true")
     b.set_defaults(func=cmd_bench)
     return ap

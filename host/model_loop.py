@@ -34,6 +34,7 @@ from . import protocol as proto
 from .link import FaultInjection, Link, LinkError
 from .loop_book import LoopBook, ReplyTimes, lockstep_exchange, lossy, realtime_exchange
 from .model_plant import ModelPlant, ModelPlantConfig, true_params
+from .prediction import configure_flags_of, known_actuation_of
 from .settings import CONTROLLERS  # "ik", "lqr", "rhc", "full-ff", "full-fb"
 from .targets import Target, start_on_pty
 
@@ -140,13 +141,18 @@ class ModelLoopSettings:
     def steps(self) -> int:
         return int(round(self.duration_s * self.rate_hz))
 
-    def configure_message(self, codec: proto.Codec) -> Any:
+    def configure_message(self, codec: proto.Codec, model: MechanicalModel) -> Any:
         if self.controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {self.controller!r}; choose one of {', '.join(CONTROLLERS)}")
         # duration_s bounds watchdog_s and sizes a full-horizon plan: the run's own length.
         fields = dict(controller=CONTROLLERS[self.controller], rate_hz=float(self.rate_hz),
                       horizon=int(self.horizon), duration_s=float(self.duration_s))
-        msg = codec.classes["Configure"](**{**fields, **self.configure})
+        # What the plant's servos and sensor are known to do (host/prediction.py), unless set.
+        plant = self.plant if self.plant is not None else nominal_plant(model)
+        known = known_actuation_of(plant, model.nk, codec.classes["Configure"]().limits, self.rate_hz)
+        msg = codec.classes["Configure"](**{**fields, **known, **self.configure})
+        if "flags" not in self.configure:
+            msg.flags |= configure_flags_of(plant)
         if self.points is not None:
             msg.flags |= proto.CFG_STREAMED_REFERENCE
         return msg
@@ -260,7 +266,7 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
     c = codec.classes
     info = hello(link, model, discretization=settings.discretization) if info is None else info
     check_info(info, model, settings.discretization)
-    cfg = settings.configure_message(codec)
+    cfg = settings.configure_message(codec, model)
     if live_reference is not None:
         cfg.flags |= proto.CFG_STREAMED_REFERENCE
 

@@ -105,6 +105,9 @@ class ModelPlantConfig:
     dropout_prob: float
     param_scale: Mapping[str, float] = field(default_factory=dict)
     description: str = ""
+    # The controller is told to plan within the servos' limits (CONFIGURE flags input_bounds,
+    # host/prediction.py): servos whose acceleration limit the motion needs.
+    plan_within_limits: bool = False
 
     def __post_init__(self):
         for name, ok, what in (("servo_tau", lambda v: math.isfinite(v) and v >= 0, "finite and >= 0"),
@@ -150,7 +153,7 @@ def config_from_crane(config) -> ModelPlantConfig:
                             speed_max=config.speed_max, noise_std=tuple(config.noise_std),
                             latency_s=config.latency_s, dropout_prob=config.dropout_prob,
                             param_scale={"m": config.mass_scale, "c": config.damping_scale},
-                            description=config.description)
+                            description=config.description, plan_within_limits=config.plan_within_limits)
 
 
 # --- the model's continuous dynamics as numeric functions ---------------------------------

@@ -47,8 +47,9 @@ def plant_config(model: MechanicalModel, scenario: str) -> ModelPlantConfig:
         raise ValueError(f"scenario {scenario!r}: a generic model has {', '.join(SCENARIOS)}")
     limits = [model.limit(n) for n in model.kinematic]
     noise = model.measured_std
-    return ModelPlantConfig(servo_tau=0.03, accel_max=tuple(l.accel for l in limits),
-                            speed_max=tuple(l.speed for l in limits),
+    # A model driven by forces alone has no servos: one value for none (inf: no limit).
+    return ModelPlantConfig(servo_tau=0.03, accel_max=tuple(l.accel for l in limits) or math.inf,
+                            speed_max=tuple(l.speed for l in limits) or math.inf,
                             noise_std=tuple(noise.get(n, 0.0) for n in model.configs), latency_s=1 / 30,
                             dropout_prob=0.03, description="30 ms servo lag at the model's limits, its "
                                                            "measurement noise, 1 frame latency, 3 % dropouts")
@@ -255,7 +256,7 @@ def run_model(spec: str, target: str, out: Path | None, settings: ModelLoopSetti
 
             from .mouse import MouseReference
 
-            cfg = settings.configure_message(tgt.link.codec)
+            cfg = settings.configure_message(tgt.link.codec, model)
             dm = DiscreteModel(model, 1.0 / settings.rate_hz, **dict(zip(model.params, cfg.params)))
             live = MouseReference(model, start=dm.builtin_reference([0.0], cfg.reference)[0],
                                   rest=dm.rest_output())
@@ -321,10 +322,15 @@ def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
     overrides = {"tolerance": args.tolerance, "max_iterations": args.max_iterations, "budget_us": args.budget_us}
     if params:
         overrides["params"] = tuple(params.get(n, v) for n, v in zip(model.params, defaults.params))
-    if args.cold_start:
+    if args.servo_tau is not None:
+        overrides["servo_tau"] = (args.servo_tau,) * model.nk + (0.0,) * (model.nu - model.nk)
+    if args.latency is not None:
+        overrides["latency_s"] = args.latency
+    if args.cold_start or args.input_bounds is not None:
         from . import protocol as proto
 
-        overrides["flags"] = defaults.flags | proto.CFG_COLD_START
+        overrides["flags"] = (defaults.flags | (proto.CFG_COLD_START if args.cold_start else 0)
+                              | (proto.CFG_INPUT_BOUNDS if args.input_bounds else 0))
     rate = defaults.rate_hz if args.rate is None else args.rate
     horizon = defaults.horizon if args.horizon is None else args.horizon
     points = None

@@ -75,6 +75,7 @@ class PlantConfig:
     mass_scale: float  # true mass = M_NOMINAL * mass_scale
     damping_scale: float  # true c = C_NOMINAL * damping_scale
     description: str = ""
+    plan_within_limits: bool = False  # the controller plans within the servos' limits (host/prediction.py)
 
     def __post_init__(self):
         if len(self.noise_std) != 4 or not all(s >= 0 and math.isfinite(s) for s in self.noise_std):
@@ -105,7 +106,7 @@ SCENARIOS: dict[str, PlantConfig] = {
     "realistic": PlantConfig(**_REAL_SERVO, **_REAL_SENSING, **_REAL_MISMATCH,
                              description="30 ms servo lag, 1.5 m/s, 20 m/s^2; 3/1 mm noise, 1 frame "
                                          "latency at 30 fps, 3 % dropouts; mass +10 %, damping x2"),
-    "limited": PlantConfig(**_LIMITED_SERVO, **_REAL_SENSING, **_REAL_MISMATCH,
+    "limited": PlantConfig(**_LIMITED_SERVO, **_REAL_SENSING, **_REAL_MISMATCH, plan_within_limits=True,
                            description="realistic with servos at 1.5 m/s and 4 m/s^2"),
     # One factor at a time, to tell which imperfection costs what.
     "servo": PlantConfig(**_REAL_SERVO, **_PERFECT_SENSING, **_NO_MISMATCH,

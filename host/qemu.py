@@ -1,10 +1,16 @@
-"""The emulated board: QEMU ``-M mps2-an500`` (Cortex-M7 with FPv5-D16) running a firmware
-ELF, its UART0 on a loopback TCP socket.
+"""The emulated boards: QEMU ``-M mps2-an500`` (board ``m7``: Cortex-M7 with FPv5-D16, the
+default) or ``-M mps2-an386`` (board ``m4f``: Cortex-M4F with FPv4-SP-D16, doubles in
+software) running a firmware ELF, its UART0 on a loopback TCP socket.
+
+Which board: :class:`QemuBoard`'s ``board`` argument, else the one selected for the process
+(``VIRHC_QEMU_BOARD``, which ``--board`` on the CLI sets; default ``m7``). Firmware built
+for one board is refused on the other (:func:`firmware_board` reads the identity line the
+board build puts in the ELF).
 
 Board time is instruction time: QEMU runs with ``-icount shift=ICOUNT_SHIFT``, so every
 executed instruction advances the board's clocks by ``2**ICOUNT_SHIFT`` ns, whatever the
 host's speed. With ``ICOUNT_SHIFT = 2`` that is 4 ns per instruction, i.e. the board
-stands for a Cortex-M7 executing **250 million instructions per second** (e.g. one
+stands for a core executing **250 million instructions per second** (e.g. one
 clocked at about 250 MHz that retires about one instruction per cycle on average; QEMU
 counts every instruction as one, whatever its real cycle count). Time budgets measured on
 the board with ``now_us()`` are budgets at that rate; :func:`instructions_from_us` turns
@@ -22,12 +28,15 @@ Every QEMU started here is ended by its own PID in :meth:`QemuBoard.stop`.
 """
 from __future__ import annotations
 
+import argparse
 import os
+import re
 import shutil
 import socket
 import subprocess
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from .processes import stop_process
@@ -37,7 +46,26 @@ ICOUNT_SHIFT = 2
 
 QEMU_BINARY = "qemu-system-arm"
 QEMU_DEBIAN_PACKAGE = "qemu-system-arm"
-MACHINE = "mps2-an500"
+
+
+@dataclass(frozen=True)
+class Board:
+    """An emulated board: the ``VIRHC_BOARD`` its firmware is built with and the QEMU machine."""
+
+    name: str
+    machine: str
+    build_hint: str  # how its crane firmware is built
+
+
+#: The boards, by the name their build gives them (cmake/arm-none-eabi.cmake VIRHC_BOARD).
+BOARDS = {
+    "m7": Board("m7", "mps2-an500", "make board"),  # Cortex-M7, double-precision FPU (FPv5-D16)
+    "m4f": Board("m4f", "mps2-an386", "make board-m4f"),  # Cortex-M4F, FPv4-SP-D16: doubles in software
+}
+DEFAULT_BOARD = "m7"
+#: Environment variable holding the board selected for this process (and its children).
+#: Not VIRHC_BOARD: tools/build-board.sh passes that one to CMake when it configures a tree.
+BOARD_ENV = "VIRHC_QEMU_BOARD"
 
 
 class QemuError(RuntimeError):
@@ -54,6 +82,43 @@ def instructions_from_us(us: float, shift: int = ICOUNT_SHIFT) -> int:
     return round(us * 1000.0 / (1 << shift))
 
 
+def get_board(name: str | None = None) -> Board:
+    """The board called ``name``, or with None the one selected (``VIRHC_QEMU_BOARD``, default m7)."""
+    if name is None:
+        name = os.environ.get(BOARD_ENV) or DEFAULT_BOARD
+    try:
+        return BOARDS[name]
+    except KeyError:
+        raise ValueError(f"unknown board {name!r}: expected one of {', '.join(BOARDS)}") from None
+
+
+def select_board(name: str) -> Board:
+    """Make ``name`` the board of every later QEMU run of this process (and of its children)."""
+    board = get_board(name)
+    os.environ[BOARD_ENV] = board.name
+    return board
+
+
+class BoardAction(argparse.Action):
+    """``--board m7|m4f``: selects the board when the flag is given (the default needs nothing)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        select_board(values)
+        setattr(namespace, self.dest, values)
+
+
+_IDENTITY = re.compile(rb"virhc-board ([0-9a-z]+) machine ([0-9a-z-]+)\n")
+
+
+def firmware_board(elf: str | os.PathLike) -> str:
+    """The board ``elf`` was built for, from its identity line (runtime/hal/board/startup.cpp).
+
+    Images built before the line existed were all the Cortex-M7's: without one, ``m7``.
+    """
+    found = _IDENTITY.search(Path(elf).read_bytes())
+    return found.group(1).decode() if found else DEFAULT_BOARD
+
+
 def _free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
@@ -61,7 +126,8 @@ def _free_port() -> int:
 
 
 class QemuBoard:
-    """A QEMU mps2-an500 running ``elf``; UART0 is the TCP server at :attr:`url`.
+    """A QEMU of ``board`` (m7: mps2-an500, m4f: mps2-an386; None: the selected one)
+    running ``elf``; UART0 is the TCP server at :attr:`url`.
 
     ``start()`` (or entering the context) launches QEMU and returns once its socket
     accepts connections; ``stop()`` (or leaving the context) ends it. Output the board
@@ -70,8 +136,10 @@ class QemuBoard:
     """
 
     def __init__(self, elf: str | os.PathLike, icount_shift: int = ICOUNT_SHIFT,
-                 extra_args: tuple[str, ...] = (), startup_timeout: float = 10.0):
+                 extra_args: tuple[str, ...] = (), startup_timeout: float = 10.0,
+                 board: str | None = None):
         self.elf = Path(elf)
+        self.board = get_board(board)
         self.icount_shift = icount_shift
         self.extra_args = tuple(extra_args)
         self.startup_timeout = startup_timeout
@@ -107,7 +175,7 @@ class QemuBoard:
         ``-display none -monitor none`` rather than ``-nographic``, which would also put
         a serial port on stdio and clash with ``-serial chardev:u0``.
         """
-        return [QEMU_BINARY, "-M", MACHINE, "-kernel", str(self.elf),
+        return [QEMU_BINARY, "-M", self.board.machine, "-kernel", str(self.elf),
                 "-icount", f"shift={self.icount_shift}",
                 "-chardev", f"socket,id=u0,host=127.0.0.1,port={port},server=on,wait=off,nodelay=on",
                 "-serial", "chardev:u0", "-display", "none", "-monitor", "none",
@@ -121,7 +189,15 @@ class QemuBoard:
             raise QemuError(f"{QEMU_BINARY} not found: install the Debian package "
                             f"{QEMU_DEBIAN_PACKAGE} (tools/ensure-board-deps.sh)")
         if not self.elf.is_file():
-            raise FileNotFoundError(f"firmware ELF {self.elf} not found: build it with tools/build-board.sh")
+            raise FileNotFoundError(f"firmware ELF {self.elf} not found: build it with tools/build-board.sh "
+                                    f"({self.board.build_hint} for the crane)")
+        built_for = firmware_board(self.elf)
+        if built_for != self.board.name:
+            # The M7's image faults on the M4F's first double instruction; the M4F's would run
+            # on the M7 but count another core's instructions. Neither is what was asked for.
+            raise QemuError(f"{self.elf} is firmware for board {built_for}, not {self.board.name} "
+                            f"({self.board.machine}): build it for {self.board.name} "
+                            f"({self.board.build_hint} for the crane) or run it with board {built_for}")
         last_error = ""
         for _attempt in range(3):  # the free port may be taken between probe and bind
             port = _free_port()

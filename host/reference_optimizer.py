@@ -74,8 +74,11 @@ class InputBarrier:
     Every bound is affine in ``(x_k, u_k)``: the state holds the kinematic configuration
     ``q_k`` (the previous input) and velocity ``v_k``. Per kinematic input ``i``, slack ``z``
     normalized by the bound's scale: position ``min <= u <= max`` (scale half the range),
-    speed ``|(u - q)/dt| <= speed``, acceleration ``|((u - q)/dt - v)/dt| <= accel``; a bound
-    that is not finite or not > 0 is absent. ``delta = delta_per_eps * eps``.
+    speed ``|(u - q)/dt| <= speed``, acceleration ``g |(u - q)/dt - v| / dt <= accel`` (``g``
+    = ``accel_gain``: 1 for ideal actuators, ``dt / tau`` for velocity servos, whose
+    acceleration starts at ``(vc - v) / tau``, :mod:`codegen.servo_lag`); a bound that is not
+    finite or not > 0 is absent.
+    ``delta = delta_per_eps * eps``.
     """
 
     umin: np.ndarray
@@ -90,6 +93,7 @@ class InputBarrier:
     eps_factor: float = 0.1
     delta_per_eps: float = 1.0
     margin: float = 0.02
+    accel_gain: np.ndarray | None = None  # per kinematic input; None: ones
 
     def bounds(self, x, u):
         """Each bound as ``(z, i, cu, cq, cv)``: slack and its derivatives by ``u_i``, ``q_i``, ``v_i``."""
@@ -104,7 +108,8 @@ class InputBarrier:
                 c = 1.0 / (sp * self.dt)
                 out += [(1.0 - uq * c, i, -c, c, 0.0), (1.0 + uq * c, i, c, -c, 0.0)]
             if np.isfinite(ac) and ac > 0:
-                c, cv = 1.0 / (ac * self.dt**2), 1.0 / (ac * self.dt)
+                g = 1.0 if self.accel_gain is None else self.accel_gain[i]
+                c, cv = g / (ac * self.dt**2), g / (ac * self.dt)
                 a = uq * c - x[self.nq + self.nd + i] * cv
                 out += [(1.0 - a, i, -c, c, cv), (1.0 + a, i, c, -c, -cv)]
         return out
@@ -180,7 +185,7 @@ def project(model: DiscreteModel, x0, bX, bU, K) -> Trajectory:
     for k in range(N):
         U[k] = bU[k] if K is None else bU[k] - K[k] @ (X[k] - bX[k])
         W[k], _ = model.solve(X[k], U[k])
-        X[k + 1] = np.asarray(model.fn.state(X[k], U[k], W[k], model.prm)).reshape(-1)
+        X[k + 1] = model.state(X[k], U[k], W[k])
     return Trajectory(X, U, W)
 
 

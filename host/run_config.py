@@ -304,7 +304,7 @@ def request_from_config(config: Mapping[str, Any], where: str = "") -> RunReques
                                  seed=seed, configure=overrides, plant_params=plant_params or None,
                                  start_offset=start_offset, points=points, realtime=realtime or mouse,
                                  discretization=discretization)
-    _check_relations(where, model, settings.configure_message(codec))
+    _check_relations(where, model, settings.configure_message(codec, model))
     return RunRequest(spec, target, scenario, settings, _faults(where, c.get("faults", {})), mouse)
 
 
@@ -358,7 +358,7 @@ def describe_run(spec: str, target: str, scenario: str, settings: ModelLoopSetti
     """The full configuration of a run, every key resolved (JSON-able; reads back with
     :func:`request_from_config` into the same run)."""
     model = get_model(spec)
-    cfg = settings.configure_message(_codec(model))
+    cfg = settings.configure_message(_codec(model), model)
     out: dict[str, Any] = {
         "model": str(Path(spec).resolve()) if is_model_path(spec) else spec, "controller": settings.controller,
         "rate_hz": float(cfg.rate_hz), "horizon": int(cfg.horizon), "duration_s": float(cfg.duration_s),

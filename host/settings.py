@@ -55,6 +55,11 @@ class RunSettings:
     proc_std: tuple = PROC_STD
     watchdog_s: float = _DEFAULT.watchdog_s
     params: dict = field(default_factory=dict)  # the controller's model parameters by name (else the model's)
+    # The prediction's servo time constant (one for every kinematic input) and measurement
+    # latency; None: the plant scenario's (host/prediction.py), 0: ideal / none.
+    servo_tau: float | None = None
+    latency_s: float | None = None
+    input_bounds: bool | None = None  # RHC plans within the limits; None: as the scenario asks (limited)
     extra: dict = field(default_factory=dict)
 
     def validate(self, horizon_capacity: int | None = None) -> None:
@@ -78,6 +83,14 @@ class RunSettings:
             if self.controller.startswith("full") and self.steps > horizon_capacity:
                 raise ValueError(f"a full-horizon plan of {self.steps} steps ({self.duration_s:g} s at "
                                  f"{self.rate_hz:g} Hz) is over the target's capacity of {horizon_capacity}")
+        for label, name, value in (("servo time constant", "servo_tau", self.servo_tau),
+                                   ("latency", "latency_s", self.latency_s)):
+            spec = proto.Configure.SPEC.field(name)
+            if value is not None and not spec.range.contains(float(value)):
+                raise ValueError(f"{label} must be in {spec.range.text()} s, got {value!r}")
+        if self.latency_s is not None and self.latency_s > 1.0 / self.rate_hz:
+            raise ValueError(f"latency {self.latency_s:g} s is over one period at {self.rate_hz:g} Hz "
+                             f"(the estimator interpolates within one period)")
         if self.budget_us < 0 or self.budget_us > 1e6 / self.rate_hz:
             raise ValueError(f"budget must be in [0, {1e6 / self.rate_hz:.0f}] us at {self.rate_hz:g} Hz, "
                              f"got {self.budget_us}")
@@ -104,16 +117,44 @@ class RunSettings:
     def streamed(self) -> bool:
         return self.reference is not None
 
+    def prediction(self) -> dict:
+        """CONFIGURE ``servo_tau``, ``latency_s`` and ``limits``: the scenario's unless set
+        (host/prediction.py)."""
+        from .model_plant import config_from_crane
+        from .plant import SCENARIOS
+        from .prediction import known_actuation_of
+
+        nu = len(self.r_diag)
+        known = known_actuation_of(config_from_crane(SCENARIOS[self.scenario]), nu, LIMITS, self.rate_hz)
+        if tuple(self.limits) != tuple(LIMITS):
+            known["limits"] = tuple(self.limits)
+        if self.servo_tau is not None:
+            known["servo_tau"] = (float(self.servo_tau),) * nu
+        if self.latency_s is not None:
+            known["latency_s"] = float(self.latency_s)
+        return known
+
+    def prediction_flags(self) -> int:
+        """CONFIGURE flags the scenario asks for: input_bounds with servos of limited acceleration,
+        unless ``input_bounds`` says otherwise."""
+        from .model_plant import config_from_crane
+        from .plant import SCENARIOS
+        from .prediction import configure_flags_of
+
+        if self.input_bounds is not None:
+            return proto.CFG_INPUT_BOUNDS if self.input_bounds else 0
+        return configure_flags_of(config_from_crane(SCENARIOS[self.scenario]))
+
     def configure_message(self) -> proto.Configure:
         flags = (proto.CFG_COLD_START if self.cold_start else 0) | (
-            proto.CFG_STREAMED_REFERENCE if self.streamed else 0)
+            proto.CFG_STREAMED_REFERENCE if self.streamed else 0) | self.prediction_flags()
         return proto.Configure(
             controller=CONTROLLERS[self.controller], flags=flags, horizon=self.horizon,
             max_iterations=self.max_iterations, rate_hz=self.rate_hz, budget_us=self.budget_us,
             tolerance=self.tolerance, duration_s=self.duration_s, q_diag=self.q_diag, r_diag=self.r_diag,
-            p_diag=self.p_diag, limits=self.limits, reference=self.superellipse, meas_std=self.meas_std,
+            p_diag=self.p_diag, reference=self.superellipse, meas_std=self.meas_std,
             proc_std=self.proc_std, watchdog_s=self.watchdog_s,
-            params=tuple(self.model_params.values()))
+            params=tuple(self.model_params.values()), **self.prediction())
 
     def weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.diag(self.q_diag), np.diag(self.r_diag), np.diag(self.p_diag)

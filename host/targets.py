@@ -27,12 +27,27 @@ def firmware_path() -> Path:
     return build / "bin" / "crane_fw"
 
 
-def board_elf_path() -> Path:
-    """The board firmware ELF (``make board``); VIRHC_BOARD_ELF overrides."""
-    env = os.environ.get("VIRHC_BOARD_ELF")
+# Per board: the variable naming the crane's ELF, the one naming its build tree, the default tree.
+_BOARD_ELF_ENV = {
+    "m7": ("VIRHC_BOARD_ELF", "VIRHC_BOARD_BUILD_DIR", "build-board"),
+    "m4f": ("VIRHC_BOARD_M4F_ELF", "VIRHC_BOARD_M4F_BUILD_DIR", "build-board-m4f"),
+}
+
+
+def board_elf_path(board: str | None = None) -> Path:
+    """The crane's board firmware ELF for ``board`` (None: the selected one, host.qemu.get_board).
+
+    m7: ``make board``'s (VIRHC_BOARD_ELF, else VIRHC_BOARD_BUILD_DIR, default build-board/);
+    m4f: ``make board-m4f``'s (VIRHC_BOARD_M4F_ELF, else VIRHC_BOARD_M4F_BUILD_DIR, default
+    build-board-m4f/). Separate variables, so that pointing one board at an ELF leaves the other's alone.
+    """
+    from .qemu import get_board
+
+    elf_env, build_env, default = _BOARD_ELF_ENV[get_board(board).name]
+    env = os.environ.get(elf_env)
     if env:
         return Path(env)
-    build = Path(os.environ.get("VIRHC_BOARD_BUILD_DIR", ROOT / "build-board"))
+    build = Path(os.environ.get(build_env, ROOT / default))
     return build / "runtime" / "hal" / "board" / "crane_fw.elf"
 
 
@@ -99,10 +114,12 @@ def start_host_firmware(faults: FaultInjection | None = None, timeout: float = 1
     return start_on_pty(exe, _hello, faults, timeout=timeout)
 
 
-def start_qemu_board(faults: FaultInjection | None = None, timeout: float = 30.0) -> Target:
+def start_qemu_board(faults: FaultInjection | None = None, timeout: float = 30.0,
+                     board_name: str | None = None) -> Target:
+    """The crane's firmware on the emulated ``board_name`` (None: the selected board)."""
     from .qemu import QemuBoard
 
-    board = QemuBoard(board_elf_path())
+    board = QemuBoard(board_elf_path(board_name), board=board_name)
     try:
         board.start()
         link = Link(board.open_serial(timeout=0.05), faults, ProcessWatch("QEMU", board.process))
@@ -122,7 +139,7 @@ def connect(url: str, faults: FaultInjection | None = None, timeout: float = 5.0
 
 
 def open_target(spec: str, faults: FaultInjection | None = None) -> Target:
-    """``host``, ``qemu``, or a pyserial URL / device path."""
+    """``host``, ``qemu`` (the selected board, host.qemu.get_board), or a pyserial URL / device path."""
     if spec == "host":
         return start_host_firmware(faults)
     if spec == "qemu":

@@ -9,6 +9,9 @@ option(VIRHC_LINK_FOR_SIZE "Compile the protocol codec and the firmware loop wit
 if(VIRHC_LINK_FOR_SIZE)
   target_compile_options(virhc_protocol PRIVATE -Os)
   target_compile_options(virhc_firmware PRIVATE -Os)
+  # The servo model's chain rule runs only when CONFIGURE asks for servos; its Eigen code is
+  # the core's largest that a run without them never executes.
+  set_source_files_properties(core/servo_lag.cpp TARGET_DIRECTORY virhc_core PROPERTIES COMPILE_OPTIONS -Os)
 endif()
 if(CMAKE_CROSSCOMPILING)
   add_subdirectory(hal/board)

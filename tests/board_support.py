@@ -1,4 +1,4 @@
-"""What the board tests share: prerequisites, building the board tree, symbols of an ELF."""
+"""What the board tests share: prerequisites, building a board tree, symbols of an ELF."""
 from __future__ import annotations
 
 import os
@@ -11,7 +11,14 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = Path(os.environ.get("VIRHC_BOARD_BUILD_DIR", ROOT / "build-board"))
 BOARD_DIR = BUILD / "runtime" / "hal" / "board"
-CPU_FLAGS = ["-mcpu=cortex-m7", "-mthumb", "-mfpu=fpv5-d16", "-mfloat-abi=hard"]
+# The Cortex-M4F's tree (VIRHC_BOARD=m4f, QEMU mps2-an386): `make board-m4f`.
+M4F_BUILD = Path(os.environ.get("VIRHC_BOARD_M4F_BUILD_DIR", ROOT / "build-board-m4f"))
+M4F_BOARD_DIR = M4F_BUILD / "runtime" / "hal" / "board"
+# Per board, as cmake/arm-none-eabi.cmake compiles for it: the multilib its libraries come from.
+BOARD_CPU_FLAGS = {
+    "m7": ["-mcpu=cortex-m7", "-mthumb", "-mfpu=fpv5-d16", "-mfloat-abi=hard"],
+    "m4f": ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"],
+}
 FORBIDDEN = {"malloc", "_malloc_r", "calloc", "_calloc_r", "realloc", "_realloc_r", "free", "_free_r",
              "_sbrk", "_sbrk_r", "__cxa_throw", "__cxa_allocate_exception"}
 
@@ -26,26 +33,28 @@ TOOLS = {
 }
 
 
-def missing_prerequisite() -> str | None:
-    """Why the board tests cannot run here, or None."""
+def missing_prerequisite(board: str = "m7") -> str | None:
+    """Why the tests of ``board`` cannot run here, or None."""
     for tool, package in TOOLS.items():
         if shutil.which(tool) is None:
             return f"{tool} not found (Debian package {package}; see tools/ensure-board-deps.sh)"
     for compiler, lib, package in (("arm-none-eabi-gcc", "libc_nano.a", "libnewlib-arm-none-eabi"),
                                    ("arm-none-eabi-g++", "libstdc++_nano.a", "libstdc++-arm-none-eabi-newlib")):
-        found = subprocess.run([compiler, *CPU_FLAGS, f"-print-file-name={lib}"],
+        found = subprocess.run([compiler, *BOARD_CPU_FLAGS[board], f"-print-file-name={lib}"],
                                capture_output=True, text=True).stdout.strip()
         if not os.path.isabs(found):
-            return f"{lib} not found for the Cortex-M7 multilib (Debian package {package})"
+            return f"{lib} not found for the {board} board's multilib (Debian package {package})"
     return None
 
 
-def build_board(*targets: str) -> str:
-    """Build ``targets`` of the board tree (skip the test when it cannot be built here)."""
-    reason = missing_prerequisite()
+def build_board(*targets: str, board: str = "m7") -> str:
+    """Build ``targets`` of ``board``'s tree (m7: BUILD, m4f: M4F_BUILD); skip the test when it
+    cannot be built here."""
+    reason = missing_prerequisite(board)
     if reason:
         pytest.skip(reason)
-    env = dict(os.environ, BOARD_BUILD=str(BUILD))
+    # VIRHC_BOARD always given: build-board.sh then refuses a tree configured for the other board.
+    env = dict(os.environ, BOARD_BUILD=str(M4F_BUILD if board == "m4f" else BUILD), VIRHC_BOARD=board)
     proc = subprocess.run([str(ROOT / "tools" / "build-board.sh"), *targets], cwd=ROOT, env=env,
                           capture_output=True, text=True)
     if proc.returncode != 0:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import codegen
+from codegen.servo_lag import ServoLagModel
 from host.reference import Superellipse
 from host.reference_optimizer import InputBarrier, QuadraticCost
 from host.settings import Q_DIAG, R_DIAG
@@ -30,11 +31,11 @@ class Bounds:
     delta_per_eps: float = 1.0
     margin: float = 0.02
 
-    def barrier(self, dt: float) -> InputBarrier:
+    def barrier(self, dt: float, accel_gain=None) -> InputBarrier:
         return InputBarrier(np.array(self.umin, float), np.array(self.umax, float), np.array(self.speed, float),
                             np.array(self.accel, float), dt, nd=2, nq=4, eps_start=self.eps_start,
                             eps_final=self.eps_final, eps_factor=self.eps_factor, delta_per_eps=self.delta_per_eps,
-                            margin=self.margin)
+                            margin=self.margin, accel_gain=accel_gain)
 
     def numbers(self) -> list[float]:
         return [*self.umin, *self.umax, *self.speed, *self.accel, self.eps_start, self.eps_final, self.eps_factor,
@@ -52,6 +53,7 @@ class Problem:
     r: np.ndarray = field(default_factory=lambda: WEIGHTS_R.copy())
     p: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())
     bounds: Bounds | None = None
+    servo_tau: tuple | None = None  # the inputs act through velocity servos (codegen.servo_lag)
 
     @property
     def dt(self) -> float:
@@ -62,13 +64,17 @@ class Problem:
         return len(self.uref)
 
     def model(self):
-        return codegen.load_model("crane", dt=self.dt)
+        mdl = codegen.load_model("crane", dt=self.dt)
+        return mdl if self.servo_tau is None else ServoLagModel(mdl, self.servo_tau)
 
     def cost(self) -> QuadraticCost:
         return QuadraticCost(np.diag(self.q), np.diag(self.r), np.diag(self.p), self.xref, self.uref)
 
     def barrier(self) -> InputBarrier | None:
-        return None if self.bounds is None else self.bounds.barrier(self.dt)
+        if self.bounds is None:
+            return None
+        gain = None if self.servo_tau is None else self.model().accel_gain()
+        return self.bounds.barrier(self.dt, gain)
 
 
 def reference_window(rate: float, start: int, n: int, x0=None, ref=Superellipse()) -> Problem:
@@ -127,8 +133,11 @@ class OptimizerDriver:
     def optimize(self, pb: Problem, tol: float, schedule=(1, 2, 2), max_iterations: int = 50):
         first, first_iters, second = schedule
         nums = np.concatenate([pb.x0, pb.q, pb.r, pb.p, pb.xref.ravel(), pb.uref.ravel(), pb.guess.ravel(),
-                               [] if pb.bounds is None else pb.bounds.numbers()])
-        request = "optimize" if pb.bounds is None else "optimize_bounded"
+                               [] if pb.bounds is None else pb.bounds.numbers(),
+                               [] if pb.servo_tau is None else pb.servo_tau])
+        request = "optimize_bounded" if pb.bounds is not None else "optimize"
+        if pb.servo_tau is not None:
+            request += "_servo"
         head = f"{request} {pb.dt!r} {pb.horizon} {tol!r} {first} {first_iters} {second} {max_iterations}"
         rows = self.run(head + " " + " ".join(repr(float(v)) for v in nums))
         result = {"iterations": [], "start": None}

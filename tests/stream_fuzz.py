@@ -401,14 +401,14 @@ class Client:
 
 # --- packets ---------------------------------------------------------------------------
 # Payload length of every request the firmware accepts (it refuses every other type, whatever
-# its length, with unknown_type): {0x01: 0, 0x02: 402, ..., 0x10: 45, 0x11: 24} for the crane.
+# its length, with unknown_type): {0x01: 0, 0x02: 442, ..., 0x10: 45, 0x11: 24} for the crane.
 HOST_LEN = {int(c.TYPE): proto.payload_size(c) for c in proto.MESSAGE_CLASSES if c.SPEC.to_device}
 assert set(HOST_LEN) == {code for code in HOST_LEN if code < 0x80} and len(HOST_LEN) == 9
 T = proto.MsgType
 PROBE_HELLO_SEQ, PROBE_FAULTS_SEQ = 0xFD, 0xFE
 MAX_FUZZ_SEQ = 0xFC  # generated frames never use the probes' seqs
-CONFIGURE_FLAGS = proto.CFG_COLD_START | proto.CFG_STREAMED_REFERENCE
-RESERVED_FLAGS = tuple(1 << b for b in range(8) if not (1 << b) & CONFIGURE_FLAGS)  # CONFIGURE: 0x04..0x80
+CONFIGURE_FLAGS = proto.CFG_COLD_START | proto.CFG_STREAMED_REFERENCE | proto.CFG_INPUT_BOUNDS
+RESERVED_FLAGS = tuple(1 << b for b in range(8) if not (1 << b) & CONFIGURE_FLAGS)  # CONFIGURE: 0x08..0x80
 MEASUREMENT_FLAGS = proto.MEAS_VALID  # every other bit of MEASUREMENT flags is reserved: refused
 WORKSPACE = proto.WORKSPACE_M  # the plausible workspace (m)
 MAX_TIME_S = proto.MAX_TIME_S

@@ -168,6 +168,9 @@ RELATIONS: dict[tuple[str, int | None, str], tuple[int, float | None, dict, str]
     ("watchdog_s", None, "in_hi"): (
         F.WATCHDOG_S, None, {"duration_s": 60.0},
         "watchdog_s must be at most duration_s (default 10 s)"),
+    ("latency_s", None, "in_hi"): (
+        F.LATENCY_S, None, {"rate_hz": 1.0, "watchdog_s": 2.0},
+        "latency_s must be at most one period: 1 s at 1 Hz (whose watchdog must exceed 1 s)"),
 }
 
 

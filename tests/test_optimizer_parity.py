@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from host.reference_optimizer import METHODS, ProjectionOptimizer, rollout
-from optimizer_problems import OptimizerDriver, bounded_problems, full_horizon, reference_window
+from optimizer_problems import Bounds, OptimizerDriver, bounded_problems, full_horizon, reference_window
 
 
 def _python(pb, tol, schedule, max_iterations=50):
@@ -35,7 +35,20 @@ CASES = [
     # Input bounds as barriers, active at the optimum (and one infeasible warm start).
     (f"bounded: {name}", lambda name=name: bounded_problems()[name], 1e-6, (0, 1, 2))
     for name in bounded_problems()
+] + [
+    # The inputs through 30 ms velocity servos (the realistic plant's), at both rates.
+    ("servo 30 ms: window 10 Hz N=15 at t=2 s", lambda: servo_window(10, 20, 15), 1e-6, (0, 1, 2)),
+    ("servo 30 ms: window 30 Hz N=15 at t=0", lambda: servo_window(30, 0, 15), 1e-6, (0, 1, 2)),
+    # The limited plant's servos: 1.5 m/s, 4 m/s^2 on the servos' own velocity change.
+    ("servo 30 ms, speed and acceleration bounds: 30 Hz at t=0", lambda: servo_window(30, 0, 15, bounds=Bounds(
+        speed=(1.5, 1.5), accel=(4.0, 4.0))), 1e-6, (0, 1, 2)),
 ]
+
+
+def servo_window(rate, start, n, tau=(0.03, 0.03), bounds=None):
+    pb = reference_window(rate, start, n)
+    pb.servo_tau, pb.bounds = tau, bounds
+    return pb
 
 
 @pytest.mark.parametrize("name,make,tol,schedule", CASES, ids=[c[0] for c in CASES])

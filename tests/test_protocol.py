@@ -524,7 +524,7 @@ def test_catalog_matches_the_brief() -> None:
         "Ack": 0x80, "Info": 0x81, "Started": 0x83, "Command": 0x90, "Telemetry": 0x91,
         "Faults": 0x92, "Log": 0x9F, "Error": 0xEE}
     sizes = {cls.__name__: p.payload_size(cls) for cls in p.MESSAGE_CLASSES}
-    assert sizes == {"Hello": 0, "Configure": 402, "Start": 0, "Stop": 0, "Estop": 0,
+    assert sizes == {"Hello": 0, "Configure": 442, "Start": 0, "Stop": 0, "Estop": 0,
                      "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
                      "Ack": 2, "Info": 157, "Started": 24, "Command": 38, "Telemetry": 101,
                      "Faults": 96, "Log": 121, "Error": 52}
@@ -534,13 +534,16 @@ def test_catalog_matches_the_brief() -> None:
 
 
 # --- protocol version 5: what the schema says a receiver accepts ---------------------------
-def test_version_5_header_and_info() -> None:
-    assert p.VERSION == 5
-    assert p.encode_packet(p.Hello(), 1)[0] == 5
+def test_version_6_header_info_and_configure() -> None:
+    assert p.VERSION == 6
+    assert p.encode_packet(p.Hello(), 1)[0] == 6
+    # v6: the prediction's actuators and latency, the planning bound, last in CONFIGURE.
+    assert [s.name for s in p.Configure.LAYOUT][-3:] == ["servo_tau", "latency_s", "accel_max"]
+    assert p.CFG_INPUT_BOUNDS == 0x04
     assert [s.name for s in p.Info.LAYOUT][-9:] == ["reference_capacity", "target", "workspace_m",
                                                      "plausible_margin_m", "param_names", "input_min",
                                                      "input_max", "input_speed_max", "discretization"]
-    assert p.Info().protocol_version == 5 and p.Info().discretization == "vi"
+    assert p.Info().protocol_version == 6 and p.Info().discretization == "vi"
     assert [s.name for s in p.Faults.LAYOUT][-1] == "clamped_commands"
     assert len(p.encode_payload(p.Info())) == 101 + 3 * 8 * p.DIMS["nu"] + 8
     assert [s.name for s in p.Info.LAYOUT][4:9] == ["nq", "nx", "nu", "ny", "nr"]

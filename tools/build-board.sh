@@ -1,13 +1,14 @@
 #!/bin/sh
-# Configure (once) and build the board tree (arm-none-eabi, QEMU mps2-an500) into
-# build-board/, then print the firmware ELF paths.
+# Configure (once) and build the board tree (arm-none-eabi; QEMU mps2-an500, or mps2-an386
+# with VIRHC_BOARD=m4f) into build-board/, then print the firmware ELF paths.
 #   tools/build-board.sh [target...]   (default: all targets)
 # Environment: BOARD_BUILD (build
 # directory, default build-board), JOBS (default 2), VPY (python with cmeel-eigen,
 # default .venv/bin/python), VIRHC_MODEL (the model, default crane) and VIRHC_GENERATED_DIR
 # (its generated code, default generated_c/), used when the build directory is configured.
-# Also passed on when configuring, if set: BOARD_CACHE (a CMake initial-cache file, e.g.
-# runtime/hal/board/small.cmake for the small RHC-only build), VIRHC_CONTROLLERS,
+# Also passed on when configuring, if set: VIRHC_BOARD (m7, the default, or m4f: the
+# Cortex-M4F; give it its own BOARD_BUILD, e.g. build-board-m4f), BOARD_CACHE (a CMake
+# initial-cache file, e.g. runtime/hal/board/small.cmake for the small RHC-only build), VIRHC_CONTROLLERS,
 # VIRHC_MAX_HORIZON, VIRHC_MAX_REFERENCE_POINTS, VIRHC_STORE_LINEARIZATION,
 # VIRHC_LINK_FOR_SIZE, VIRHC_BOARD_FPU_UL2D and VIRHC_BOARD_STACK_SIZE (the build options,
 # docs/board.md); unset, CMake's defaults.
@@ -25,6 +26,17 @@ for tool in cmake arm-none-eabi-gcc; do
   fi
 done
 
+if [ -f "$BUILD/CMakeCache.txt" ] && [ -n "${VIRHC_BOARD:-}" ]; then
+  # A tree is configured once, so another board asked of it would be ignored silently and
+  # the wrong firmware run; refuse instead.
+  configured=$(sed -n 's/^VIRHC_BOARD:[A-Z]*=//p' "$BUILD/CMakeCache.txt")
+  if [ "${configured:-m7}" != "$VIRHC_BOARD" ]; then
+    echo "build-board.sh: $BUILD is configured for VIRHC_BOARD=${configured:-m7}, not $VIRHC_BOARD" \
+         "(use another BOARD_BUILD, or remove $BUILD)" >&2
+    exit 2
+  fi
+fi
+
 if [ ! -f "$BUILD/CMakeCache.txt" ]; then
   # Eigen's CMake package from the venv's cmeel-eigen wheel (as the host build uses);
   # without it, find_package falls back to a system Eigen (libeigen3-dev), if any.
@@ -40,6 +52,7 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
     -DCMAKE_TOOLCHAIN_FILE=cmake/arm-none-eabi.cmake \
     -DCMAKE_BUILD_TYPE=Release \
     ${prefix:+"-DCMAKE_PREFIX_PATH=$prefix"} \
+    ${VIRHC_BOARD:+"-DVIRHC_BOARD=$VIRHC_BOARD"} \
     ${VIRHC_MODEL:+"-DVIRHC_MODEL=$VIRHC_MODEL"} \
     ${VIRHC_GENERATED_DIR:+"-DVIRHC_GENERATED_DIR=$VIRHC_GENERATED_DIR"} \
     ${VIRHC_CONTROLLERS:+"-DVIRHC_CONTROLLERS=$VIRHC_CONTROLLERS"} \

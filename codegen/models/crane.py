@@ -112,5 +112,7 @@ CRANE = MechanicalModel(
             "p_diag": (100.0, 100.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1),
             "r_diag": (0.1, 0.1),
             "meas_std": (3e-3, 3e-3, 1e-3, 1e-3),
-            "proc_std": (1e-3, 1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 1e-2, 1e-2)},
+            # 0.1 m/s on the kinematic velocities: a servo's velocity is the least certain part
+            # of its prediction (docs/estimator.md has the sweep that chose it).
+            "proc_std": (1e-3, 1e-3, 1e-3, 1e-3, 5e-3, 5e-3, 0.1, 0.1)},
 )

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from .schema import MODEL_DEFAULT, Constant, EnumDef, Field, Member, Message, Range, Schema
 
-VERSION = 5
+VERSION = 6
 NO_FIELD = 255  # ERROR.field when no field is to blame
 MAX_PACKET = 1024  # bytes of header + payload + CRC; the longest CONFIGURE of any model must fit
 # Its worst-case COBS size (before the 0x00 delimiter): one code byte per started 254-byte run,
@@ -98,6 +98,8 @@ ENUMS = (
         _m("cold_start", 0x01, "RHC initial guess by rolling out the reference inputs instead of "
                                "shifting the previous solution"),
         _m("streamed_reference", 0x02, "follow REFERENCE_POINT messages instead of the model's built-in reference"),
+        _m("input_bounds", 0x04, "RHC plans within `limits` and `accel_max` (relaxed log barriers in the "
+                                 "optimizer, docs/constraints.md) instead of leaving them to the final clamp"),
     ), flags=True, prefix="cfg"),
     EnumDef("MeasurementFlags", "MEASUREMENT `flags`", (
         _m("valid", 0x01, "the sample is valid; 0 = missing this tick: the EKF predicts only, `q` is ignored"),
@@ -183,6 +185,17 @@ MESSAGES = (
               "reference use, in INFO `param_names` order: calibrates the model "
               "without a rebuild", unit="param units", count="np", range=Range(-1e6, 1e6),
               accepts="a model the VI can step (else START is refused)", default=MODEL_DEFAULT),
+        Field("servo_tau", "f64", "the prediction's actuator model: per input, the time constant of the "
+              "first-order velocity servo that follows a kinematic input's commanded velocity; 0 = an ideal "
+              "actuator (the command's velocity at once)", unit="s", count="nu", range=Range(0.0, 1.0),
+              accepts="0 for a force input", default=0.0),
+        Field("latency_s", "f64", "age of each MEASUREMENT's sample when it arrives; the estimator fuses "
+              "it as the configuration that long before the tick", unit="s", range=Range(0.0, 1.0),
+              accepts="at most 1 / `rate_hz`", default=0.0),
+        Field("accel_max", "f64", "per input the actuator's acceleration limit, a planning bound: with "
+              "`flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with "
+              "`servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none",
+              unit="input units/s^2", count="nu", range=Range(0.0, 1e4), default=0.0),
     )),
     Message("START", 0x03, True, "IDLE/STOP -> RUN once the controller is prepared", reply="STARTED or ERROR"),
     Message("STOP", 0x04, True, "RUN -> STOP (zero velocity)", reply="ACK or ERROR"),

@@ -3,6 +3,7 @@
 
 add_library(virhc_core STATIC
   model.cpp
+  servo_lag.cpp
   riccati.cpp
   optimizer.cpp
   reference.cpp
@@ -30,6 +31,11 @@ option(VIRHC_STORE_LINEARIZATION
        "Keep each stage's A, B during an iteration (OFF: recompute them, same bits, less RAM, more instructions)" ON)
 if(NOT VIRHC_STORE_LINEARIZATION)
   target_compile_definitions(virhc_core PUBLIC VIRHC_STORE_LINEARIZATION=0)
+endif()
+option(VIRHC_ACTUATOR_MODEL
+       "Servo lag and measurement latency in the prediction (OFF: CONFIGURE servo_tau, latency_s must be 0)" ON)
+if(NOT VIRHC_ACTUATOR_MODEL)
+  target_compile_definitions(virhc_core PUBLIC VIRHC_ACTUATOR_MODEL=0)
 endif()
 option(VIRHC_INPUT_BARRIERS
        "RHC keeps the kinematic inputs within their limits by log barriers (OFF: the final clamp alone)" OFF)

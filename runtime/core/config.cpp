@@ -69,6 +69,16 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
   // watchdog at all.
   if (!(c.watchdog_s > 1.0 / c.rate_hz) || !(c.watchdog_s <= c.duration_s))
     return refuse(err, ConfigureField::WatchdogS, "watchdog_s must be in (1/rate, min(duration, 60)]");
+  for (int i = 0; i < kNu; ++i) {
+    if (c.servo_tau[i] == 0.0) continue;
+    if (i >= kNk) return refuse(err, ConfigureField::ServoTau, "servo_tau of a force input must be 0");
+    if (!kActuatorModelBuilt)
+      return refuse(err, ConfigureField::ServoTau, "servo model not built in (VIRHC_ACTUATOR_MODEL=OFF)", true);
+  }
+  if (!kActuatorModelBuilt && c.latency_s != 0.0)
+    return refuse(err, ConfigureField::LatencyS, "latency model not built in (VIRHC_ACTUATOR_MODEL=OFF)", true);
+  // The estimator interpolates the sample between the last two steps (ekf.hpp).
+  if (!(c.latency_s <= 1.0 / c.rate_hz)) return refuse(err, ConfigureField::LatencyS, "latency_s over one period");
   return true;
 }
 

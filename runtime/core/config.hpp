@@ -30,6 +30,7 @@ struct ControllerConfig {
   ControllerKind controller = ControllerKind::Rhc;
   bool cold_start = false;
   bool streamed_reference = false;
+  bool input_bounds = false;  ///< RHC plans within the limits and accel_max (input_barrier.hpp)
   int horizon = 15;
   int max_iterations = 0;       ///< 0 = no cap
   double rate_hz = 10.0;
@@ -42,6 +43,9 @@ struct ControllerConfig {
   EkfNoise noise;
   double watchdog_s = 1.0;
   ModelParams params = default_params().tail<kNprm - 1>();  ///< the model's physical parameters (no dt)
+  Input servo_tau = Input::Zero();  ///< the prediction's velocity servo time constants [s], 0 = ideal
+  double latency_s = 0.0;           ///< age of a measurement's sample on arrival [s]
+  Input accel_max = Input::Zero();  ///< planning bound of each input's acceleration [input units/s^2], 0 = none
 };
 
 using proto::ConfigureField;

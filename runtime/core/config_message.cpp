@@ -3,7 +3,7 @@
 namespace virhc {
 
 // The wire layout of the arrays below is the schema's (codegen/protocol/catalog.py).
-static_assert(proto::Configure::kFieldCount == 17, "a CONFIGURE field was added: map it here");
+static_assert(proto::Configure::kFieldCount == 20, "a CONFIGURE field was added: map it here");
 static_assert(proto::kNx == static_cast<std::size_t>(kNx) && proto::kNu == static_cast<std::size_t>(kNu) &&
                   proto::kNq == static_cast<std::size_t>(kNq) && proto::kNp == static_cast<std::size_t>(kNprm - 1) &&
                   proto::kNy == static_cast<std::size_t>(kNy) && proto::kNr == static_cast<std::size_t>(kNr),
@@ -23,6 +23,7 @@ ControllerConfig from_message(const proto::Configure& m) {
   c.controller = static_cast<ControllerKind>(m.controller);
   c.cold_start = (m.flags & proto::kCfgColdStart) != 0;
   c.streamed_reference = (m.flags & proto::kCfgStreamedReference) != 0;
+  c.input_bounds = (m.flags & proto::kCfgInputBounds) != 0;
   c.horizon = m.horizon;
   c.max_iterations = m.max_iterations;
   c.rate_hz = m.rate_hz;
@@ -43,6 +44,9 @@ ControllerConfig from_message(const proto::Configure& m) {
   c.noise.proc_std = State(m.proc_std);
   c.watchdog_s = m.watchdog_s;
   c.params = ModelParams(m.params);
+  c.servo_tau = Input(m.servo_tau);
+  c.latency_s = m.latency_s;
+  c.accel_max = Input(m.accel_max);
   return c;
 }
 
@@ -50,7 +54,8 @@ proto::Configure to_message(const ControllerConfig& c) {
   proto::Configure m{};
   m.controller = static_cast<std::uint8_t>(c.controller);
   m.flags = static_cast<std::uint8_t>((c.cold_start ? proto::kCfgColdStart : 0) |
-                                      (c.streamed_reference ? proto::kCfgStreamedReference : 0));
+                                      (c.streamed_reference ? proto::kCfgStreamedReference : 0) |
+                                      (c.input_bounds ? proto::kCfgInputBounds : 0));
   // Integers the wire cannot carry saturate to a value validation refuses.
   m.horizon = static_cast<std::uint16_t>(c.horizon < 0 ? 0 : (c.horizon > 0xffff ? 0xffff : c.horizon));
   m.max_iterations = static_cast<std::uint16_t>(c.max_iterations < 0 ? 0 : (c.max_iterations > 0xffff ? 0xffff : c.max_iterations));
@@ -72,6 +77,9 @@ proto::Configure to_message(const ControllerConfig& c) {
   put(m.proc_std, c.noise.proc_std);
   m.watchdog_s = c.watchdog_s;
   put(m.params, c.params);
+  put(m.servo_tau, c.servo_tau);
+  m.latency_s = c.latency_s;
+  put(m.accel_max, c.accel_max);
   return m;
 }
 

@@ -37,11 +37,13 @@ bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   dt_ = prm[0];
   budget_us_ = effective_budget_us(c);
   vi_.set_params(prm);
+  vi_.set_servo_tau(c.servo_tau);
   ref_.set_builtin(c.reference);
   ref_.set_streamed(c.streamed_reference);
   ref_.clear_stream();  // a new configuration is a new run: its points start afresh
   time_ = 0.0;
   ekf_.set_noise(c.noise);
+  ekf_.set_latency_fraction(c.latency_s * c.rate_hz);
   // Without a usable measurement for as long as the watchdog allows silence, stop.
   unobserved_limit_ = static_cast<int>(std::ceil(c.watchdog_s * c.rate_hz));
   hold_ = rest_input(q0);
@@ -80,14 +82,19 @@ StartReport ControlCore::start() {
   rhc_next_valid_ = false;
   time_ = 0.0;
   stop_reason_ = StopReason::None;
-  // RHC optimizes within the configured limits when the barriers are built on (input_barrier.hpp);
+  // RHC optimizes within the configured limits when CONFIGURE asks (flags input_bounds) or the build
+  // turns the barriers on by default (input_barrier.hpp);
   // the other controllers, the full-horizon plan included, stay unconstrained.
   InputBounds bounds;
   bounds.min = cfg_.limits.min;
   bounds.max = cfg_.limits.max;
   bounds.speed = cfg_.limits.speed;
+  for (int i = 0; i < kNu; ++i) {
+    if (cfg_.accel_max[i] > 0.0) bounds.accel[i] = cfg_.accel_max[i];
+  }
+  bounds.accel_gain = vi_.accel_gain();
   BarrierSettings barrier = barrier_;
-  barrier.enabled = barrier.enabled && cfg_.controller == ControllerKind::Rhc;
+  barrier.enabled = (barrier.enabled || cfg_.input_bounds) && cfg_.controller == ControllerKind::Rhc;
   opt_.set_barrier(bounds, barrier);
   // Every controller predicts with the VI at this rate: refuse a rate at which even
   // standing still where the reference starts has no step solution.

@@ -2,7 +2,18 @@
  * @file ekf.hpp
  * @brief Extended Kalman filter with the VI as process model and its A as Jacobian.
  *
- * Measurement z = q (all four configurations, camera-tracked): H = [I 0].
+ * Measurement z = q (every configuration, camera-tracked), taken a known latency L
+ * (at most one period) before the tick it arrives at. The sample is the configuration
+ * at t_k - L, which lies between the last two steps: the filter carries the previous
+ * step's configuration q_prev next to the state (an augmented state [x, q_prev]) and
+ * fuses z as the linear interpolation
+ *
+ *     z = (1 - s) q_k + s q_{k-1},   s = L / dt,
+ *
+ * so the estimate stays that of the tick itself, the time the command acts from (the
+ * alternative, filtering at t_k - L and predicting forward, needs a VI step of a
+ * fraction of dt: another step size than the model's). s = 0 is the plain filter
+ * H = [I 0], bit for bit.
  * The predict step is the same VI step the controller uses to look one tick
  * ahead, so the caller passes its result in instead of solving it twice.
  * Measurements that are not finite, outside the plausible workspace or too far
@@ -15,10 +26,10 @@
 
 namespace virhc {
 
-/** @brief Noise standard deviations. */
+/** @brief Noise standard deviations (default: the model's tuning, as CONFIGURE's defaults). */
 struct EkfNoise {
-  Config meas_std = Config::Constant(2e-3);
-  State proc_std = State::Constant(1e-3);
+  Config meas_std = ModelFacts::filter_meas_std();
+  State proc_std = ModelFacts::filter_proc_std();
 };
 
 /** @brief Plausibility gates for measurements. */
@@ -37,13 +48,27 @@ using MeasurementResult = proto::MeasurementStatus;
 
 class Ekf {
  public:
+  /** The augmented state [x, q_prev] and its covariance (no q_prev in a build without it). */
+  static constexpr int kNlag = kActuatorModelBuilt ? kNq : 0;
+  static constexpr int kNa = kNx + kNlag;
+  using Augmented = Eigen::Matrix<double, kNa, 1>;
+  using MatAug = Eigen::Matrix<double, kNa, kNa>;
+
   void set_noise(const EkfNoise& n) { noise_ = n; }
   void set_gates(const EkfGates& g) { gates_ = g; }
+  /** @brief The measurement's age as a fraction of the period, in [0, 1] (clamped). */
+  void set_latency_fraction(double s) { s_ = s > 1.0 ? 1.0 : (s > 0.0 ? s : 0.0); }
 
-  /** @brief Start at @p x0 with covariance diag(meas_std^2) on q and proc_std^2 on the rest. */
+  /**
+   * @brief Start at @p x0, at rest there (q_prev = q), with covariance diag(meas_std^2) on
+   * q (and on q_prev, fully correlated with q) and proc_std^2 on the rest.
+   */
   void reset(const State& x0);
 
-  /** @brief Predict with a VI step already solved: x = f(x, u), P = A P A' + Qproc. */
+  /**
+   * @brief Predict with a VI step already solved: x = f(x, u), q_prev = q,
+   * P = F P F' + diag(Qproc, 0) with F = [[A, 0], [H, 0]].
+   */
   void predict(const State& x_pred, const MatA& a);
 
   /**
@@ -52,18 +77,22 @@ class Ekf {
    */
   MeasurementResult update(const Config& z, bool valid);
 
-  const State& x() const { return x_; }
-  const MatA& covariance() const { return p_; }
+  State x() const { return xa_.head<kNx>(); }
+  /** @brief The state's covariance (the top-left block of the augmented one). */
+  MatA covariance() const { return p_.topLeftCorner<kNx, kNx>(); }
 
  private:
+  /** @brief What the state predicts the sensor sees: (1 - s) q + s q_prev. */
+  Config expected_measurement() const;
   bool in_workspace(const Config& z) const;
   bool near_prediction(const Config& z) const;
   int far_in_a_row_ = 0;
 
   EkfNoise noise_;
   EkfGates gates_;
-  State x_ = State::Zero();
-  MatA p_ = MatA::Identity();
+  double s_ = 0.0;
+  Augmented xa_ = Augmented::Zero();
+  MatAug p_ = MatAug::Identity();
 };
 
 }  // namespace virhc

@@ -13,7 +13,10 @@
  * (q_k - q_{k-1}) / dt. Per kinematic input i, with the slack normalized by the bound's scale:
  *   position      min_i <= u_i <= max_i                 scale (max_i - min_i) / 2
  *   speed         |(u_i - q_i) / dt| <= speed_i          scale speed_i
- *   acceleration  |((u_i - q_i) / dt - v_i) / dt| <= accel_i   scale accel_i (optional)
+ *   acceleration  g_i |(u_i - q_i) / dt - v_i| / dt <= accel_i   scale accel_i (optional)
+ * where g_i is 1 for an ideal actuator (the second difference) and dt / tau for a velocity
+ * servo (servo_lag.hpp, v_i then the servo's velocity): the servo's acceleration starts at
+ * (vc - v) / tau, so the bound keeps it in the range where the first-order model is exact.
  * So a barrier's Hessian eps beta'' g g' has a u_i/u_i entry (R), q_i and v_i entries
  * (Q) and q_i/u_i, v_i/u_i couplings (the LQ's S): the Riccati recursion carries all of
  * them as it is; no augmented state is needed.
@@ -42,6 +45,7 @@ struct InputBounds {
   Input max = Input::Constant(INFINITY);
   Input speed = Input::Zero();  ///< |(u_k - q_k) / dt| [input units/s]
   Input accel = Input::Constant(VIRHC_BARRIER_ACCEL_MAX);  ///< |second difference| / dt^2 [input units/s^2]
+  Input accel_gain = Input::Ones();  ///< g of the acceleration bound (1, or dt / tau for a servo)
 };
 
 /**

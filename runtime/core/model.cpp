@@ -16,6 +16,8 @@ constexpr double kInputSpeedMax[] = VIRHC_FACT(INPUT_SPEED_MAX);
 constexpr double kPlausibleMin[] = VIRHC_FACT(PLAUSIBLE_MIN);
 constexpr double kPlausibleMax[] = VIRHC_FACT(PLAUSIBLE_MAX);
 constexpr double kMeasurementStd[] = VIRHC_FACT(MEAS_STD_DEFAULT);
+constexpr double kFilterMeasStd[] = VIRHC_FACT(FILTER_MEAS_STD);
+constexpr double kFilterProcStd[] = VIRHC_FACT(FILTER_PROC_STD);
 
 // CasADi's calling convention: arrays of input and output pointers; the SX code
 // needs no integer or real work arrays (checked by the *_SZ_W macros below).
@@ -38,7 +40,8 @@ bool all_finite(const double* v, int n) {
 }
 }  // namespace
 
-Status ModelVi::step(const State& x, const Input& u, State* x_next, StepSolution* w, int* iterations) const {
+Status ModelVi::step(const State& x, const Input& u_cmd, State* x_next, StepSolution* w, int* iterations) const {
+  const Input u = vi_input(x, u_cmd);
   const double* arg[4] = {x.data(), u.data(), prm_.data(), nullptr};
   double* res[2] = {w->data(), nullptr};
   if (VIRHC_FN(guess)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
@@ -57,6 +60,7 @@ Status ModelVi::step(const State& x, const Input& u, State* x_next, StepSolution
       const double* sarg[4] = {x.data(), u.data(), w->data(), prm_.data()};
       double* sres[1] = {x_next->data()};
       if (VIRHC_FN(state)(sarg, sres, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+      if (servo_active()) servo_.set_velocities(x, u_cmd, x_next);
       return all_finite(x_next->data(), kNx) ? Status::Ok : Status::ViNonFinite;
     }
     *w = w_next;
@@ -64,18 +68,23 @@ Status ModelVi::step(const State& x, const Input& u, State* x_next, StepSolution
   return Status::ViNotConverged;
 }
 
-Status ModelVi::linearize(const State& x, const Input& u, const StepSolution& w, MatA* a, MatB* b) const {
+Status ModelVi::linearize(const State& x, const Input& u_cmd, const StepSolution& w, MatA* a, MatB* b) const {
+  const Input u = vi_input(x, u_cmd);
   const double* arg[4] = {x.data(), u.data(), w.data(), prm_.data()};
   double* res[2] = {a->data(), b->data()};  // Eigen and CasADi dense outputs are both column-major
   if (VIRHC_FN(linearize)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  if (servo_active()) servo_.chain_jacobians(a, b);
   return all_finite(a->data(), kNx * kNx) && all_finite(b->data(), kNx * kNu) ? Status::Ok : Status::ViNonFinite;
 }
 
-Status ModelVi::hessian_z(const State& x, const Input& u, const StepSolution& w, const State& z, MatA* hxx,
-                          MatB* hxu, MatUU* huu) const {
+Status ModelVi::hessian_z(const State& x, const Input& u_cmd, const StepSolution& w, const State& z_next,
+                          MatA* hxx, MatB* hxu, MatUU* huu) const {
+  const Input u = vi_input(x, u_cmd);
+  const State z = servo_active() ? servo_.vi_adjoint(z_next) : z_next;
   const double* arg[5] = {x.data(), u.data(), w.data(), z.data(), prm_.data()};
   double* res[3] = {hxx->data(), hxu->data(), huu->data()};
   if (VIRHC_FN(hessian_z)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  if (servo_active()) servo_.chain_hessians(hxx, hxu, huu);
   return all_finite(hxx->data(), kNx * kNx) ? Status::Ok : Status::ViNonFinite;
 }
 
@@ -149,5 +158,7 @@ Input ModelFacts::input_speed_max() { return from_array<Input>(kInputSpeedMax); 
 Config ModelFacts::plausible_min() { return from_array<Config>(kPlausibleMin); }
 Config ModelFacts::plausible_max() { return from_array<Config>(kPlausibleMax); }
 Config ModelFacts::measurement_std() { return from_array<Config>(kMeasurementStd); }
+Config ModelFacts::filter_meas_std() { return from_array<Config>(kFilterMeasStd); }
+State ModelFacts::filter_proc_std() { return from_array<State>(kFilterProcStd); }
 
 }  // namespace virhc

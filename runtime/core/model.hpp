@@ -1,6 +1,6 @@
 /**
  * @file model.hpp
- * @brief Fixed-size types and a checked wrapper around the build's generated model.
+ * @brief A checked wrapper around the build's generated model, and the model's facts.
  *
  * Every size and every model fact comes from the generated headers through
  * virhc_model.h (CMake VIRHC_MODEL): the runtime names no model. This wrapper is the
@@ -8,45 +8,11 @@
  */
 #pragma once
 
-#include <Eigen/Core>
-
+#include "model_types.hpp"
+#include "servo_lag.hpp"
 #include "status.hpp"
-#include "virhc_model.h"
-
-static_assert(VIRHC_GENERATOR_VERSION == 1, "runtime written for generator version 1: regenerate or update");
 
 namespace virhc {
-
-constexpr int kNx = VIRHC_NX;
-constexpr int kNu = VIRHC_NU;
-constexpr int kNq = VIRHC_NQ;
-constexpr int kNd = VIRHC_ND;
-constexpr int kNw = VIRHC_NW;
-constexpr int kNy = VIRHC_NY;
-constexpr int kNr = VIRHC_NR;
-constexpr int kNref = VIRHC_NREF;
-constexpr int kNprm = VIRHC_NPRM;
-/** Inputs u = [kinematic configurations at the next step (kNk), force inputs (kNf)]. */
-constexpr int kNk = VIRHC_NK;
-constexpr int kNf = kNu - kNk;
-static_assert(kNq == kNd + kNk && kNf >= 0, "the kinematic configurations are the tail of q and the first inputs");
-
-using State = Eigen::Matrix<double, kNx, 1>;
-using Input = Eigen::Matrix<double, kNu, 1>;
-using Config = Eigen::Matrix<double, kNq, 1>;
-using Output = Eigen::Matrix<double, kNy, 1>;
-using StepSolution = Eigen::Matrix<double, kNw, 1>;
-using MatA = Eigen::Matrix<double, kNx, kNx>;
-using MatB = Eigen::Matrix<double, kNx, kNu>;
-using MatUU = Eigen::Matrix<double, kNu, kNu>;
-using Gain = Eigen::Matrix<double, kNu, kNx>;
-using Params = Eigen::Matrix<double, kNprm, 1>;
-/** The model's physical parameters: Params without dt (what CONFIGURE params carries). */
-using ModelParams = Eigen::Matrix<double, kNprm - 1, 1>;
-/** Parameters of the model's built-in reference (what CONFIGURE reference carries). */
-using ReferenceParams = Eigen::Matrix<double, kNr, 1>;
-/** Unknowns of the reference map: [q, output multipliers, constraint multipliers]. */
-using ReferenceSolution = Eigen::Matrix<double, kNref, 1>;
 
 /** @brief The model's facts from its description, as fixed-size vectors. */
 struct ModelFacts {
@@ -60,6 +26,8 @@ struct ModelFacts {
   static Config plausible_min();   ///< plausibility bounds of a measured configuration
   static Config plausible_max();
   static Config measurement_std();
+  static Config filter_meas_std();  ///< the estimator's default noise (CONFIGURE meas_std default)
+  static State filter_proc_std();   ///< (CONFIGURE proc_std default)
 };
 
 /** @brief The input that stands still at configuration @p q: its kinematic part, no force. */
@@ -79,7 +47,21 @@ class ModelVi {
 
   const Params& params() const { return prm_; }
   double dt() const { return prm_[0]; }
-  void set_params(const Params& prm) { prm_ = prm; }
+  void set_params(const Params& prm) {
+    prm_ = prm;
+    if (kActuatorModelBuilt) servo_.set(servo_tau_, dt());
+  }
+  /**
+   * @brief The actuators' first-order velocity servos (servo_lag.hpp), folded into every
+   * step and its derivatives: per input the time constant, 0 = ideal (the default).
+   */
+  void set_servo_tau(const Input& tau) {
+    servo_tau_ = tau;
+    if (kActuatorModelBuilt) servo_.set(servo_tau_, dt());
+  }
+  const Input& servo_tau() const { return servo_tau_; }
+  /** @brief The acceleration bounds' gain of each input (ServoLag::accel_gain; ones: ideal). */
+  Input accel_gain() const { return servo_active() ? servo_.accel_gain() : Input::Ones(); }
 
   /**
    * @brief Solve one step by Newton's method on the generated correction.
@@ -115,8 +97,13 @@ class ModelVi {
 
  private:
   Status reference_newton(const Output& y, ReferenceSolution* z, int* iterations) const;
+  /** @brief The kinematic inputs the actuators reach for (x, u): what the VI steps with. */
+  Input vi_input(const State& x, const Input& u) const { return servo_active() ? servo_.reached(x, u) : u; }
+  bool servo_active() const { return kActuatorModelBuilt && servo_.active(); }
 
   Params prm_;
+  Input servo_tau_ = Input::Zero();
+  ServoLag servo_;
 };
 
 }  // namespace virhc

@@ -48,7 +48,7 @@ double stage_barrier(const InputBounds& b, const BarrierSettings& s, double eps,
       bound(1.0 + uq * c, i, c, -c, 0.0);
     }
     if (std::isfinite(b.accel[i]) && b.accel[i] > 0.0) {
-      const double c = 1.0 / (b.accel[i] * dt * dt), cv = 1.0 / (b.accel[i] * dt);
+      const double c = b.accel_gain[i] / (b.accel[i] * dt * dt), cv = b.accel_gain[i] / (b.accel[i] * dt);
       const double a = uq * c - x[kKinematicVelocityIndex + i] * cv;  // acceleration / accel
       bound(1.0 - a, i, -c, c, cv);
       bound(1.0 + a, i, c, -c, -cv);
@@ -86,7 +86,7 @@ double Optimizer::bound_violation() const {
       if (std::isfinite(b.speed[i]) && b.speed[i] > 0.0)
         worst = std::fmax(worst, std::fabs(uq / dt) / b.speed[i] - 1.0);
       if (std::isfinite(b.accel[i]) && b.accel[i] > 0.0) {
-        const double a = (uq / dt - x_[k][kKinematicVelocityIndex + i]) / dt;
+        const double a = b.accel_gain[i] * (uq / dt - x_[k][kKinematicVelocityIndex + i]) / dt;
         worst = std::fmax(worst, std::fabs(a) / b.accel[i] - 1.0);
       }
     }

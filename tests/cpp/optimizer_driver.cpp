@@ -10,6 +10,9 @@
  *   optimize_bounded (the same numbers, then) min[2] max[2] speed[2] accel[2]
  *            eps_start eps_final eps_factor delta_per_eps margin
  *     -> the same, with the input barriers on (a bound <= 0 / inf is absent)
+ *   optimize_servo, optimize_bounded_servo (the numbers of optimize / optimize_bounded, then) tau[2]
+ *     -> the same, the model's inputs acting through velocity servos (servo_lag.hpp; with
+ *        bounds, the acceleration bound on the servos' velocity)
  *   dare dt q[8] r[2] q_eq[4]   -> "K ..." (row-major 2x8) "P ..." (row-major 8x8) or "error"
  *   lq N A[N*64] B[N*16] q[(N+1)*8] r[N*2] Q[N*64] S[N*16] R[N*4] QN[64]  (column-major)
  *     -> "dU ..." "dX ..." or "error"
@@ -51,7 +54,7 @@ void print(const char* tag, const double* v, int n) {
   std::printf("\n");
 }
 
-int optimize(bool bounded) {
+int optimize(bool bounded, bool servo) {
   double dt, nd, tol, m1, it1, m2, maxit;
   if (!read(&dt, 1) || !read(&nd, 1) || !read(&tol, 1) || !read(&m1, 1) || !read(&it1, 1) || !read(&m2, 1) ||
       !read(&maxit, 1))
@@ -61,6 +64,7 @@ int optimize(bool bounded) {
   prm[CRANE_PRM_DT] = dt;
   static ModelVi vi;
   vi.set_params(prm);
+  vi.set_servo_tau(Input::Zero());
   static Optimizer opt(&vi);
   State x0;
   CostWeights w;
@@ -90,6 +94,12 @@ int optimize(bool bounded) {
         !read(&barrier.delta_per_eps, 1) || !read(&barrier.margin, 1))
       return 1;
   }
+  if (servo) {
+    Input tau;
+    if (!read_mat(&tau)) return 1;
+    vi.set_servo_tau(tau);
+  }
+  bounds.accel_gain = vi.accel_gain();
   opt.set_barrier(bounds, barrier);
   Status st = opt.start_rollout(x0, guess);
   if (st != Status::Ok) {
@@ -248,6 +258,7 @@ int core_loop() {
   prm[0] = 1.0 / rate;
   static ModelVi vi;
   vi.set_params(prm);
+  vi.set_servo_tau(Input::Zero());
   static Reference ref(&vi);
   ref.set_builtin(cfg.reference);
   const double dt = 1.0 / rate;
@@ -275,8 +286,10 @@ int main() {
   char cmd[32];
   while (std::scanf("%31s", cmd) == 1) {
     int rc = 1;
-    if (std::strcmp(cmd, "optimize") == 0) rc = optimize(false);
-    else if (std::strcmp(cmd, "optimize_bounded") == 0) rc = optimize(true);
+    if (std::strcmp(cmd, "optimize") == 0) rc = optimize(false, false);
+    else if (std::strcmp(cmd, "optimize_bounded") == 0) rc = optimize(true, false);
+    else if (std::strcmp(cmd, "optimize_servo") == 0) rc = optimize(false, true);
+    else if (std::strcmp(cmd, "optimize_bounded_servo") == 0) rc = optimize(true, true);
     else if (std::strcmp(cmd, "dare") == 0) rc = dare();
     else if (std::strcmp(cmd, "lq") == 0) rc = lq();
     else if (std::strcmp(cmd, "barrier") == 0) rc = barrier();

@@ -791,7 +791,9 @@ TEST(validate_configure_refuses_nan_in_every_real_field) {
                          VIRHC_ARRAY(RDiag, r_diag),     VIRHC_ARRAY(PDiag, p_diag),
                          VIRHC_ARRAY(Limits, limits),    VIRHC_ARRAY(Reference, reference),
                          VIRHC_ARRAY(MeasStd, meas_std), VIRHC_ARRAY(ProcStd, proc_std),
-                         VIRHC_REALS(WatchdogS, watchdog_s), VIRHC_ARRAY(Params, params)};
+                         VIRHC_REALS(WatchdogS, watchdog_s), VIRHC_ARRAY(Params, params),
+                         VIRHC_ARRAY(ServoTau, servo_tau), VIRHC_REALS(LatencyS, latency_s),
+                         VIRHC_ARRAY(AccelMax, accel_max)};
 #undef VIRHC_REALS
 #undef VIRHC_ARRAY
   std::size_t slots = 0;

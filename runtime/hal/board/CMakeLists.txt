@@ -1,5 +1,8 @@
-# Board HAL for the MPS2 AN500 (QEMU -M mps2-an500). Only added when cross-compiling
-# (runtime/CMakeLists.txt); see docs/board.md for the facts behind it.
+# Board HAL for the MPS2 boards: AN500 (Cortex-M7, QEMU -M mps2-an500, VIRHC_BOARD=m7) and
+# AN386 (Cortex-M4F, -M mps2-an386, VIRHC_BOARD=m4f). Their peripherals (CMSDK UART, timers,
+# FPGAIO counter, interrupt lines) are the same, so the same sources serve both; the board is
+# the CPU flags (cmake/arm-none-eabi.cmake) and the linker script (firmware.cmake). Only
+# added when cross-compiling (runtime/CMakeLists.txt); see docs/board.md for the facts.
 enable_language(ASM)
 
 # The HAL implementation (hal.hpp) plus startup code, vector table and fault handlers.
@@ -15,6 +18,10 @@ add_library(virhc_hal_board STATIC
 # Firmware code includes "hal.hpp" and "board/board.hpp".
 target_include_directories(virhc_hal_board PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_compile_options(virhc_hal_board PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${VIRHC_CXX_WARNINGS}>)
+# The board's name and QEMU machine, for the identity line in the ELF (startup.cpp) and the
+# selftest's `board` reply.
+target_compile_definitions(virhc_hal_board PUBLIC
+  VIRHC_BOARD_NAME="${VIRHC_BOARD}" VIRHC_BOARD_MACHINE="${VIRHC_BOARD_MACHINE}")
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
 

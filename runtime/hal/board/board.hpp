@@ -21,8 +21,8 @@ extern "C" void virhc_board_report_fault(const char* what, std::uint32_t pc, std
                                          std::uint32_t xpsr);
 
 /**
- * Places a large zero-initialised static object in the 16 MiB PSRAM at 0x60000000
- * instead of the 4 MiB RAM (zeroed at reset like .bss), e.g.
+ * Places a large zero-initialised static object in the 16 MiB PSRAM (0x60000000 on the
+ * AN500, 0x21000000 on the AN386) instead of the 4 MiB RAM (zeroed at reset like .bss), e.g.
  * `VIRHC_BOARD_PSRAM_BSS static double big[100000];`.
  */
 #define VIRHC_BOARD_PSRAM_BSS __attribute__((section(".psram_bss")))

@@ -1,4 +1,4 @@
-// <model>_fw for the emulated Cortex-M7 board: the same firmware loop as the host build.
+// <model>_fw for the emulated boards (Cortex-M7 or -M4F): the same firmware loop as the host build.
 #include <cstdint>
 
 #include "board/board.hpp"

@@ -1,9 +1,10 @@
-# cmake -DELF=<fw.elf> -DNM=<arm-none-eabi-nm> -DSIZE=<arm-none-eabi-size> -P check_elf.cmake
+# cmake -DELF=<fw.elf> -DNM=<arm-none-eabi-nm> -DSIZE=<arm-none-eabi-size> [-DBOARD=m7|m4f] -P check_elf.cmake
 #
 # Run after every firmware link (virhc_board_firmware). Fails, and deletes the ELF so that
 # nothing runs it by mistake, when the ELF defines any symbol of the heap, of C++
 # exceptions or of operator new: the firmware must run with no allocation at all.
-# Then prints text/data/bss, the use of each memory region and the stack size.
+# Then prints text/data/bss, the use of each memory region and the stack size (the regions
+# are 4 MiB of code, 4 MiB of RAM and 16 MiB of PSRAM on either board).
 cmake_minimum_required(VERSION 3.16)
 foreach(var ELF NM SIZE)
   if(NOT ${var})
@@ -69,14 +70,14 @@ if(sysv MATCHES "\n\\.psram_bss +([0-9]+)")
   set(psram ${CMAKE_MATCH_1})
 endif()
 if(stack_bottom STREQUAL "" OR stack_top STREQUAL "")
-  message(FATAL_ERROR "${name}: no __stack_bottom/__stack_top: not linked with mps2_an500.ld?")
+  message(FATAL_ERROR "${name}: no __stack_bottom/__stack_top: not linked with mps2_an500.ld or mps2_an386.ld?")
 endif()
 math(EXPR stack "0x${stack_top} - 0x${stack_bottom}")
 math(EXPR code_used "${text} + ${data}")
 math(EXPR ram_used "${data} + ${bss} - ${psram}")
 math(EXPR code_pm "${code_used} * 1000 / 4194304")
 math(EXPR ram_pm "${ram_used} * 1000 / 4194304")
-message(STATUS "${name}: text=${text} data=${data} bss=${bss} stack=${stack} "
+message(STATUS "${name} (board ${BOARD}): text=${text} data=${data} bss=${bss} stack=${stack} "
                "(CODE ${code_used}/4194304 = ${code_pm} permille, "
                "RAM ${ram_used}/4194304 = ${ram_pm} permille incl. stack, "
                "PSRAM ${psram}/16777216)")

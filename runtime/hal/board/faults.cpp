@@ -11,7 +11,8 @@
 #include "fmt.hpp"
 #include "mps2_an500_regs.hpp"
 
-extern "C" std::uint32_t __stack_bottom[], __stack_top[];  // mps2_an500.ld
+extern "C" std::uint32_t __stack_bottom[], __stack_top[];  // mps2_sections.ld
+extern "C" std::uint32_t __ram_end[];                       // end of the board's RAM
 
 namespace virhc::board {
 namespace {
@@ -66,7 +67,7 @@ const char* describe(std::uint32_t kind) {
 bool frame_readable(const std::uint32_t* frame) {
   const auto a = reinterpret_cast<std::uintptr_t>(frame);
   return a % 4 == 0 && a >= reinterpret_cast<std::uintptr_t>(__stack_bottom) &&
-         a + 8 * 4 <= 0x20000000u + 0x400000u;
+         a + 8 * 4 <= reinterpret_cast<std::uintptr_t>(__ram_end);
 }
 
 }  // namespace

@@ -3,7 +3,8 @@
  * @brief Register addresses of the MPS2 AN500 peripherals the HAL uses (internal).
  *
  * Addresses and bits as modelled by QEMU 7.2 `-M mps2-an500` (docs/board.md) and the
- * CMSDK / ARMv7-M documentation.
+ * CMSDK / ARMv7-M documentation. `-M mps2-an386` (the Cortex-M4F board) has the same
+ * peripherals at the same addresses and interrupt lines, so this file serves both.
  */
 #pragma once
 

@@ -3,6 +3,7 @@
  * @brief Bring-up firmware: answers one-line ASCII requests on UART0 using only hal.hpp.
  *
  *   ping          -> pong
+ *   board         -> "<board> <QEMU machine>" it was built for, e.g. "m4f mps2-an386"
  *   time          -> now_us() in decimal
  *   stack         -> "<high-water bytes> <stack size bytes>"
  *   spin N        -> "<elapsed us> <checksum>": N rounds of fixed double-precision work
@@ -121,11 +122,13 @@ void handle(const char* cmd) {
       elapsed = hal::now_us() - t0;
     }
     reply(line.dec(elapsed));
+  } else if (std::strcmp(cmd, "board") == 0) {
+    reply(VIRHC_BOARD_NAME " " VIRHC_BOARD_MACHINE);
   } else if (std::strcmp(cmd, "fault") == 0) {
     volatile std::uint32_t zero = 0;  // DIV_0_TRP is on: this traps (UsageFault)
     reply(line.str("err no fault: ").dec(virhc_selftest_divide(1, zero)));
   } else {
-    reply("err unknown command (ping, time, stack, spin N, idle US, fault)");
+    reply("err unknown command (ping, board, time, stack, spin N, idle US, fault)");
   }
 }
 

@@ -23,3 +23,6 @@ set(VIRHC_LINK_FOR_SIZE ON CACHE BOOL "")
 # differently); RAM then still has 7 KiB to spare under 64 KiB.
 # tests/test_board_footprint.py fails a run that leaves less than 1 KiB of it painted.
 set(VIRHC_BOARD_STACK_SIZE 11264 CACHE STRING "")
+# No servo lag or measurement latency in the prediction (CONFIGURE servo_tau and latency_s
+# must be 0): 6 KB of text, more than this build has to spare under 64 KiB.
+set(VIRHC_ACTUATOR_MODEL OFF CACHE BOOL "")

@@ -8,7 +8,7 @@
 #include "../hal.hpp"
 #include "board_layout.h"
 
-extern "C" std::uint32_t __stack_bottom[], __stack_top[];  // mps2_an500.ld
+extern "C" std::uint32_t __stack_bottom[], __stack_top[];  // mps2_sections.ld
 
 namespace virhc::hal {
 

@@ -5,8 +5,9 @@
 #include "board_layout.h"
 
     .syntax unified
-    .cpu cortex-m7
-    .fpu fpv5-d16
+    /* No .cpu/.fpu here: the board's -mcpu/-mfpu (cmake/arm-none-eabi.cmake) decide, so
+     * the object's build attributes match the board's and the rest of the image. Only
+     * ARMv7-M instructions are used, common to the Cortex-M4F and the Cortex-M7. */
     .thumb
 
 /* ---- vector table (at 0x00000000, where the core reads SP and PC at reset) --------- */
@@ -28,7 +29,7 @@ virhc_board_vectors:
     .word 0
     .word Default_Handler               /* PendSV */
     .word Default_Handler               /* SysTick (unused by the HAL) */
-    /* External interrupts 0..31 of the MPS2 AN385/AN386/AN500 images. */
+    /* External interrupts 0..31 of the MPS2 AN385/AN386/AN500 images (the same lines). */
     .word virhc_board_uart0_rx_irq      /* 0  UART0 RX */
     .rept 8
     .word Default_Handler               /* 1..8: UART0 TX, UART1/2, GPIO, TIMER0 */
@@ -50,7 +51,7 @@ Reset_Handler:
     ldr r0, =__stack_top
     msr msp, r0
     /* FPU on before any floating-point instruction: the C++ code (and memcpy/memset
-     * compiled for -mfpu=fpv5-d16) may use VFP registers anywhere. */
+     * compiled for the board's -mfpu) may use VFP registers anywhere. */
     ldr r0, =VIRHC_BOARD_CPACR
     ldr r1, [r0]
     orr r1, r1, #VIRHC_BOARD_CPACR_FPU_FULL

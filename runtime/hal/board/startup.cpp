@@ -11,7 +11,7 @@
 #include "board_internal.hpp"
 
 extern "C" {
-// Linker-script symbols (mps2_an500.ld).
+// Linker-script symbols (mps2_sections.ld).
 extern std::uint32_t __data_load[], __data_start[], __data_end[];
 extern std::uint32_t __bss_start[], __bss_end[];
 extern std::uint32_t __psram_bss_start[], __psram_bss_end[];
@@ -19,6 +19,13 @@ using InitFn = void (*)();
 extern InitFn __preinit_array_start[], __preinit_array_end[];
 extern InitFn __init_array_start[], __init_array_end[];
 }
+
+// Which board this image is for, as one text line in the ELF file: a non-allocated
+// section (mps2_sections.ld), so it costs no flash and nothing at run time. host/qemu.py
+// reads it to start the matching QEMU machine and to refuse another board's firmware
+// (a Cortex-M7 image would fault on the M4F's first double instruction).
+extern "C" __attribute__((section(".virhc_board"), used)) const char virhc_board_id[] =
+    "virhc-board " VIRHC_BOARD_NAME " machine " VIRHC_BOARD_MACHINE "\n";
 
 namespace {
 

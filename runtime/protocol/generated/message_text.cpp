@@ -70,6 +70,12 @@ void to_text(const Configure& m, char* out, std::size_t cap) {
   t.add("%.17g", m.watchdog_s);
   t.add(" params=");
   for (std::size_t i = 0; i < kNp; ++i) t.add(i ? ",%.17g" : "%.17g", m.params[i]);
+  t.add(" servo_tau=");
+  for (std::size_t i = 0; i < kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.servo_tau[i]);
+  t.add(" latency_s=");
+  t.add("%.17g", m.latency_s);
+  t.add(" accel_max=");
+  for (std::size_t i = 0; i < kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.accel_max[i]);
 }
 
 void to_text(const Start&, char* out, std::size_t cap) {

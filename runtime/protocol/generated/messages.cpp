@@ -67,6 +67,9 @@ std::size_t encode(const Configure& m, std::uint8_t* payload) {
   for (std::size_t i = 0; i < kNx; ++i) w.f64(m.proc_std[i]);
   w.f64(m.watchdog_s);
   for (std::size_t i = 0; i < kNp; ++i) w.f64(m.params[i]);
+  for (std::size_t i = 0; i < kNu; ++i) w.f64(m.servo_tau[i]);
+  w.f64(m.latency_s);
+  for (std::size_t i = 0; i < kNu; ++i) w.f64(m.accel_max[i]);
   return finish(w, Configure::kSize);
 }
 
@@ -90,6 +93,9 @@ bool decode(const std::uint8_t* payload, std::size_t len, Configure* out) {
   for (std::size_t i = 0; i < kNx; ++i) out->proc_std[i] = r.f64();
   out->watchdog_s = r.f64();
   for (std::size_t i = 0; i < kNp; ++i) out->params[i] = r.f64();
+  for (std::size_t i = 0; i < kNu; ++i) out->servo_tau[i] = r.f64();
+  out->latency_s = r.f64();
+  for (std::size_t i = 0; i < kNu; ++i) out->accel_max[i] = r.f64();
   return r.ok() && r.remaining() == 0;
 }
 
@@ -447,6 +453,11 @@ bool validate(const Configure& m, Refusal* why) {
   if (!within(m.watchdog_s, 0.0, 60.0, true, false)) return refuse(why, ConfigureField::WatchdogS, "watchdog_s must be in (0, 60] s");
   for (std::size_t i = 0; i < kNp; ++i)
     if (!within(m.params[i], -1000000.0, 1000000.0, false, false)) return refuse(why, ConfigureField::Params, "params must be in [-1e6, 1e6]");
+  for (std::size_t i = 0; i < kNu; ++i)
+    if (!within(m.servo_tau[i], 0.0, 1.0, false, false)) return refuse(why, ConfigureField::ServoTau, "servo_tau must be in [0, 1] s");
+  if (!within(m.latency_s, 0.0, 1.0, false, false)) return refuse(why, ConfigureField::LatencyS, "latency_s must be in [0, 1] s");
+  for (std::size_t i = 0; i < kNu; ++i)
+    if (!within(m.accel_max[i], 0.0, 10000.0, false, false)) return refuse(why, ConfigureField::AccelMax, "accel_max must be in [0, 10000]");
   return true;
 }
 

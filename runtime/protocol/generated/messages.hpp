@@ -34,8 +34,8 @@ static_assert(Hello::kSize <= kMaxPayload, "HELLO must fit a packet for this mod
 /** CONFIGURE (host -> device): everything a run needs; answered by ACK or ERROR. */
 struct Configure {
   static constexpr MsgType kType = MsgType::Configure;
-  static constexpr std::size_t kFieldCount = 17;  ///< fields in wire order
-  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp;
+  static constexpr std::size_t kFieldCount = 20;  ///< fields in wire order
+  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp + 8 * kNu + 8 + 8 * kNu;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = true;  ///< validate() exists for it
   std::uint8_t controller;  ///< which controller runs
@@ -55,6 +55,9 @@ struct Configure {
   double proc_std[kNx];  ///< EKF process noise standard deviation per state and step, in the state's units (m for positions, kg m/s for momenta, m/s for velocities) [state unit]
   double watchdog_s;  ///< measurement silence that stops the run [s]
   double params[kNp];  ///< the model's physical parameters the controller, the estimator and the reference use, in INFO `param_names` order: calibrates the model without a rebuild [param units]
+  double servo_tau[kNu];  ///< the prediction's actuator model: per input, the time constant of the first-order velocity servo that follows a kinematic input's commanded velocity; 0 = an ideal actuator (the command's velocity at once) [s]
+  double latency_s;  ///< age of each MEASUREMENT's sample when it arrives; the estimator fuses it as the configuration that long before the tick [s]
+  double accel_max[kNu];  ///< per input the actuator's acceleration limit, a planning bound: with `flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with `servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none [input units/s^2]
 };
 static_assert(Configure::kSize <= kMaxPayload, "CONFIGURE must fit a packet for this model");
 

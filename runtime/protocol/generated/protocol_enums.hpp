@@ -10,7 +10,7 @@
 namespace virhc::proto {
 
 /** Protocol version carried in the first byte of every packet. */
-constexpr std::uint8_t kVersion = 5;
+constexpr std::uint8_t kVersion = 6;
 /** Largest packet before COBS: header, payload and CRC. */
 constexpr std::size_t kMaxPacket = 1024;
 /** Bytes of header (version, type, seq) in front of the payload. */
@@ -260,8 +260,9 @@ constexpr const char* to_string(Target v) {
 /** CONFIGURE `flags`. */
 constexpr std::uint8_t kCfgColdStart = 0x01;  ///< RHC initial guess by rolling out the reference inputs instead of shifting the previous solution
 constexpr std::uint8_t kCfgStreamedReference = 0x02;  ///< follow REFERENCE_POINT messages instead of the model's built-in reference
+constexpr std::uint8_t kCfgInputBounds = 0x04;  ///< RHC plans within `limits` and `accel_max` (relaxed log barriers in the optimizer, docs/constraints.md) instead of leaving them to the final clamp
 /** Every bit ConfigureFlags defines; the others are reserved and must be 0. */
-constexpr std::uint8_t kConfigureFlagsMask = 0x03;
+constexpr std::uint8_t kConfigureFlagsMask = 0x07;
 
 /** MEASUREMENT `flags`. */
 constexpr std::uint8_t kMeasValid = 0x01;  ///< the sample is valid; 0 = missing this tick: the EKF predicts only, `q` is ignored
@@ -293,6 +294,10 @@ constexpr double kConfigureWatchdogSMin = 0.0;
 constexpr bool kConfigureWatchdogSMinOpen = true;  ///< true: the bound itself is refused
 constexpr double kConfigureWatchdogSMax = 60.0;
 constexpr bool kConfigureWatchdogSMaxOpen = false;  ///< true: the bound itself is refused
+constexpr double kConfigureLatencySMin = 0.0;
+constexpr bool kConfigureLatencySMinOpen = false;  ///< true: the bound itself is refused
+constexpr double kConfigureLatencySMax = 1.0;
+constexpr bool kConfigureLatencySMaxOpen = false;  ///< true: the bound itself is refused
 
 /** Accepted ranges of the scalar REFERENCE_POINT fields (validate() checks them). */
 constexpr double kReferencePointTimeMin = 0.0;
@@ -319,6 +324,9 @@ enum class ConfigureField : std::uint8_t {
   ProcStd = 14,
   WatchdogS = 15,
   Params = 16,
+  ServoTau = 17,
+  LatencyS = 18,
+  AccelMax = 19,
 };
 
 /** Index of each MEASUREMENT field in wire order: what Error::field names. */

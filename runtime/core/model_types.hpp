@@ -1,0 +1,59 @@
+/**
+ * @file model_types.hpp
+ * @brief The build's model sizes and the fixed-size vectors and matrices named after them.
+ *
+ * Every size comes from the generated headers through virhc_model.h (CMake VIRHC_MODEL).
+ */
+#pragma once
+
+#include <Eigen/Core>
+
+#include "virhc_model.h"
+
+static_assert(VIRHC_GENERATOR_VERSION == 1, "runtime written for generator version 1: regenerate or update");
+
+#ifndef VIRHC_ACTUATOR_MODEL
+#define VIRHC_ACTUATOR_MODEL 1
+#endif
+
+namespace virhc {
+
+/**
+ * Servo lag and measurement latency in the prediction (servo_lag.hpp, ekf.hpp): a small
+ * board's build may leave them out (CMake VIRHC_ACTUATOR_MODEL=OFF); CONFIGURE then refuses
+ * a servo_tau or latency_s other than 0.
+ */
+constexpr bool kActuatorModelBuilt = VIRHC_ACTUATOR_MODEL != 0;
+
+constexpr int kNx = VIRHC_NX;
+constexpr int kNu = VIRHC_NU;
+constexpr int kNq = VIRHC_NQ;
+constexpr int kNd = VIRHC_ND;
+constexpr int kNw = VIRHC_NW;
+constexpr int kNy = VIRHC_NY;
+constexpr int kNr = VIRHC_NR;
+constexpr int kNref = VIRHC_NREF;
+constexpr int kNprm = VIRHC_NPRM;
+/** Inputs u = [kinematic configurations at the next step (kNk), force inputs (kNf)]. */
+constexpr int kNk = VIRHC_NK;
+constexpr int kNf = kNu - kNk;
+static_assert(kNq == kNd + kNk && kNf >= 0, "the kinematic configurations are the tail of q and the first inputs");
+
+using State = Eigen::Matrix<double, kNx, 1>;
+using Input = Eigen::Matrix<double, kNu, 1>;
+using Config = Eigen::Matrix<double, kNq, 1>;
+using Output = Eigen::Matrix<double, kNy, 1>;
+using StepSolution = Eigen::Matrix<double, kNw, 1>;
+using MatA = Eigen::Matrix<double, kNx, kNx>;
+using MatB = Eigen::Matrix<double, kNx, kNu>;
+using MatUU = Eigen::Matrix<double, kNu, kNu>;
+using Gain = Eigen::Matrix<double, kNu, kNx>;
+using Params = Eigen::Matrix<double, kNprm, 1>;
+/** The model's physical parameters: Params without dt (what CONFIGURE params carries). */
+using ModelParams = Eigen::Matrix<double, kNprm - 1, 1>;
+/** Parameters of the model's built-in reference (what CONFIGURE reference carries). */
+using ReferenceParams = Eigen::Matrix<double, kNr, 1>;
+/** Unknowns of the reference map: [q, output multipliers, constraint multipliers]. */
+using ReferenceSolution = Eigen::Matrix<double, kNref, 1>;
+
+}  // namespace virhc

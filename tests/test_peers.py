@@ -1,0 +1,105 @@
+"""The benchmark's closed-loop peers (host/peers/): the continuous model, the protocol, the
+IPOPT peer, and acados when .venv-acados exists (skipped with the reason when it does not).
+
+Bounds are loose, from measurements (3 s of nominal at 10 Hz, true state; docs/peers.md):
+IPOPT 1.71 cm RMS / 6.58 cm max, acados SQP 1.69 / 6.23, SQP-RTI 2.37 / 7.66.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from host.peers import acados_env
+from host.peers import continuous_crane as cc
+from host.peers.bench_peers import report_lines
+from host.peers.peer_loop import peer_settings, run_peer
+from host.peers.peer_protocol import PeerError, PeerProcess, decode, encode
+from host.plant import SCENARIOS, CranePlant
+
+
+def test_continuous_model_is_the_nominal_plant():
+    # The model's claim: in (xr, r, th, vt) with velocity inputs, the ideal servos' velocity
+    # jumps are no event, so integrating it reproduces the nominal plant across jumps.
+    import casadi as ca
+
+    from codegen.models import CRANE
+
+    prm, dt = dict(CRANE.params), 0.1
+    x, u = ca.SX.sym("x", cc.NX), ca.SX.sym("u", cc.NU)
+    step = ca.integrator("F", "cvodes", {"x": x, "p": u, "ode": cc.rhs(ca, x, u, prm)}, 0.0, dt,
+                         {"abstol": 1e-12, "reltol": 1e-12})
+    y = ca.Function("y", [x], [cc.payload(ca, x, prm)])
+    plant = CranePlant(SCENARIOS["nominal"], [0.0, 0.0, 0.0, 1.0])
+    xs = np.array(cc.from_plant(0.0, 0.0, 0.0, 0.0, 1.0, 0.0))
+    for cmd in ([0.5, 0.0], [-0.3, 0.2], [0.8, -0.4], [0.0, 0.0], [-1.0, 0.1]):
+        plant.advance(cmd, dt)
+        xs = np.asarray(step(x0=xs, p=cmd)["xf"]).ravel()
+        assert np.allclose(np.asarray(y(xs)).ravel(), plant.payload(), atol=1e-8)
+        th, om = plant.angle()
+        assert math.isclose(xs[2], th, abs_tol=1e-8)
+
+
+def test_protocol_round_trips_exactly():
+    msg = {"op": "step", "x": [0.1, 1 / 3, -2.5e-17, math.pi], "yref": [[1e300, -0.0]], "yref_e": []}
+    assert decode(encode(msg)) == msg
+    assert encode(msg).count("\n") == 1
+    with pytest.raises(ValueError):
+        encode({"x": [float("nan")]})  # a NaN must not cross silently
+    with pytest.raises(ValueError):
+        decode("[1, 2]")
+
+
+def test_protocol_through_a_process():
+    # The stand-in peer (no solver) behind the same serve() loop the acados peer uses.
+    argv = [sys.executable, str(acados_env.ROOT / "host" / "peers" / "peer_protocol.py"), "--echo"]
+    with PeerProcess(argv) as p:
+        info = p.request({"op": "configure", "rate_hz": 10.0})
+        assert info["echo"]["rate_hz"] == 10.0
+        reply = p.request({"op": "step", "x": [0.25, 1 / 3, 0.0, 0.0], "yref": [[0.0]] * 15, "yref_e": [0.0]})
+        assert reply["u"] == [-0.25, -1 / 3] and reply["n_yref"] == 15
+        with pytest.raises(PeerError, match="unknown op"):
+            p.request({"op": "bogus"})
+        assert p.request({"op": "step", "x": [1.0, 2.0]})["u"] == [-1.0, -2.0]  # still serving after an error
+    assert p.proc.returncode == 0
+
+
+@pytest.mark.parametrize("state", ["true", "fd"])
+def test_ipopt_peer_tracks_nominal(state):
+    from host.peers.ipopt_peer import IpoptPeer
+
+    settings = peer_settings(10.0, "nominal", duration_s=3.0)
+    peer = IpoptPeer(settings)
+    s = run_peer(peer, settings, state)["summary"]
+    assert s["rms_error_m"] < 0.025 and s["max_error_m"] < 0.08, s
+    assert s["violations"]["total"] == 0 and s["failed_solves"] == 0
+    assert s["solve_us"]["median"] > 0
+
+
+def test_acados_peers_track_nominal():
+    if not acados_env.available():
+        pytest.skip(acados_env.how_to_create())
+    from host.peers.acados_client import AcadosPeer
+
+    settings = peer_settings(10.0, "nominal", duration_s=3.0)
+    for nlp, rms_bound, max_bound in (("rti", 0.035, 0.10), ("sqp", 0.025, 0.08)):
+        peer = AcadosPeer(settings, nlp=nlp)
+        try:
+            s = run_peer(peer, settings, "true")["summary"]
+        finally:
+            peer.close()
+        assert s["rms_error_m"] < rms_bound and s["max_error_m"] < max_bound, (nlp, s)
+        assert s["violations"]["total"] == 0 and s["failed_solves"] == 0, (nlp, s)
+        assert 0 < s["solve_us"]["median"] <= s["step_us"]["median"], (nlp, s)
+
+
+def test_report_says_how_to_get_acados_when_it_is_missing():
+    row = {"controller": "ipopt", "rate_hz": 10.0, "scenario": "nominal", "state": "true", "rms_error_m": 0.01,
+           "max_error_m": 0.06, "violations": {"speed": 0, "position": 0, "beyond_servo_speed": 0},
+           "iterations": {"median": 5, "max": 8}, "failed_solves": 0, "solve_us_median": 3000.0,
+           "solve_us_max": 7000.0, "step_us_median": 8000.0, "step_us_max": 9000.0}
+    text = "\n".join(report_lines({"rows": [row], "note": acados_env.how_to_create(), "acados": None,
+                                   "duration_s": 10.0, "horizon": 15, "labels": {}, "states": {}}))
+    assert "tools/setup-acados-venv.sh" in text and "| nominal | 10 Hz | ipopt | true | 1.00 | 6.00 |" in text
