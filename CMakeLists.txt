@@ -14,6 +14,13 @@ endif()
 
 # Host and board must not differ by FMA contraction (see docs/board.md).
 add_compile_options(-ffp-contract=off)
+# The floating-point type of the core and the generated code: double, or float for a
+# microcontroller with a single-precision FPU (the Cortex-M4F board; docs/board.md).
+set(VIRHC_REAL double CACHE STRING "Floating-point type of the control core and the generated model: double or float")
+set_property(CACHE VIRHC_REAL PROPERTY STRINGS double float)
+if(NOT VIRHC_REAL MATCHES "^(double|float)$")
+  message(FATAL_ERROR "VIRHC_REAL=${VIRHC_REAL}: expected double or float")
+endif()
 if(VIRHC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -51,6 +58,14 @@ set_property(TARGET virhc_generated PROPERTY INTERFACE_INCLUDE_DIRECTORIES ${vir
 set_target_properties(virhc_generated PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # CasADi's calling convention passes work pointers the SX code never uses.
 target_compile_options(virhc_generated PRIVATE -Wall -Wextra -Wno-unused-parameter -pedantic -Werror)
+if(VIRHC_REAL STREQUAL "float")
+  # casadi_real is the generated code's type (its headers default it to double). Unsuffixed
+  # constants are float too, and cmake/generated_float_math.h makes sin, sqrt, ... the float functions: no
+  # software double on a single-precision FPU.
+  target_compile_definitions(virhc_generated PUBLIC casadi_real=float)
+  target_compile_options(virhc_generated PRIVATE -fsingle-precision-constant
+                         -include ${CMAKE_CURRENT_SOURCE_DIR}/cmake/generated_float_math.h)
+endif()
 if(NOT CMAKE_CROSSCOMPILING)
   target_link_libraries(virhc_generated PUBLIC m)
 endif()
@@ -65,12 +80,12 @@ enable_testing()
 add_subdirectory(runtime)
 # The C++ unit tests exercise the crane (the protocol vectors and the core's tests use its
 # sizes and names); a build for another model builds its firmware and the VI drivers.
-if(NOT CMAKE_CROSSCOMPILING AND VIRHC_MODEL STREQUAL "crane")
+if(NOT CMAKE_CROSSCOMPILING AND VIRHC_MODEL STREQUAL "crane" AND VIRHC_REAL STREQUAL "double")
   add_subdirectory(tests/cpp)
 endif()
 
 # --- C test driver for the generated code (one per model) ---------------------
-if(NOT CMAKE_CROSSCOMPILING)
+if(NOT CMAKE_CROSSCOMPILING AND VIRHC_REAL STREQUAL "double")
   foreach(model ${VIRHC_MODELS})
     string(TOUPPER ${model} model_upper)
     add_executable(vi_driver_${model} tests/c/vi_driver.c)

@@ -6,6 +6,7 @@ ASAN_BUILD ?= build-asan
 BOARD_BUILD ?= build-board
 BOARD_SMALL_BUILD ?= build-board-small
 BOARD_M4F_BUILD ?= build-board-m4f
+BOARD_M4F_SMALL_BUILD ?= build-board-m4f-small
 JOBS   ?= 2
 VPY    := $(VENV)/bin/python
 # Eigen headers come from the cmeel-eigen wheel installed into the venv.
@@ -14,7 +15,7 @@ EIGEN_PREFIX = $(shell $(VPY) -c "import sysconfig; print(sysconfig.get_paths()[
 GENERATOR := $(if $(shell command -v ninja),Ninja,Unix Makefiles)
 CMAKE_FLAGS = -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$(EIGEN_PREFIX)"
 
-.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-small acados-venv bench-peers board-m4f board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
+.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-small acados-venv bench-peers board-m4f board-m4f-small board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
 # Seconds per libFuzzer harness: `make fuzz` campaigns (the short run inside `make test` is 30 s).
 FUZZ_SECONDS ?= 600
 FUZZ_FRAMES ?= 1000000
@@ -65,20 +66,24 @@ board: setup
 board-small: setup
 	BOARD_BUILD=$(BOARD_SMALL_BUILD) BOARD_CACHE=runtime/hal/board/small.cmake tools/build-board.sh crane_fw
 
-# The Cortex-M4F board (QEMU mps2-an386; docs/board.md), in double precision: doubles in software.
+# The Cortex-M4F board (QEMU mps2-an386; docs/board.md), in single precision (VIRHC_REAL=float),
+# its FPU's type; and its small RHC-only build (runtime/hal/board/small_m4f.cmake).
 board-m4f: setup
-	BOARD_BUILD=$(BOARD_M4F_BUILD) VIRHC_BOARD=m4f JOBS=$(JOBS) tools/build-board.sh
+	BOARD_BUILD=$(BOARD_M4F_BUILD) VIRHC_BOARD=m4f VIRHC_REAL=float JOBS=$(JOBS) tools/build-board.sh
+
+board-m4f-small: setup
+	BOARD_BUILD=$(BOARD_M4F_SMALL_BUILD) BOARD_CACHE=runtime/hal/board/small_m4f.cmake JOBS=$(JOBS) tools/build-board.sh crane_fw
 
 # Everything the tests need, then pytest: the sanitized firmware (build-asan/bin/crane_fw) is
 # what the stream fuzzer, the semantic table and one closed loop per controller run against.
 PYTEST_ENV = VIRHC_BUILD_DIR=$(abspath $(BUILD)) VIRHC_BOARD_BUILD_DIR=$(abspath $(BOARD_BUILD)) \
 	VIRHC_ASAN_BUILD_DIR=$(abspath $(ASAN_BUILD)) VIRHC_BOARD_SMALL_BUILD_DIR=$(abspath $(BOARD_SMALL_BUILD)) \
-	VIRHC_BOARD_M4F_BUILD_DIR=$(abspath $(BOARD_M4F_BUILD))
+	VIRHC_BOARD_M4F_BUILD_DIR=$(abspath $(BOARD_M4F_BUILD)) VIRHC_BOARD_M4F_SMALL_BUILD_DIR=$(abspath $(BOARD_M4F_SMALL_BUILD))
 
 test: build check-codegen ctest sanitize
 	@if tools/ensure-board-deps.sh && BOARD_BUILD=$(BOARD_BUILD) tools/build-board.sh; then \
 	  echo "board toolchain and QEMU present: the board tests run"; \
-	  BOARD_BUILD=$(BOARD_M4F_BUILD) VIRHC_BOARD=m4f JOBS=$(JOBS) tools/build-board.sh || exit 1; \
+	  BOARD_BUILD=$(BOARD_M4F_BUILD) VIRHC_BOARD=m4f VIRHC_REAL=float JOBS=$(JOBS) tools/build-board.sh || exit 1; \
 	else \
 	  echo "BOARD TESTS SKIPPED: arm-none-eabi toolchain or qemu-system-arm missing (tools/ensure-board-deps.sh as root installs them)"; \
 	fi

@@ -149,16 +149,43 @@ def bench_point(rate, n, duration, subset, board: bool, progress) -> list[dict]:
     rows.append(_row("ipopt", rate, n, [r["us"] for r in ip], [r["cost"] for r in ip], [r["iterations"] for r in ip],
                      extra={"converged": sum(r["success"] for r in ip)}))
     if board:
-        from .qemu import instructions_from_us
-
-        brd, _ = run_one(settings, "qemu", None, progress=False)
-        btel = [t for t in brd["trace"].telemetry if t is not None]
-        rows.append(_row("board", rate, n, [t.compute_us for t in btel], iterations=[t.iterations for t in btel],
-                         instructions=[instructions_from_us(t.compute_us) for t in btel],
-                         extra={"deadline_misses": brd["summary"]["deadline_misses"]}))
+        rows += board_rows(settings)
     base = next(r for r in rows if r["solver"] == "host")["solve_us_median"]
     for r in rows:
         r["ratio_to_host"] = r["solve_us_median"] / base if base else None
+    return rows
+
+
+def board_rows(settings: RunSettings) -> list[dict]:
+    """The closed loop on each emulated board whose crane firmware is built: ``board`` (the
+    Cortex-M7, double) and ``board-m4f`` (the Cortex-M4F, in its build's precision), each with
+    its board, precision and footprint (RAM = data + bss with the stack, text) as keys."""
+    from .board_figures import elf_sizes
+    from .qemu import BOARD_ENV, firmware_precision, instructions_from_us
+    from .targets import board_elf_path
+
+    rows = []
+    for name, solver in (("m7", "board"), ("m4f", "board-m4f")):
+        elf = board_elf_path(name)
+        if not elf.is_file():
+            continue
+        saved = os.environ.get(BOARD_ENV)
+        os.environ[BOARD_ENV] = name
+        try:
+            brd, _ = run_one(settings, "qemu", None, progress=False)
+        finally:
+            if saved is None:
+                os.environ.pop(BOARD_ENV)
+            else:
+                os.environ[BOARD_ENV] = saved
+        btel = [t for t in brd["trace"].telemetry if t is not None]
+        sizes = elf_sizes(elf) or {}
+        rows.append(_row(solver, settings.rate_hz, settings.horizon, [t.compute_us for t in btel],
+                         iterations=[t.iterations for t in btel],
+                         instructions=[instructions_from_us(t.compute_us) for t in btel],
+                         extra={"deadline_misses": brd["summary"]["deadline_misses"], "board": name,
+                                "precision": firmware_precision(elf), "ram_bytes": sizes.get("ram_bytes"),
+                                "text_bytes": sizes.get("text")}))
     return rows
 
 

@@ -5,10 +5,10 @@ from pathlib import Path
 
 import numpy as np
 
-SOLVERS = ["host-firmware", "host", "board", "python", "ipopt"]
+SOLVERS = ["host-firmware", "host", "board", "board-m4f", "python", "ipopt"]
 LABELS = {"host-firmware": "C++ in the host firmware (its own clock)", "host": "C++ solver alone (in process)",
-          "board": "emulated Cortex-M7 (board time)", "python": "Python reference (paper style)",
-          "ipopt": "CasADi + IPOPT (multiple shooting)"}
+          "board": "emulated Cortex-M7 (board time)", "board-m4f": "emulated Cortex-M4F (board time)",
+          "python": "Python reference (paper style)", "ipopt": "CasADi + IPOPT (multiple shooting)"}
 
 
 def _us(v):
@@ -32,6 +32,11 @@ def write_report(report: dict, out: Path) -> None:
         lines.append(f"| {r['rate_hz']:g} Hz | {r['horizon']} | {r['solver']} | {_us(r['solve_us_median'])} | "
                      f"{_us(r['solve_us_p99'])} | {_us(r['solve_us_max'])} | {it} | {ins} | {cost} | {ratio} |")
     lines += ["", "Solvers: " + "; ".join(f"`{k}` = {v}" for k, v in LABELS.items()) + "."]
+    boards = {r["board"]: r for r in rows if r.get("board")}
+    if boards:
+        lines += ["", "| board | precision | RAM (data + bss + stack) | text |", "|---|---|---|---|"]
+        lines += [f"| {name} | {r['precision']} | {r['ram_bytes']:,} B | {r['text_bytes']:,} B |"
+                  for name, r in boards.items()]
     if report.get("peers"):
         from .peers.bench_peers import report_lines
 

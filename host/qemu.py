@@ -107,7 +107,7 @@ class BoardAction(argparse.Action):
         setattr(namespace, self.dest, values)
 
 
-_IDENTITY = re.compile(rb"virhc-board ([0-9a-z]+) machine ([0-9a-z-]+)\n")
+_IDENTITY = re.compile(rb"virhc-board ([0-9a-z]+) machine ([0-9a-z-]+)(?: real ([a-z]+))?\n")
 
 
 def firmware_board(elf: str | os.PathLike) -> str:
@@ -117,6 +117,13 @@ def firmware_board(elf: str | os.PathLike) -> str:
     """
     found = _IDENTITY.search(Path(elf).read_bytes())
     return found.group(1).decode() if found else DEFAULT_BOARD
+
+
+def firmware_precision(elf: str | os.PathLike) -> str:
+    """The floating-point type ``elf``'s control core computes in (``double`` or ``float``,
+    CMake VIRHC_REAL), from its identity line; images without it are double."""
+    found = _IDENTITY.search(Path(elf).read_bytes())
+    return found.group(3).decode() if found and found.group(3) else "double"
 
 
 def _free_port() -> int:

@@ -11,9 +11,18 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 BUILD = Path(os.environ.get("VIRHC_BOARD_BUILD_DIR", ROOT / "build-board"))
 BOARD_DIR = BUILD / "runtime" / "hal" / "board"
-# The Cortex-M4F's tree (VIRHC_BOARD=m4f, QEMU mps2-an386): `make board-m4f`.
+# The Cortex-M4F's tree (VIRHC_BOARD=m4f, QEMU mps2-an386, single precision): `make board-m4f`;
+# its small RHC-only build (runtime/hal/board/small_m4f.cmake): `make board-m4f-small`.
 M4F_BUILD = Path(os.environ.get("VIRHC_BOARD_M4F_BUILD_DIR", ROOT / "build-board-m4f"))
 M4F_BOARD_DIR = M4F_BUILD / "runtime" / "hal" / "board"
+M4F_SMALL_BUILD = Path(os.environ.get("VIRHC_BOARD_M4F_SMALL_BUILD_DIR", ROOT / "build-board-m4f-small"))
+# Each tree: its directory, then what build-board.sh is given to configure it.
+TREES = {
+    "m7": (BUILD, {"VIRHC_BOARD": "m7"}),
+    "m4f": (M4F_BUILD, {"VIRHC_BOARD": "m4f", "VIRHC_REAL": "float"}),
+    "m4f-small": (M4F_SMALL_BUILD, {"VIRHC_BOARD": "m4f", "VIRHC_REAL": "float",
+                                    "BOARD_CACHE": "runtime/hal/board/small_m4f.cmake"}),
+}
 # Per board, as cmake/arm-none-eabi.cmake compiles for it: the multilib its libraries come from.
 BOARD_CPU_FLAGS = {
     "m7": ["-mcpu=cortex-m7", "-mthumb", "-mfpu=fpv5-d16", "-mfloat-abi=hard"],
@@ -48,13 +57,14 @@ def missing_prerequisite(board: str = "m7") -> str | None:
 
 
 def build_board(*targets: str, board: str = "m7") -> str:
-    """Build ``targets`` of ``board``'s tree (m7: BUILD, m4f: M4F_BUILD); skip the test when it
-    cannot be built here."""
-    reason = missing_prerequisite(board)
+    """Build ``targets`` of ``board``'s tree (:data:`TREES`: m7, m4f, m4f-small); skip the test
+    when it cannot be built here."""
+    reason = missing_prerequisite(board.split("-")[0])
     if reason:
         pytest.skip(reason)
-    # VIRHC_BOARD always given: build-board.sh then refuses a tree configured for the other board.
-    env = dict(os.environ, BOARD_BUILD=str(M4F_BUILD if board == "m4f" else BUILD), VIRHC_BOARD=board)
+    # The board and precision always given: build-board.sh then refuses a tree configured otherwise.
+    tree, settings = TREES[board]
+    env = dict(os.environ, BOARD_BUILD=str(tree), **settings)
     proc = subprocess.run([str(ROOT / "tools" / "build-board.sh"), *targets], cwd=ROOT, env=env,
                           capture_output=True, text=True)
     if proc.returncode != 0:

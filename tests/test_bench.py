@@ -25,9 +25,12 @@ def test_bench_smoke_run_writes_a_complete_report(built, tmp_path):
     for r in rows:
         assert ROW_KEYS <= set(r), r["solver"]
         assert r["solve_us_median"] > 0 and r["solve_us_max"] >= r["solve_us_median"]
-    board = [r for r in rows if r["solver"] == "board"]
+    board = [r for r in rows if r["solver"] in ("board", "board-m4f")]
     for r in board:
         assert r["instructions_median"] > 0
+        # Each board row says which board, in which precision, and its footprint.
+        assert r["board"] in ("m7", "m4f") and r["precision"] in ("double", "float")
+        assert r["ram_bytes"] > 0 and r["text_bytes"] > 0
     # Everyone solved the same windows to the same optimum.
     for n in {r["horizon"] for r in rows}:
         costs = [r["cost"] for r in rows if r["horizon"] == n and r["solver"] in ("host", "python", "ipopt")]

@@ -1,14 +1,15 @@
-"""The crane's firmware on the emulated Cortex-M4F (VIRHC_BOARD=m4f, QEMU mps2-an386), in double
-precision: the M4F's FPU is single-precision, so every double operation is a libgcc routine.
+"""The crane's firmware on the emulated Cortex-M4F (VIRHC_BOARD=m4f, QEMU mps2-an386), in single
+precision (VIRHC_REAL=float), the type of the M4F's FPU.
 
-Built into VIRHC_BOARD_M4F_BUILD_DIR (default build-board-m4f/, `make board-m4f`). The HAL is
-the M7's (the same CMSDK UART, timers and FPGAIO counter); what differs is the CPU flags, the
+Built into VIRHC_BOARD_M4F_BUILD_DIR (default build-board-m4f/, `make board-m4f`); the small
+RHC-only build into VIRHC_BOARD_M4F_SMALL_BUILD_DIR (`make board-m4f-small`). The HAL is the
+M7's (the same CMSDK UART, timers and FPGAIO counter); what differs is the CPU flags, the
 linker script and the QEMU machine (docs/board.md). Board time is instruction time here too
 (-icount), so the figures checked below are properties of the binary, not of this machine: the
-same count on every run, more instructions per step than the M7's, and a closed loop whose
-commands stay finite and within the crane's limits. The counts themselves are reported
-(record_property, and printed: `pytest -s`). The first tests need neither toolchain nor QEMU:
-how the host picks the board.
+same count on every run, no more instructions per step in float than the M7 needs in double,
+tracking within 1 mm of the M7's double, and a closed loop whose commands stay finite and within
+the crane's limits. The counts themselves are reported (record_property, and printed:
+`pytest -s`). The first tests need neither toolchain nor QEMU: how the host picks the board.
 """
 from __future__ import annotations
 
@@ -18,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from board_support import BOARD_DIR, M4F_BOARD_DIR, build_board, forbidden_symbols, nm
+from board_support import BOARD_DIR, M4F_BOARD_DIR, M4F_SMALL_BUILD, build_board, forbidden_symbols, nm
 from host import protocol as proto
 from host.board_figures import elf_sizes
 from host.experiment import run_one
-from host.qemu import BOARD_ENV, QemuBoard, QemuError, firmware_board
+from host.qemu import BOARD_ENV, QemuBoard, QemuError, firmware_board, firmware_precision
 from host.settings import RunSettings
 from host.targets import board_elf_path, start_qemu_board
 
@@ -106,16 +107,17 @@ def test_the_identity_line_names_the_board(tmp_path):
 
 @needs_board
 def test_the_image_is_the_m4f_s_with_no_heap(m4f_elf):
-    assert firmware_board(m4f_elf) == "m4f"
+    assert firmware_board(m4f_elf) == "m4f" and firmware_precision(m4f_elf) == "float"
     assert forbidden_symbols(m4f_elf) == []
     symbols = {name: addr for addr, _, _, name in nm(m4f_elf)}
-    # Doubles are software: libgcc's double adder is linked in (the M7 needs it only for
-    # uint64 conversions, and not at all with VIRHC_BOARD_FPU_UL2D).
-    assert "__aeabi_dadd" in symbols and "__aeabi_dmul" in symbols
     assert symbols["virhc_board_vectors"] == 0 and symbols["__stack_bottom"] == 0x20000000
     assert symbols["__psram_bss_start"] == 0x21000000  # the AN386's PSRAM (the AN500's is at 0x60000000)
     sizes = elf_sizes(m4f_elf)
     assert 0 < sizes["flash_bytes"] <= CODE_BYTES and 0 < sizes["ram_bytes"] <= RAM_BYTES, sizes
+    # Floats halve the optimizer's arrays (the same 320-step capacity as the M7's double image).
+    build_board("crane_fw")
+    assert firmware_precision(M7_ELF) == "double"
+    assert sizes["ram_bytes"] < 0.7 * elf_sizes(M7_ELF)["ram_bytes"]
 
 
 @needs_board
@@ -202,22 +204,37 @@ def test_rhc_closed_loop_commands_are_finite_and_within_limits(m4f_rhc):
     assert 0 < b["stack_high_water_bytes"] < b["stack_size_bytes"]
 
 
+@pytest.fixture(scope="module")
+def m7_rhc() -> dict:
+    build_board("crane_fw")
+    return run_on("m7", M7_ELF, **RHC15)
+
+
 @needs_board
-def test_instructions_per_step_are_deterministic_and_above_the_m7_s(m4f_rhc, record_property):
+def test_float_tracks_as_the_m7_s_double(m4f_rhc, m7_rhc):
+    s, d = m4f_rhc["summary"], m7_rhc["summary"]
+    assert abs(s["rms_error_m"] - d["rms_error_m"]) < 1e-3  # within 1 mm
+    assert s["solver_status"] == d["solver_status"] and s["iterations"] == d["iterations"]
+    # Commands agree to far better than a millimetre, step by step.
+    n = m4f_rhc["trace"].n
+    assert np.abs(m4f_rhc["trace"].cmd_target[:n] - m7_rhc["trace"].cmd_target[:n]).max() < 1e-4
+
+
+@needs_board
+def test_instructions_per_step_are_deterministic_and_within_the_m7_s(m4f_rhc, m7_rhc, record_property):
     again = run_on("m4f", M4F_ELF, **RHC15)
     first = [t.compute_us for t in m4f_rhc["trace"].telemetry]
     assert first == [t.compute_us for t in again["trace"].telemetry] and len(first) == 30
     assert step_instructions(again) == step_instructions(m4f_rhc)
-    build_board("crane_fw")
-    m7 = run_on("m7", M7_ELF, **RHC15)
+    m7 = m7_rhc
     m4f_median, m7_median = step_instructions(m4f_rhc)["median"], step_instructions(m7)["median"]
-    assert m4f_median > m7_median > 0
-    # Fewer iterations fit the budget on the M4F, so compare what one iteration costs too.
+    # Single precision on the M4F's FPU costs what double costs on the M7's: no software FP.
+    assert 0 < m4f_median <= 1.1 * m7_median
     per_iteration = {name: np.median([t.compute_us / t.iterations for t in res["trace"].telemetry
                                       if t.iterations > 0])
                      for name, res in (("m4f", m4f_rhc), ("m7", m7))}
     ratio = float(per_iteration["m4f"] / per_iteration["m7"])
-    assert ratio > 1
+    assert ratio <= 1.1
     for key, value in (("m4f_instructions_per_step_median", m4f_median),
                        ("m7_instructions_per_step_median", m7_median),
                        ("m4f_over_m7_per_iteration", round(ratio, 2))):
@@ -225,3 +242,26 @@ def test_instructions_per_step_are_deterministic_and_above_the_m7_s(m4f_rhc, rec
     print(f"\nRHC N=15 10 Hz, instructions per step (median): M4F {m4f_median:,} "
           f"({m4f_rhc['summary']['iterations']['median']:g} iterations), M7 {m7_median:,} "
           f"({m7['summary']['iterations']['median']:g}); per iteration M4F / M7 = {ratio:.1f}")
+
+
+# ---- the small RHC-only build in float -------------------------------------------------------
+KIB = 1024
+
+
+@needs_board
+def test_small_float_build_fits_and_runs(record_property):
+    """small_m4f.cmake: capacity 40, a 7 KiB stack. Text within 64 KiB; RAM 35,428 B measured
+    against a 32 KiB target (the link's fixed buffers take 8.3 KB of it whatever the precision)."""
+    build_board("crane_fw", board="m4f-small")
+    elf = M4F_SMALL_BUILD / "runtime" / "hal" / "board" / "crane_fw.elf"
+    assert firmware_board(elf) == "m4f" and firmware_precision(elf) == "float"
+    assert forbidden_symbols(elf) == []
+    sizes = elf_sizes(elf)
+    assert sizes["text"] <= 64 * KIB and sizes["ram_bytes"] <= 36 * KIB, sizes
+    for key in ("text", "ram_bytes"):
+        record_property(f"small_m4f_{key}", sizes[key])
+    res = run_on("m4f", elf, **RHC15)
+    s = res["summary"]
+    assert s["solver_status"]["converged"] == 30 and s["deadline_misses"] == 0
+    b = s["board"]
+    assert b["stack_size_bytes"] == 7 * KIB and b["stack_size_bytes"] - b["stack_high_water_bytes"] >= KIB

@@ -10,7 +10,7 @@
 # Cortex-M4F; give it its own BOARD_BUILD, e.g. build-board-m4f), BOARD_CACHE (a CMake
 # initial-cache file, e.g. runtime/hal/board/small.cmake for the small RHC-only build), VIRHC_CONTROLLERS,
 # VIRHC_MAX_HORIZON, VIRHC_MAX_REFERENCE_POINTS, VIRHC_STORE_LINEARIZATION,
-# VIRHC_LINK_FOR_SIZE, VIRHC_BOARD_FPU_UL2D and VIRHC_BOARD_STACK_SIZE (the build options,
+# VIRHC_LINK_FOR_SIZE, VIRHC_BOARD_FPU_UL2D, VIRHC_BOARD_STACK_SIZE and VIRHC_REAL (the build options,
 # docs/board.md); unset, CMake's defaults.
 set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,16 +26,19 @@ for tool in cmake arm-none-eabi-gcc; do
   fi
 done
 
-if [ -f "$BUILD/CMakeCache.txt" ] && [ -n "${VIRHC_BOARD:-}" ]; then
-  # A tree is configured once, so another board asked of it would be ignored silently and
-  # the wrong firmware run; refuse instead.
-  configured=$(sed -n 's/^VIRHC_BOARD:[A-Z]*=//p' "$BUILD/CMakeCache.txt")
-  if [ "${configured:-m7}" != "$VIRHC_BOARD" ]; then
-    echo "build-board.sh: $BUILD is configured for VIRHC_BOARD=${configured:-m7}, not $VIRHC_BOARD" \
+# A tree is configured once, so another board or precision asked of it would be ignored
+# silently and the wrong firmware run; refuse instead.
+refuse_other() {  # refuse_other NAME WANTED DEFAULT
+  [ -f "$BUILD/CMakeCache.txt" ] && [ -n "$2" ] || return 0
+  configured=$(sed -n "s/^$1:[A-Z]*=//p" "$BUILD/CMakeCache.txt")
+  if [ "${configured:-$3}" != "$2" ]; then
+    echo "build-board.sh: $BUILD is configured for $1=${configured:-$3}, not $2" \
          "(use another BOARD_BUILD, or remove $BUILD)" >&2
     exit 2
   fi
-fi
+}
+refuse_other VIRHC_BOARD "${VIRHC_BOARD:-}" m7
+refuse_other VIRHC_REAL "${VIRHC_REAL:-}" double
 
 if [ ! -f "$BUILD/CMakeCache.txt" ]; then
   # Eigen's CMake package from the venv's cmeel-eigen wheel (as the host build uses);
@@ -61,7 +64,8 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
     ${VIRHC_STORE_LINEARIZATION:+"-DVIRHC_STORE_LINEARIZATION=$VIRHC_STORE_LINEARIZATION"} \
     ${VIRHC_LINK_FOR_SIZE:+"-DVIRHC_LINK_FOR_SIZE=$VIRHC_LINK_FOR_SIZE"} \
     ${VIRHC_BOARD_FPU_UL2D:+"-DVIRHC_BOARD_FPU_UL2D=$VIRHC_BOARD_FPU_UL2D"} \
-    ${VIRHC_BOARD_STACK_SIZE:+"-DVIRHC_BOARD_STACK_SIZE=$VIRHC_BOARD_STACK_SIZE"}
+    ${VIRHC_BOARD_STACK_SIZE:+"-DVIRHC_BOARD_STACK_SIZE=$VIRHC_BOARD_STACK_SIZE"} \
+    ${VIRHC_REAL:+"-DVIRHC_REAL=$VIRHC_REAL"}
 fi
 if [ "$#" -gt 0 ]; then
   cmake --build "$BUILD" -j "$JOBS" --target "$@"

@@ -3,6 +3,7 @@
 
 add_library(virhc_core STATIC
   model.cpp
+  model_facts.cpp
   servo_lag.cpp
   riccati.cpp
   optimizer.cpp
@@ -31,6 +32,13 @@ option(VIRHC_STORE_LINEARIZATION
        "Keep each stage's A, B during an iteration (OFF: recompute them, same bits, less RAM, more instructions)" ON)
 if(NOT VIRHC_STORE_LINEARIZATION)
   target_compile_definitions(virhc_core PUBLIC VIRHC_STORE_LINEARIZATION=0)
+endif()
+if(VIRHC_REAL STREQUAL "float")
+  target_compile_definitions(virhc_core PUBLIC VIRHC_REAL=float)
+  # Unsuffixed constants (0.5 * x) in float: otherwise each promotes its expression to double.
+  # Not for the model's facts, which INFO reports exactly as the description gives them.
+  target_compile_options(virhc_core PUBLIC -fsingle-precision-constant)
+  set_source_files_properties(model_facts.cpp PROPERTIES COMPILE_OPTIONS -fno-single-precision-constant)
 endif()
 option(VIRHC_ACTUATOR_MODEL
        "Servo lag and measurement latency in the prediction (OFF: CONFIGURE servo_tau, latency_s must be 0)" ON)

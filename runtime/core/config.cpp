@@ -54,8 +54,8 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
   const Input model_lo = ModelFacts::input_min(), model_hi = ModelFacts::input_max();
   const Input model_speed = ModelFacts::input_speed_max();
   for (int i = 0; i < kNu; ++i) {
-    const double lo = i < kNk ? plausible_lo[kNd + i] : model_lo[i];
-    const double hi = i < kNk ? plausible_hi[kNd + i] : model_hi[i];
+    const Real lo = i < kNk ? plausible_lo[kNd + i] : model_lo[i];
+    const Real hi = i < kNk ? plausible_hi[kNd + i] : model_hi[i];
     if (!(l.min[i] < l.max[i]) || !(l.min[i] >= lo && l.max[i] <= hi) ||
         !(l.speed[i] > 0.0 && l.speed[i] <= model_speed[i]))
       return refuse(err, ConfigureField::Limits, "limits beyond the model's, or min >= max");

@@ -33,18 +33,18 @@ struct ControllerConfig {
   bool input_bounds = false;  ///< RHC plans within the limits and accel_max (input_barrier.hpp)
   int horizon = 15;
   int max_iterations = 0;       ///< 0 = no cap
-  double rate_hz = 10.0;
+  Real rate_hz = 10.0;
   std::uint32_t budget_us = 0;  ///< 0 = the default fraction of the period
-  double tolerance = 1e-6;      ///< RHC |dcost| tolerance
-  double duration_s = 10.0;
+  Real tolerance = 1e-6;        ///< RHC |dcost| tolerance
+  Real duration_s = 10.0;
   CostWeights weights;
   Limits limits;
   ReferenceParams reference = ModelFacts::default_reference();  ///< the built-in reference's parameters
   EkfNoise noise;
-  double watchdog_s = 1.0;
+  Real watchdog_s = 1.0;
   ModelParams params = default_params().tail<kNprm - 1>();  ///< the model's physical parameters (no dt)
   Input servo_tau = Input::Zero();  ///< the prediction's velocity servo time constants [s], 0 = ideal
-  double latency_s = 0.0;           ///< age of a measurement's sample on arrival [s]
+  Real latency_s = 0.0;             ///< age of a measurement's sample on arrival [s]
   Input accel_max = Input::Zero();  ///< planning bound of each input's acceleration [input units/s^2], 0 = none
 };
 
@@ -61,13 +61,13 @@ struct ConfigError {
 };
 
 /** @brief Every position the firmware accepts (measured or referenced) is within +-this [m]. */
-constexpr double kWorkspaceM = proto::kWorkspaceM;
+constexpr Real kWorkspaceM = proto::kWorkspaceM;
 /** @brief A measured input configuration this far outside its limits is implausible [input units]. */
-constexpr double kPlausibleMarginM = proto::kPlausibleMarginM;
+constexpr Real kPlausibleMarginM = proto::kPlausibleMarginM;
 /** @brief Largest MEASUREMENT / REFERENCE_POINT time [s] (a run is at most an hour; this leaves room). */
-constexpr double kMaxTimeS = proto::kMaxTimeS;
+constexpr Real kMaxTimeS = proto::kMaxTimeS;
 /** @brief Share of the period the optimizer may use when budget_us is 0. */
-constexpr double kDefaultBudgetFraction = 0.8;
+constexpr Real kDefaultBudgetFraction = 0.8;
 
 /**
  * @brief Check a configuration: each field's own range (the generated proto::validate of

@@ -10,10 +10,11 @@ static_assert(proto::kNx == static_cast<std::size_t>(kNx) && proto::kNu == stati
               "the protocol and the core are built for different models");
 
 namespace {
+// The wire carries doubles whatever the core computes in (Real).
 template <class Vec, std::size_t N>
 void put(double (&dst)[N], const Vec& v) {
   static_assert(N == Vec::RowsAtCompileTime, "array size differs from the core's vector");
-  for (std::size_t i = 0; i < N; ++i) dst[i] = v[static_cast<Eigen::Index>(i)];
+  for (std::size_t i = 0; i < N; ++i) dst[i] = static_cast<double>(v[static_cast<Eigen::Index>(i)]);
 }
 }  // namespace
 
@@ -30,23 +31,23 @@ ControllerConfig from_message(const proto::Configure& m) {
   c.budget_us = m.budget_us;
   c.tolerance = m.tolerance;
   c.duration_s = m.duration_s;
-  c.weights.q = State(m.q_diag);
-  c.weights.r = Input(m.r_diag);
-  c.weights.p = State(m.p_diag);
+  c.weights.q = from_wire<State>(m.q_diag);
+  c.weights.r = from_wire<Input>(m.r_diag);
+  c.weights.p = from_wire<State>(m.p_diag);
   // limits: per input (min, max), then per input the speed.
   for (int i = 0; i < kNu; ++i) {
-    c.limits.min[i] = m.limits[2 * i];
-    c.limits.max[i] = m.limits[2 * i + 1];
-    c.limits.speed[i] = m.limits[2 * kNu + i];
+    c.limits.min[i] = static_cast<Real>(m.limits[2 * i]);
+    c.limits.max[i] = static_cast<Real>(m.limits[2 * i + 1]);
+    c.limits.speed[i] = static_cast<Real>(m.limits[2 * kNu + i]);
   }
-  c.reference = ReferenceParams(m.reference);
-  c.noise.meas_std = Config(m.meas_std);
-  c.noise.proc_std = State(m.proc_std);
+  c.reference = from_wire<ReferenceParams>(m.reference);
+  c.noise.meas_std = from_wire<Config>(m.meas_std);
+  c.noise.proc_std = from_wire<State>(m.proc_std);
   c.watchdog_s = m.watchdog_s;
-  c.params = ModelParams(m.params);
-  c.servo_tau = Input(m.servo_tau);
+  c.params = from_wire<ModelParams>(m.params);
+  c.servo_tau = from_wire<Input>(m.servo_tau);
   c.latency_s = m.latency_s;
-  c.accel_max = Input(m.accel_max);
+  c.accel_max = from_wire<Input>(m.accel_max);
   return c;
 }
 

@@ -13,6 +13,15 @@
 
 namespace virhc {
 
+/** @brief A core vector from a wire array: the wire carries doubles whatever the core computes in (Real). */
+template <class Vec, std::size_t N>
+Vec from_wire(const double (&src)[N]) {
+  static_assert(N == Vec::RowsAtCompileTime, "array size differs from the core's vector");
+  Vec v;
+  for (std::size_t i = 0; i < N; ++i) v[static_cast<Eigen::Index>(i)] = static_cast<Real>(src[i]);
+  return v;
+}
+
 /** @brief Copy every CONFIGURE field into a ControllerConfig (flags' reserved bits are dropped). */
 ControllerConfig from_message(const proto::Configure& m);
 

@@ -10,7 +10,7 @@ namespace {
 // Lost ticks the estimate is predicted over; a longer gap starts it again from the sample.
 constexpr int kMaxCatchUpTicks = 32;
 
-double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+Real clamp(Real v, Real lo, Real hi) { return v < lo ? lo : (v > hi ? hi : v); }
 }  // namespace
 
 bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
@@ -64,7 +64,7 @@ Status ControlCore::compute_lqr_gain() {
   if (st == Status::Ok) st = vi_.linearize(x_eq, u_eq, w, &a, &b);
   if (st == Status::Ok) {
     st = dare_gain(a, b, MatA(cfg_.weights.q.asDiagonal()), MatUU(cfg_.weights.r.asDiagonal()), &lqr_gain_, &p,
-                   20000, 1e-12, opt_.preempt());
+                   20000, kDareTolerance, opt_.preempt());
   }
   return st;
 }
@@ -171,7 +171,7 @@ StartReport ControlCore::start_rhc(const State& x0) {
   return rep;
 }
 
-Input ControlCore::controller_input(std::uint32_t tick, double time, const State& xhat) {
+Input ControlCore::controller_input(std::uint32_t tick, Real time, const State& xhat) {
   switch (cfg_.controller) {
     case ControllerKind::Ik:
       return ref_.input(time, dt_);
@@ -180,7 +180,7 @@ Input ControlCore::controller_input(std::uint32_t tick, double time, const State
       // momentum and velocity from the last step of the path): regulating towards the
       // zero-momentum reference would brake every motion the path asks for.
       State x_ref;
-      const double before = time - dt_ > 0.0 ? time - dt_ : 0.0;  // the path starts at rest
+      const Real before = time - dt_ > 0.0 ? time - dt_ : 0.0;  // the path starts at rest
       if (vi_.state_through(ref_.configs(before), ref_.configs(time), &x_ref) != Status::Ok)
         return Input::Constant(NAN);
       return ref_.input(time, dt_) - lqr_gain_ * (xhat - x_ref);
@@ -226,13 +226,13 @@ CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, co
     // The speed limit, narrowed so that neither where we think we are nor where the
     // sensor says we are is driven further beyond a position limit (moving back in is
     // always allowed, so zero is always in the interval).
-    double v_lo = -vmax[i], v_hi = vmax[i];
-    const double at[2] = {here[i], measured ? (*measured)[i] : here[i]};
-    for (double p : at) {
+    Real v_lo = -vmax[i], v_hi = vmax[i];
+    const Real at[2] = {here[i], measured ? (*measured)[i] : here[i]};
+    for (Real p : at) {
       v_hi = std::fmin(v_hi, std::fmax(0.0, (hi[i] - p) / dt_));
       v_lo = std::fmax(v_lo, std::fmin(0.0, (lo[i] - p) / dt_));
     }
-    const double goal = clamp(wanted[i], lo[i], hi[i]);
+    const Real goal = clamp(wanted[i], lo[i], hi[i]);
     cmd.velocity[i] = clamp((goal - here[i]) / dt_, v_lo, v_hi);
     cmd.target[i] = clamp(here[i] + cmd.velocity[i] * dt_, lo[i], hi[i]);
   }
@@ -326,7 +326,7 @@ void ControlCore::reset() {
   ref_.clear_stream();
 }
 
-CommandOut ControlCore::on_measurement(std::uint32_t tick, double time, bool valid, const Config& q,
+CommandOut ControlCore::on_measurement(std::uint32_t tick, Real time, bool valid, const Config& q,
                                        std::uint64_t received_us) {
   last_measurement_us_ = received_us;
   // Ticks between the last measurement and this one never arrived (lost on the line).
@@ -398,14 +398,14 @@ TelemetryOut ControlCore::finish_tick() {
 
 bool ControlCore::check_watchdog(std::uint64_t now_us, CommandOut* cmd) {
   if (mode_ != Mode::Run) return false;
-  if (static_cast<double>(now_us - last_measurement_us_) <= cfg_.watchdog_s * 1e6) return false;
+  if (static_cast<Real>(now_us - last_measurement_us_) <= cfg_.watchdog_s * 1e6) return false;
   leave_run(Mode::Stop, StopReason::Watchdog);
   ++counters_.watchdog_trips;
   *cmd = hold_command(tick_, hold_, kCmdWatchdog);
   return true;
 }
 
-bool ControlCore::push_reference(double t, const Output& y) {
+bool ControlCore::push_reference(Real t, const Output& y) {
   if (!(t >= 0.0 && t <= kMaxTimeS) || !(y.cwiseAbs().array() <= kWorkspaceM).all()) return false;
   bool dropped_needed = false;
   const bool ok = ref_.push(t, y, time_, &dropped_needed);

@@ -64,8 +64,8 @@ struct StartReport {
   const char* message = "controller preparation failed";
   SolveStatus status = SolveStatus::None;  ///< full horizon: how the plan's optimization ended
   int iterations = 0;
-  double cost = 0.0;
-  double dcost = 0.0;
+  Real cost = 0.0;
+  Real dcost = 0.0;
   std::uint32_t compute_us = 0;
 };
 
@@ -104,7 +104,7 @@ class ControlCore {
   StopReason stop_reason() const { return stop_reason_; }
 
   /** @brief Fuse a measurement and return this tick's command. */
-  CommandOut on_measurement(std::uint32_t tick, double time, bool valid, const Config& q, std::uint64_t received_us);
+  CommandOut on_measurement(std::uint32_t tick, Real time, bool valid, const Config& q, std::uint64_t received_us);
 
   /** @brief Optimize for the next tick (RHC) and report; call after sending the command. */
   TelemetryOut finish_tick();
@@ -113,7 +113,7 @@ class ControlCore {
   bool check_watchdog(std::uint64_t now_us, CommandOut* cmd);
 
   /** @brief Append a streamed reference point; false if refused (outside the workspace / not increasing). */
-  bool push_reference(double t, const Output& y);
+  bool push_reference(Real t, const Output& y);
 
   const CoreCounters& counters() const { return counters_; }
 
@@ -125,7 +125,7 @@ class ControlCore {
   const BarrierSettings& barrier() const { return barrier_; }
 
  private:
-  Input controller_input(std::uint32_t tick, double time, const State& xhat);
+  Input controller_input(std::uint32_t tick, Real time, const State& xhat);
   /** @brief The command for @p wanted from @p here, kept within every limit (see the file comment). */
   CommandOut make_command(std::uint32_t tick, const Input& wanted, const Input& here, const Input* measured,
                           std::uint8_t flags);
@@ -161,7 +161,7 @@ class ControlCore {
   Ekf ekf_;
   CoreCounters counters_;
   BarrierSettings barrier_;
-  double dt_ = 0.1;
+  Real dt_ = 0.1;
   std::uint32_t budget_us_ = 0;
 
   // Per-tick state.
@@ -174,7 +174,7 @@ class ControlCore {
   bool have_tick_ = false;         ///< a measurement of this run has arrived (tick_ is its tick)
   std::uint32_t skipped_ = 0;      ///< ticks missing before this measurement
   std::uint32_t tick_ = 0;
-  double time_ = 0.0;
+  Real time_ = 0.0;
   std::uint64_t received_us_ = 0;
   std::uint64_t last_measurement_us_ = 0;
   State xhat_ = State::Zero();

@@ -16,11 +16,11 @@ struct CostWeights {
 };
 
 /** @brief 1/2 |x - xref|_Q^2 + 1/2 |u - uref|_R^2. */
-inline double running_cost(const CostWeights& w, const State& dx, const Input& du) {
+inline Real running_cost(const CostWeights& w, const State& dx, const Input& du) {
   return 0.5 * (dx.cwiseProduct(w.q).dot(dx) + du.cwiseProduct(w.r).dot(du));
 }
 
 /** @brief 1/2 |x_N - xref_N|_P^2. */
-inline double terminal_cost(const CostWeights& w, const State& dx) { return 0.5 * dx.cwiseProduct(w.p).dot(dx); }
+inline Real terminal_cost(const CostWeights& w, const State& dx) { return 0.5 * dx.cwiseProduct(w.p).dot(dx); }
 
 }  // namespace virhc

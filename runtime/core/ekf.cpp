@@ -5,8 +5,8 @@
 
 namespace virhc {
 
-using MatQQ = Eigen::Matrix<double, kNq, kNq>;
-using MatAQ = Eigen::Matrix<double, Ekf::kNa, kNq>;
+using MatQQ = Eigen::Matrix<Real, kNq, kNq>;
+using MatAQ = Eigen::Matrix<Real, Ekf::kNa, kNq>;
 
 void Ekf::reset(const State& x0) {
   xa_.head<kNx>() = x0;

@@ -36,7 +36,7 @@ struct EkfNoise {
 struct EkfGates {
   Config lo = ModelFacts::plausible_min();  ///< the model's plausibility bounds per configuration
   Config hi = ModelFacts::plausible_max();
-  double innovation = 0.25; ///< largest accepted |z - H x_pred| component [configuration units]
+  Real innovation = 0.25; ///< largest accepted |z - H x_pred| component [configuration units]
   /// After this many consecutive measurements rejected only for their distance from the
   /// prediction, the filter trusts the sensor again and restarts around it: otherwise a
   /// prediction that drifted away would lock out every measurement that could correct it.
@@ -51,13 +51,13 @@ class Ekf {
   /** The augmented state [x, q_prev] and its covariance (no q_prev in a build without it). */
   static constexpr int kNlag = kActuatorModelBuilt ? kNq : 0;
   static constexpr int kNa = kNx + kNlag;
-  using Augmented = Eigen::Matrix<double, kNa, 1>;
-  using MatAug = Eigen::Matrix<double, kNa, kNa>;
+  using Augmented = Eigen::Matrix<Real, kNa, 1>;
+  using MatAug = Eigen::Matrix<Real, kNa, kNa>;
 
   void set_noise(const EkfNoise& n) { noise_ = n; }
   void set_gates(const EkfGates& g) { gates_ = g; }
   /** @brief The measurement's age as a fraction of the period, in [0, 1] (clamped). */
-  void set_latency_fraction(double s) { s_ = s > 1.0 ? 1.0 : (s > 0.0 ? s : 0.0); }
+  void set_latency_fraction(Real s) { s_ = s > 1.0 ? 1.0 : (s > 0.0 ? s : 0.0); }
 
   /**
    * @brief Start at @p x0, at rest there (q_prev = q), with covariance diag(meas_std^2) on
@@ -90,7 +90,7 @@ class Ekf {
 
   EkfNoise noise_;
   EkfGates gates_;
-  double s_ = 0.0;
+  Real s_ = 0.0;
   Augmented xa_ = Augmented::Zero();
   MatAug p_ = MatAug::Identity();
 };

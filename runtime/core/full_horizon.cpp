@@ -14,7 +14,7 @@ namespace virhc {
 
 namespace {
 constexpr int kFullMaxIterations = 100;
-constexpr double kFullTolerance = 1e-6;
+constexpr Real kFullTolerance = 1e-6;
 constexpr int kFullFirstIterations = 2;  // trep's schedule: quasi-Newton first, then Newton
 }  // namespace
 

@@ -61,16 +61,16 @@ struct InputBounds {
  */
 struct BarrierSettings {
   bool enabled = VIRHC_INPUT_BARRIERS != 0;
-  double eps_start = 1e-2;
-  double eps_final = 1e-4;
-  double eps_factor = 0.1;
-  double delta_per_eps = 1.0;
-  double margin = 0.02;
+  Real eps_start = 1e-2;
+  Real eps_final = 1e-4;
+  Real eps_factor = 0.1;
+  Real delta_per_eps = 1.0;
+  Real margin = 0.02;
 };
 
 /** @brief beta_delta(z) and its first two derivatives. */
 struct BarrierTerm {
-  double f, d1, d2;
+  Real f, d1, d2;
 };
 
 /**
@@ -79,30 +79,30 @@ struct BarrierTerm {
  * to s^23 (s^24 < 1e-18). The C library's log brings 2.7 KB of tables to the board, which the
  * small build's 64 KiB of code does not have room for.
  */
-inline double barrier_log(double z) {
+inline Real barrier_log(Real z) {
   int e = 0;
-  double m = std::frexp(z, &e);  // m in [1/2, 1)
+  Real m = std::frexp(z, &e);  // m in [1/2, 1)
   if (m < 0.70710678118654752) {
     m *= 2.0;
     --e;
   }
-  const double s = (m - 1.0) / (m + 1.0), s2 = s * s;
-  double series = 1.0 / 23.0;
+  const Real s = (m - 1.0) / (m + 1.0), s2 = s * s;
+  Real series = 1.0 / 23.0;
   for (int k = 21; k >= 1; k -= 2) series = 1.0 / k + s2 * series;
   return e * 0.69314718055994530942 + 2.0 * s * series;
 }
 
 /** @brief The derivatives alone (f = 0): no logarithm, the dearest part on a board. */
-inline BarrierTerm relaxed_log_slope(double z, double delta) {
+inline BarrierTerm relaxed_log_slope(Real z, Real delta) {
   if (z > delta) return {0.0, -1.0 / z, 1.0 / (z * z)};
   return {0.0, ((z - 2.0 * delta) / delta) / delta, 1.0 / (delta * delta)};
 }
 
-inline BarrierTerm relaxed_log(double z, double delta) {
+inline BarrierTerm relaxed_log(Real z, Real delta) {
   BarrierTerm t = relaxed_log_slope(z, delta);
   // Below delta: 1/2 (((z - 2 delta) / delta)^2 - 1) - log delta, equal to -log z in value,
   // slope and curvature at z = delta.
-  const double u = (z - 2.0 * delta) / delta;
+  const Real u = (z - 2.0 * delta) / delta;
   t.f = z > delta ? -barrier_log(z) : 0.5 * (u * u - 1.0) - barrier_log(delta);
   return t;
 }
@@ -129,7 +129,7 @@ struct BarrierDerivatives {
  * Defined once in optimizer.cpp (its only user in the core): inlined at each call it cost
  * about 4 KB of board code, too much for the small build's 64 KiB.
  */
-double stage_barrier(const InputBounds& b, const BarrierSettings& s, double eps, double dt, const State& x,
+Real stage_barrier(const InputBounds& b, const BarrierSettings& s, Real eps, Real dt, const State& x,
                      const Input& u, const BarrierDerivatives& out = {});
 
 }  // namespace virhc

@@ -1,23 +1,19 @@
 #include "model.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace virhc {
 
 namespace {
-// The model's facts as static arrays (the dims header gives brace initializers).
-constexpr double kDefaultParams[] = VIRHC_FACT(DEFAULT_PRM);
-constexpr double kReferenceDefault[] = VIRHC_FACT(REF_PARAM_DEFAULT);
-constexpr double kReferenceMin[] = VIRHC_FACT(REF_PARAM_MIN);
-constexpr double kReferenceMax[] = VIRHC_FACT(REF_PARAM_MAX);
-constexpr double kInputMin[] = VIRHC_FACT(INPUT_MIN);
-constexpr double kInputMax[] = VIRHC_FACT(INPUT_MAX);
-constexpr double kInputSpeedMax[] = VIRHC_FACT(INPUT_SPEED_MAX);
-constexpr double kPlausibleMin[] = VIRHC_FACT(PLAUSIBLE_MIN);
-constexpr double kPlausibleMax[] = VIRHC_FACT(PLAUSIBLE_MAX);
-constexpr double kMeasurementStd[] = VIRHC_FACT(MEAS_STD_DEFAULT);
-constexpr double kFilterMeasStd[] = VIRHC_FACT(FILTER_MEAS_STD);
-constexpr double kFilterProcStd[] = VIRHC_FACT(FILTER_PROC_STD);
+// The generated tolerances are for double; a float build stops at 100 ulp instead (a
+// residual below that is rounding, which Newton's method cannot lower).
+constexpr Real at_least_rounding(double tol) {
+  const double floor = 100.0 * std::numeric_limits<Real>::epsilon();
+  return static_cast<Real>(tol > floor ? tol : floor);
+}
+constexpr Real kNewtonTol = at_least_rounding(VIRHC_FACT(NEWTON_TOL));
+constexpr Real kReferenceTol = at_least_rounding(VIRHC_FACT(REFERENCE_TOL));
 
 // CasADi's calling convention: arrays of input and output pointers; the SX code
 // needs no integer or real work arrays (checked by the *_SZ_W macros below).
@@ -25,16 +21,11 @@ static_assert(VIRHC_FN(newton_SZ_W) == 0 && VIRHC_FN(linearize_SZ_W) == 0 && VIR
                   VIRHC_FN(reference_newton_SZ_W) == 0 && VIRHC_FN(builtin_reference_SZ_W) == 0,
               "generated code unexpectedly needs a work array");
 
-template <typename Vec, std::size_t N>
-Vec from_array(const double (&values)[N]) {
-  static_assert(static_cast<int>(N) == Vec::RowsAtCompileTime, "model fact of the wrong size");
-  return Vec(values);
-}
 
 // One sum instead of a test per entry: NaN and inf propagate through it (a finite sum
 // of finite entries can only overflow for values near 1e308, which are no solution either).
-bool all_finite(const double* v, int n) {
-  double sum = 0.0;
+bool all_finite(const Real* v, int n) {
+  Real sum = 0.0;
   for (int i = 0; i < n; ++i) sum += v[i];
   return std::isfinite(sum);
 }
@@ -42,11 +33,11 @@ bool all_finite(const double* v, int n) {
 
 Status ModelVi::step(const State& x, const Input& u_cmd, State* x_next, StepSolution* w, int* iterations) const {
   const Input u = vi_input(x, u_cmd);
-  const double* arg[4] = {x.data(), u.data(), prm_.data(), nullptr};
-  double* res[2] = {w->data(), nullptr};
+  const Real* arg[4] = {x.data(), u.data(), prm_.data(), nullptr};
+  Real* res[2] = {w->data(), nullptr};
   if (VIRHC_FN(guess)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   StepSolution w_next;
-  double residual = 0.0;
+  Real residual = 0.0;
   arg[2] = w->data();
   arg[3] = prm_.data();
   res[0] = w_next.data();
@@ -56,9 +47,9 @@ Status ModelVi::step(const State& x, const Input& u_cmd, State* x_next, StepSolu
     if (VIRHC_FN(newton)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
     // The 2-norm residual propagates NaN, so a NaN can never pass the tolerance test.
     if (!std::isfinite(residual) || !all_finite(w_next.data(), kNw)) return Status::ViNonFinite;
-    if (residual <= VIRHC_FACT(NEWTON_TOL)) {
-      const double* sarg[4] = {x.data(), u.data(), w->data(), prm_.data()};
-      double* sres[1] = {x_next->data()};
+    if (residual <= kNewtonTol) {
+      const Real* sarg[4] = {x.data(), u.data(), w->data(), prm_.data()};
+      Real* sres[1] = {x_next->data()};
       if (VIRHC_FN(state)(sarg, sres, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
       if (servo_active()) servo_.set_velocities(x, u_cmd, x_next);
       return all_finite(x_next->data(), kNx) ? Status::Ok : Status::ViNonFinite;
@@ -70,8 +61,8 @@ Status ModelVi::step(const State& x, const Input& u_cmd, State* x_next, StepSolu
 
 Status ModelVi::linearize(const State& x, const Input& u_cmd, const StepSolution& w, MatA* a, MatB* b) const {
   const Input u = vi_input(x, u_cmd);
-  const double* arg[4] = {x.data(), u.data(), w.data(), prm_.data()};
-  double* res[2] = {a->data(), b->data()};  // Eigen and CasADi dense outputs are both column-major
+  const Real* arg[4] = {x.data(), u.data(), w.data(), prm_.data()};
+  Real* res[2] = {a->data(), b->data()};  // Eigen and CasADi dense outputs are both column-major
   if (VIRHC_FN(linearize)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   if (servo_active()) servo_.chain_jacobians(a, b);
   return all_finite(a->data(), kNx * kNx) && all_finite(b->data(), kNx * kNu) ? Status::Ok : Status::ViNonFinite;
@@ -81,8 +72,8 @@ Status ModelVi::hessian_z(const State& x, const Input& u_cmd, const StepSolution
                           MatA* hxx, MatB* hxu, MatUU* huu) const {
   const Input u = vi_input(x, u_cmd);
   const State z = servo_active() ? servo_.vi_adjoint(z_next) : z_next;
-  const double* arg[5] = {x.data(), u.data(), w.data(), z.data(), prm_.data()};
-  double* res[3] = {hxx->data(), hxu->data(), huu->data()};
+  const Real* arg[5] = {x.data(), u.data(), w.data(), z.data(), prm_.data()};
+  Real* res[3] = {hxx->data(), hxu->data(), huu->data()};
   if (VIRHC_FN(hessian_z)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   if (servo_active()) servo_.chain_hessians(hxx, hxu, huu);
   return all_finite(hxx->data(), kNx * kNx) ? Status::Ok : Status::ViNonFinite;
@@ -96,36 +87,36 @@ Status ModelVi::state_through(const Config& q_prev, const Config& q, State* x) c
   StepSolution w = StepSolution::Zero();
   w.head<kNd>() = q.head<kNd>();
   const Input u = rest_input(q);  // force inputs do not enter the state function
-  const double* arg[4] = {x1.data(), u.data(), w.data(), prm_.data()};
-  double* res[1] = {x->data()};
+  const Real* arg[4] = {x1.data(), u.data(), w.data(), prm_.data()};
+  Real* res[1] = {x->data()};
   if (VIRHC_FN(state)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   return all_finite(x->data(), kNx) ? Status::Ok : Status::ViNonFinite;
 }
 
 Status ModelVi::rest_state(const Config& q, State* x) const {
-  const double* arg[2] = {q.data(), prm_.data()};
-  double* res[1] = {x->data()};
+  const Real* arg[2] = {q.data(), prm_.data()};
+  Real* res[1] = {x->data()};
   if (VIRHC_FN(rest_state)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   return all_finite(x->data(), kNx) ? Status::Ok : Status::ViNonFinite;
 }
 
-Status ModelVi::builtin_reference(double t, const ReferenceParams& r, Output* y) const {
-  const double* arg[3] = {&t, r.data(), prm_.data()};
-  double* res[1] = {y->data()};
+Status ModelVi::builtin_reference(Real t, const ReferenceParams& r, Output* y) const {
+  const Real* arg[3] = {&t, r.data(), prm_.data()};
+  Real* res[1] = {y->data()};
   if (VIRHC_FN(builtin_reference)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   return all_finite(y->data(), kNy) ? Status::Ok : Status::ViNonFinite;
 }
 
 Status ModelVi::reference_newton(const Output& y, ReferenceSolution* z, int* iterations) const {
   ReferenceSolution z_next;
-  double residual = 0.0;
-  const double* arg[3] = {y.data(), z->data(), prm_.data()};
-  double* res[2] = {z_next.data(), &residual};
+  Real residual = 0.0;
+  const Real* arg[3] = {y.data(), z->data(), prm_.data()};
+  Real* res[2] = {z_next.data(), &residual};
   for (int it = 1; it <= VIRHC_FACT(REFERENCE_MAX_ITER); ++it) {
     if (iterations) *iterations += 1;
     if (VIRHC_FN(reference_newton)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
     if (!std::isfinite(residual) || !all_finite(z_next.data(), kNref)) return Status::ViNonFinite;
-    if (residual <= VIRHC_FACT(REFERENCE_TOL)) return Status::Ok;  // the residual is that of *z
+    if (residual <= kReferenceTol) return Status::Ok;  // the residual is that of *z
     *z = z_next;
   }
   return Status::ViNotConverged;
@@ -134,8 +125,8 @@ Status ModelVi::reference_newton(const Output& y, ReferenceSolution* z, int* ite
 Status ModelVi::reference_configuration(const Output& y, const Config* warm, Config* q, int* iterations) const {
   if (iterations) *iterations = 0;
   ReferenceSolution z;
-  const double* arg[2] = {y.data(), prm_.data()};
-  double* res[1] = {z.data()};
+  const Real* arg[2] = {y.data(), prm_.data()};
+  Real* res[1] = {z.data()};
   if (VIRHC_FN(reference_guess)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   Status st = reference_newton(y, &z, iterations);
   if (st != Status::Ok && warm) {
@@ -148,17 +139,5 @@ Status ModelVi::reference_configuration(const Output& y, const Config* warm, Con
   return st;
 }
 
-Params ModelFacts::default_params() { return from_array<Params>(kDefaultParams); }
-ReferenceParams ModelFacts::default_reference() { return from_array<ReferenceParams>(kReferenceDefault); }
-ReferenceParams ModelFacts::reference_min() { return from_array<ReferenceParams>(kReferenceMin); }
-ReferenceParams ModelFacts::reference_max() { return from_array<ReferenceParams>(kReferenceMax); }
-Input ModelFacts::input_min() { return from_array<Input>(kInputMin); }
-Input ModelFacts::input_max() { return from_array<Input>(kInputMax); }
-Input ModelFacts::input_speed_max() { return from_array<Input>(kInputSpeedMax); }
-Config ModelFacts::plausible_min() { return from_array<Config>(kPlausibleMin); }
-Config ModelFacts::plausible_max() { return from_array<Config>(kPlausibleMax); }
-Config ModelFacts::measurement_std() { return from_array<Config>(kMeasurementStd); }
-Config ModelFacts::filter_meas_std() { return from_array<Config>(kFilterMeasStd); }
-State ModelFacts::filter_proc_std() { return from_array<State>(kFilterProcStd); }
 
 }  // namespace virhc

@@ -23,6 +23,8 @@ struct ModelFacts {
   static Input input_min();        ///< actuator position limits
   static Input input_max();
   static Input input_speed_max();  ///< |velocity| limits
+  /** @brief The same three as the description gives them (what INFO reports), in double. */
+  static void input_limits(double (&min)[kNu], double (&max)[kNu], double (&speed)[kNu]);
   static Config plausible_min();   ///< plausibility bounds of a measured configuration
   static Config plausible_max();
   static Config measurement_std();
@@ -46,7 +48,7 @@ class ModelVi {
   explicit ModelVi(const Params& prm = default_params()) : prm_(prm) {}
 
   const Params& params() const { return prm_; }
-  double dt() const { return prm_[0]; }
+  Real dt() const { return prm_[0]; }
   void set_params(const Params& prm) {
     prm_ = prm;
     if (kActuatorModelBuilt) servo_.set(servo_tau_, dt());
@@ -87,7 +89,7 @@ class ModelVi {
   Status rest_state(const Config& q, State* x) const;
 
   /** @brief The model's built-in output reference at time @p t. */
-  Status builtin_reference(double t, const ReferenceParams& r, Output* y) const;
+  Status builtin_reference(Real t, const ReferenceParams& r, Output* y) const;
 
   /**
    * @brief The reference map: the configuration for output @p y, by Newton on the generated

@@ -15,8 +15,15 @@ static_assert(VIRHC_GENERATOR_VERSION == 1, "runtime written for generator versi
 #ifndef VIRHC_ACTUATOR_MODEL
 #define VIRHC_ACTUATOR_MODEL 1
 #endif
+// The core's floating-point type (CMake VIRHC_REAL): double, or float for a microcontroller
+// whose FPU is single precision. The generated C computes in the same type (casadi_real).
+#ifndef VIRHC_REAL
+#define VIRHC_REAL double
+#endif
 
 namespace virhc {
+
+using Real = VIRHC_REAL;
 
 /**
  * Servo lag and measurement latency in the prediction (servo_lag.hpp, ekf.hpp): a small
@@ -39,21 +46,21 @@ constexpr int kNk = VIRHC_NK;
 constexpr int kNf = kNu - kNk;
 static_assert(kNq == kNd + kNk && kNf >= 0, "the kinematic configurations are the tail of q and the first inputs");
 
-using State = Eigen::Matrix<double, kNx, 1>;
-using Input = Eigen::Matrix<double, kNu, 1>;
-using Config = Eigen::Matrix<double, kNq, 1>;
-using Output = Eigen::Matrix<double, kNy, 1>;
-using StepSolution = Eigen::Matrix<double, kNw, 1>;
-using MatA = Eigen::Matrix<double, kNx, kNx>;
-using MatB = Eigen::Matrix<double, kNx, kNu>;
-using MatUU = Eigen::Matrix<double, kNu, kNu>;
-using Gain = Eigen::Matrix<double, kNu, kNx>;
-using Params = Eigen::Matrix<double, kNprm, 1>;
+using State = Eigen::Matrix<Real, kNx, 1>;
+using Input = Eigen::Matrix<Real, kNu, 1>;
+using Config = Eigen::Matrix<Real, kNq, 1>;
+using Output = Eigen::Matrix<Real, kNy, 1>;
+using StepSolution = Eigen::Matrix<Real, kNw, 1>;
+using MatA = Eigen::Matrix<Real, kNx, kNx>;
+using MatB = Eigen::Matrix<Real, kNx, kNu>;
+using MatUU = Eigen::Matrix<Real, kNu, kNu>;
+using Gain = Eigen::Matrix<Real, kNu, kNx>;
+using Params = Eigen::Matrix<Real, kNprm, 1>;
 /** The model's physical parameters: Params without dt (what CONFIGURE params carries). */
-using ModelParams = Eigen::Matrix<double, kNprm - 1, 1>;
+using ModelParams = Eigen::Matrix<Real, kNprm - 1, 1>;
 /** Parameters of the model's built-in reference (what CONFIGURE reference carries). */
-using ReferenceParams = Eigen::Matrix<double, kNr, 1>;
+using ReferenceParams = Eigen::Matrix<Real, kNr, 1>;
 /** Unknowns of the reference map: [q, output multipliers, constraint multipliers]. */
-using ReferenceSolution = Eigen::Matrix<double, kNref, 1>;
+using ReferenceSolution = Eigen::Matrix<Real, kNref, 1>;
 
 }  // namespace virhc

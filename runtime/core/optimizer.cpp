@@ -8,15 +8,15 @@
 namespace virhc {
 
 // The barriers of input_barrier.hpp (see there for the bounds and their scales).
-double stage_barrier(const InputBounds& b, const BarrierSettings& s, double eps, double dt, const State& x,
+Real stage_barrier(const InputBounds& b, const BarrierSettings& s, Real eps, Real dt, const State& x,
                      const Input& u, const BarrierDerivatives& out) {
-  const double delta = s.delta_per_eps * eps;
-  double f = 0.0;
+  const Real delta = s.delta_per_eps * eps;
+  Real f = 0.0;
   // One bound: slack z = (its value at (x, u)) with dz/du_i = cu, dz/dx_iq = cq, dz/dx_iv = cv.
-  auto bound = [&](double z, int i, double cu, double cq, double cv) {
+  auto bound = [&](Real z, int i, Real cu, Real cq, Real cv) {
     const int iq = kKinematicConfigIndex + i, iv = kKinematicVelocityIndex + i;
     const BarrierTerm t = out.value ? relaxed_log(z - s.margin, delta) : relaxed_log_slope(z - s.margin, delta);
-    const double d1 = eps * t.d1, d2 = eps * t.d2;
+    const Real d1 = eps * t.d1, d2 = eps * t.d2;
     if (out.gu) (*out.gu)[i] += d1 * cu;
     if (out.gx) {
       (*out.gx)[iq] += d1 * cq;
@@ -36,20 +36,20 @@ double stage_barrier(const InputBounds& b, const BarrierSettings& s, double eps,
     f += eps * t.f;
   };
   for (int i = 0; i < kNk; ++i) {
-    const double uq = u[i] - x[kKinematicConfigIndex + i];  // the step's displacement
+    const Real uq = u[i] - x[kKinematicConfigIndex + i];  // the step's displacement
     if (std::isfinite(b.min[i]) && std::isfinite(b.max[i]) && b.max[i] > b.min[i]) {
-      const double h = 0.5 * (b.max[i] - b.min[i]);
+      const Real h = 0.5 * (b.max[i] - b.min[i]);
       bound((b.max[i] - u[i]) / h, i, -1.0 / h, 0.0, 0.0);
       bound((u[i] - b.min[i]) / h, i, 1.0 / h, 0.0, 0.0);
     }
     if (std::isfinite(b.speed[i]) && b.speed[i] > 0.0) {
-      const double c = 1.0 / (b.speed[i] * dt);  // d(velocity / speed) / du_i
+      const Real c = 1.0 / (b.speed[i] * dt);  // d(velocity / speed) / du_i
       bound(1.0 - uq * c, i, -c, c, 0.0);
       bound(1.0 + uq * c, i, c, -c, 0.0);
     }
     if (std::isfinite(b.accel[i]) && b.accel[i] > 0.0) {
-      const double c = b.accel_gain[i] / (b.accel[i] * dt * dt), cv = b.accel_gain[i] / (b.accel[i] * dt);
-      const double a = uq * c - x[kKinematicVelocityIndex + i] * cv;  // acceleration / accel
+      const Real c = b.accel_gain[i] / (b.accel[i] * dt * dt), cv = b.accel_gain[i] / (b.accel[i] * dt);
+      const Real a = uq * c - x[kKinematicVelocityIndex + i] * cv;  // acceleration / accel
       bound(1.0 - a, i, -c, c, cv);
       bound(1.0 + a, i, c, -c, -cv);
     }
@@ -65,28 +65,28 @@ Status Optimizer::set_horizon(int n) {
   return Status::Ok;
 }
 
-double Optimizer::total_cost() const {
-  double j = 0.0;
+Real Optimizer::total_cost() const {
+  Real j = 0.0;
   for (int k = 0; k < n_; ++k) j += stage_cost(k, x_[k], u_[k]);
   return j + terminal_cost(weights_, x_[n_] - xref_[n_]);
 }
 
-double Optimizer::bound_violation() const {
+Real Optimizer::bound_violation() const {
   // The barrier's slack without its margin: z < 0 is outside a bound.
-  double worst = -INFINITY;
-  const double dt = vi_->dt();
+  Real worst = -INFINITY;
+  const Real dt = vi_->dt();
   for (int k = 0; k < n_; ++k) {
     for (int i = 0; i < kNk; ++i) {
-      const double uq = u_[k][i] - x_[k][kKinematicConfigIndex + i];
+      const Real uq = u_[k][i] - x_[k][kKinematicConfigIndex + i];
       const InputBounds& b = bounds_;
       if (std::isfinite(b.min[i]) && std::isfinite(b.max[i]) && b.max[i] > b.min[i]) {
-        const double out = std::fmax(u_[k][i] - b.max[i], b.min[i] - u_[k][i]);
+        const Real out = std::fmax(u_[k][i] - b.max[i], b.min[i] - u_[k][i]);
         worst = std::fmax(worst, out / (0.5 * (b.max[i] - b.min[i])));
       }
       if (std::isfinite(b.speed[i]) && b.speed[i] > 0.0)
         worst = std::fmax(worst, std::fabs(uq / dt) / b.speed[i] - 1.0);
       if (std::isfinite(b.accel[i]) && b.accel[i] > 0.0) {
-        const double a = b.accel_gain[i] * (uq / dt - x_[k][kKinematicVelocityIndex + i]) / dt;
+        const Real a = b.accel_gain[i] * (uq / dt - x_[k][kKinematicVelocityIndex + i]) / dt;
         worst = std::fmax(worst, std::fabs(a) / b.accel[i] - 1.0);
       }
     }
@@ -96,7 +96,7 @@ double Optimizer::bound_violation() const {
 
 bool Optimizer::lower_barrier() {
   if (!barrier_.enabled || !(eps_ > barrier_.eps_final)) return false;
-  const double next = eps_ * barrier_.eps_factor;
+  const Real next = eps_ * barrier_.eps_factor;
   // Within rounding of eps_final is eps_final: no extra continuation step for the last bit.
   eps_ = next < barrier_.eps_final * (1.0 + 1e-9) ? barrier_.eps_final : next;
   cost_ = total_cost();
@@ -243,9 +243,9 @@ Status Optimizer::descent(Method m) {
   return Status::Ok;
 }
 
-Status Optimizer::simulate_direction(double* dcost_out) {
+Status Optimizer::simulate_direction(Real* dcost_out) {
   dx_[0].setZero();
-  double dcost = 0.0;
+  Real dcost = 0.0;
   for (int k = 0; k < n_; ++k) {
     if (preempted(k)) return Status::Preempted;
     int s;
@@ -259,9 +259,9 @@ Status Optimizer::simulate_direction(double* dcost_out) {
   return Status::Ok;
 }
 
-Status Optimizer::project_trial(double lam, double* cost) {
+Status Optimizer::project_trial(Real lam, Real* cost) {
   xt_[0] = x_[0];
-  double j = 0.0;
+  Real j = 0.0;
   for (int k = 0; k < n_; ++k) {
     if (preempted(k)) return Status::Preempted;
     const State bx = x_[k] + lam * dx_[k];
@@ -290,7 +290,7 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
   if (rep.status != Status::Ok) return rep;
 
   // Newton -> quasi -> steepest while the model has no minimizer or is not a descent.
-  double dcost = 0.0;
+  Real dcost = 0.0;
   for (int m = static_cast<int>(method); m >= 0; --m) {
     rep.method = static_cast<Method>(m);
     Status st = descent(rep.method);
@@ -316,14 +316,14 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
     return rep;
   }
 
-  double lam = 1.0;
+  Real lam = 1.0;
   for (int trial = 0; trial < armijo_.max_trials; ++trial, lam *= armijo_.beta) {
     if (clock && deadline_us && clock() > deadline_us) {
       rep.status = Status::BudgetExhausted;
       return rep;
     }
     rep.trials = trial + 1;
-    double j = 0.0;
+    Real j = 0.0;
     const Status st = project_trial(lam, &j);
     if (st == Status::Preempted) {
       rep.status = st;

@@ -52,8 +52,8 @@ enum class Method : std::uint8_t { Steepest = 0, Quasi = 1, Newton = 2 };
 
 /** @brief Armijo settings (trep's defaults). */
 struct ArmijoSettings {
-  double beta = 0.7;
-  double alpha = 1e-5;
+  Real beta = 0.7;
+  Real alpha = 1e-5;
   int max_trials = 30;
 };
 
@@ -64,8 +64,8 @@ struct IterationReport {
   bool converged = false;            ///< |dcost| < tolerance (at the final barrier weight): no step taken
   bool barrier_lowered = false;      ///< |dcost| < tolerance above the final barrier weight: eps lowered instead
   int trials = 0;                    ///< Armijo trials evaluated
-  double cost = 0.0;                 ///< cost after the iteration
-  double dcost = 0.0;                ///< directional derivative of the direction found
+  Real cost = 0.0;                   ///< cost after the iteration
+  Real dcost = 0.0;                  ///< directional derivative of the direction found
 };
 
 /** @brief A clock for deadlines inside an iteration: microseconds, monotonic. */
@@ -81,7 +81,7 @@ class Optimizer {
 
   void set_weights(const CostWeights& w) { weights_ = w; }
   const CostWeights& weights() const { return weights_; }
-  void set_tolerance(double tol) { tolerance_ = tol; }
+  void set_tolerance(Real tol) { tolerance_ = tol; }
   void set_armijo(const ArmijoSettings& a) { armijo_ = a; }
   void set_preempt(PreemptFn f) { preempt_ = f; }
   /** @brief Input bounds as barriers (used when @p s.enabled); the next start begins at eps_start. */
@@ -93,7 +93,7 @@ class Optimizer {
   const BarrierSettings& barrier() const { return barrier_; }
   const InputBounds& bounds() const { return bounds_; }
   /** @brief The barrier weight the current cost is computed with (0 when the barriers are off). */
-  double barrier_eps() const { return barrier_.enabled ? eps_ : 0.0; }
+  Real barrier_eps() const { return barrier_.enabled ? eps_ : 0.0; }
   PreemptFn preempt() const { return preempt_; }
 
   /** @brief Reference states x_ref(0..N) and inputs u_ref(0..N-1), written in place by the caller. */
@@ -118,8 +118,8 @@ class Optimizer {
   IterationReport iterate(Method method, ClockFn clock = nullptr, std::uint64_t deadline_us = 0);
 
   bool feasible() const { return feasible_; }
-  double cost() const { return cost_; }
-  double last_dcost() const { return dcost_; }
+  Real cost() const { return cost_; }
+  Real last_dcost() const { return dcost_; }
   const State& x(int k) const { return x_[k]; }
   const Input& u(int k) const { return u_[k]; }
   /** @brief Projection gain of the last linearization (TV-LQR with identity weights). */
@@ -129,22 +129,22 @@ class Optimizer {
   Status tracking_gains(Gain* out) const;
 
   /** @brief Total cost of the current trajectory (recomputed; barriers included when on). */
-  double total_cost() const;
+  Real total_cost() const;
 
   /** @brief The largest bound violation of the current iterate, in each bound's normalized slack (<= 0: none). */
-  double bound_violation() const;
+  Real bound_violation() const;
 
  private:
   Status linearize_all();
   Status projection_gains();
   void cost_gradients();
   Status descent(Method m);
-  Status simulate_direction(double* dcost);
+  Status simulate_direction(Real* dcost);
   Status adjoint();
-  Status project_trial(double lam, double* cost);
+  Status project_trial(Real lam, Real* cost);
   /** @brief Stage cost: tracking plus, when on, the barriers at the current eps. */
-  double stage_cost(int k, const State& x, const Input& u) const {
-    const double j = running_cost(weights_, x - xref_[k], u - uref_[k]);
+  Real stage_cost(int k, const State& x, const Input& u) const {
+    const Real j = running_cost(weights_, x - xref_[k], u - uref_[k]);
     return barrier_.enabled ? j + stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x, u) : j;
   }
   /** @brief Adds the barriers' Hessian at stage @p k into the LQ's model terms (when on). */
@@ -169,15 +169,15 @@ class Optimizer {
   PreemptFn preempt_ = nullptr;
   int n_ = 0;
   CostWeights weights_;
-  double tolerance_ = 1e-6;
+  Real tolerance_ = 1e-6;
   ArmijoSettings armijo_;
   InputBounds bounds_;
   BarrierSettings barrier_;
-  double eps_ = 0.0;
+  Real eps_ = 0.0;
   bool feasible_ = false;
   bool have_gains_ = false;
-  double cost_ = 0.0;
-  double dcost_ = 0.0;
+  Real cost_ = 0.0;
+  Real dcost_ = 0.0;
 
   // Current iterate and the step solutions that produced it.
   std::array<State, kMaxHorizon + 1> x_{};

@@ -2,7 +2,7 @@
 
 namespace virhc {
 
-bool Reference::push(double t, const Output& y, double now, bool* dropped_needed) {
+bool Reference::push(Real t, const Output& y, Real now, bool* dropped_needed) {
   *dropped_needed = false;
   if (!std::isfinite(t) || !y.allFinite()) return false;
   if (count_ > 0 && !(t > at(count_ - 1).t)) return false;
@@ -20,14 +20,14 @@ bool Reference::push(double t, const Output& y, double now, bool* dropped_needed
   return true;
 }
 
-void Reference::take_changes(double* from, double* below) {
+void Reference::take_changes(Real* from, Real* below) {
   *from = changed_from_;
   *below = changed_below_;
   changed_from_ = INFINITY;
   changed_below_ = -INFINITY;
 }
 
-Output Reference::output(double t) const {
+Output Reference::output(Real t) const {
   if (streamed_ && count_ > 0) {
     if (t <= at(0).t) return Output(at(0).y);
     if (t >= at(count_ - 1).t) return Output(at(count_ - 1).y);  // the future is unknown: hold the newest point
@@ -38,7 +38,7 @@ Output Reference::output(double t) const {
     }
     const Point& a = at(lo);
     const Point& b = at(hi);
-    const double s = (t - a.t) / (b.t - a.t);
+    const Real s = (t - a.t) / (b.t - a.t);
     return Output(a.y + s * (b.y - a.y));
   }
   // Nothing streamed yet: stand still where the built-in reference starts.
@@ -47,7 +47,7 @@ Output Reference::output(double t) const {
   return y;
 }
 
-Config Reference::configs(double t) const {
+Config Reference::configs(Real t) const {
   const Output y = output(t);
   Config q;
   if (!y.allFinite() || vi_->reference_configuration(y, have_warm_ ? &warm_ : nullptr, &q) != Status::Ok)

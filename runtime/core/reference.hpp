@@ -50,21 +50,21 @@ class Reference {
    * full the oldest point is dropped; @p dropped_needed is set only if the reference at
    * time @p now still depended on it (the normal reuse of the ring is no loss).
    */
-  bool push(double t, const Output& y, double now, bool* dropped_needed);
+  bool push(Real t, const Output& y, Real now, bool* dropped_needed);
 
   int stream_size() const { return count_; }
 
   /** @brief The output reference at time @p t (NaN if the built-in one cannot be evaluated). */
-  Output output(double t) const;
+  Output output(Real t) const;
 
   /**
    * @brief Reference configurations at time @p t by the reference map (NaN where it has no
    * solution), Newton warm-started from the last configuration found.
    */
-  Config configs(double t) const;
+  Config configs(Real t) const;
 
   /** @brief Reference state: configurations at @p t, zero momenta and velocities. */
-  State state(double t) const { return state_of(configs(t)); }
+  State state(Real t) const { return state_of(configs(t)); }
   static State state_of(const Config& q) {
     State x = State::Zero();
     x.head<kNq>() = q;
@@ -72,21 +72,21 @@ class Reference {
   }
 
   /** @brief Reference input for the step from @p t: the kinematic configs at @p t + dt, no force. */
-  Input input(double t, double dt) const { return rest_input(configs(t + dt)); }
+  Input input(Real t, Real dt) const { return rest_input(configs(t + dt)); }
 
   /**
    * @brief Times whose reference changed since the last call: at or after @p from, or before
    * @p below (a cache of earlier values is stale there). Resets the record.
    */
-  void take_changes(double* from, double* below);
+  void take_changes(Real* from, Real* below);
 
  private:
   struct Point {
-    double t;
-    Eigen::Matrix<double, kNy, 1, Eigen::DontAlign> y;  // unaligned: no padding in the 1024-point ring
+    Real t;
+    Eigen::Matrix<Real, kNy, 1, Eigen::DontAlign> y;  // unaligned: no padding in the 1024-point ring
   };
   const Point& at(int i) const { return points_[(head_ + i) % kMaxStreamPoints]; }
-  void note_change(double from) { changed_from_ = std::fmin(changed_from_, from); }
+  void note_change(Real from) { changed_from_ = std::fmin(changed_from_, from); }
 
   const ModelVi* vi_;
   ReferenceParams builtin_ = ModelFacts::default_reference();
@@ -94,8 +94,8 @@ class Reference {
   std::array<Point, kMaxStreamPoints> points_{};
   int head_ = 0;
   int count_ = 0;
-  double changed_from_ = -INFINITY;
-  double changed_below_ = -INFINITY;
+  Real changed_from_ = -INFINITY;
+  Real changed_below_ = -INFINITY;
   mutable bool have_warm_ = false;
   mutable Config warm_ = Config::Zero();
 };

@@ -4,7 +4,7 @@
 
 namespace virhc {
 
-Status RecedingHorizon::configure(const RhcSettings& s, const CostWeights& w, double dt) {
+Status RecedingHorizon::configure(const RhcSettings& s, const CostWeights& w, Real dt) {
   const Status st = opt_->set_horizon(s.horizon);
   if (st != Status::Ok) return st;
   settings_ = s;
@@ -17,16 +17,16 @@ Status RecedingHorizon::configure(const RhcSettings& s, const CostWeights& w, do
   return Status::Ok;
 }
 
-bool RecedingHorizon::fill_reference(double t_start) {
+bool RecedingHorizon::fill_reference(Real t_start) {
   const int n = settings_.horizon;
-  double changed_from, changed_below;
+  Real changed_from, changed_below;
   ref_->take_changes(&changed_from, &changed_below);
   // Reuse stage i + shift of the previous window as stage i when the window moved on by
   // whole steps (to within 1 ns: times are sums of dt) and the reference there is unchanged.
   int shift = 0;
   if (have_window_) {
-    const double steps = (t_start - window_start_) / dt_;
-    const double rounded = std::nearbyint(steps);
+    const Real steps = (t_start - window_start_) / dt_;
+    const Real rounded = std::nearbyint(steps);
     if (rounded >= 1.0 && rounded <= n && std::fabs(t_start - (window_start_ + rounded * dt_)) < 1e-9)
       shift = static_cast<int>(rounded);
   }
@@ -35,7 +35,7 @@ bool RecedingHorizon::fill_reference(double t_start) {
   if (shift > 0) {
     first_new = n + 1 - shift;
     for (int i = 0; i < first_new; ++i) {
-      const double t = t_start + i * dt_;
+      const Real t = t_start + i * dt_;
       if (t >= changed_from || t < changed_below) {
         first_new = i;
         break;
@@ -54,7 +54,7 @@ bool RecedingHorizon::fill_reference(double t_start) {
   return true;
 }
 
-SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn clock, std::uint64_t start_us) {
+SolveReport RecedingHorizon::solve(const State& x_start, Real t_start, ClockFn clock, std::uint64_t start_us) {
   SolveReport rep;
   // compute_us counts the optimizer alone; the budget counts from start_us (the
   // measurement's arrival), which includes sending this tick's command.
@@ -76,12 +76,12 @@ SolveReport RecedingHorizon::solve(const State& x_start, double t_start, ClockFn
   for (;;) {
     if (settings_.max_iterations > 0 && rep.iterations >= settings_.max_iterations) break;
     const std::uint64_t t0 = clock();
-    if (static_cast<double>(t0 - start_us) + predictor_.predict() > settings_.budget_us) break;
+    if (static_cast<Real>(t0 - start_us) + predictor_.predict() > settings_.budget_us) break;
     // The paper's first steepest step tames a cold rollout; a shifted solution is already
     // close, so Newton from the start saves an iteration there.
     const Method m = (rep.iterations == 0 && !warm) ? settings_.first_method : settings_.method;
     const IterationReport it = opt_->iterate(m, clock, deadline);
-    predictor_.push(static_cast<double>(clock() - t0));
+    predictor_.push(static_cast<Real>(clock() - t0));
     ++rep.iterations;
     rep.cost = opt_->cost();
     rep.dcost = it.dcost;

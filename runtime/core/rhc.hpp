@@ -25,7 +25,7 @@ using SolveStatus = proto::SolverStatus;
 
 struct RhcSettings {
   int horizon = 15;
-  double tolerance = 1e-6;     ///< converged when |dcost| < tolerance
+  Real tolerance = 1e-6;       ///< converged when |dcost| < tolerance
   int max_iterations = 0;      ///< 0 = no cap
   std::uint32_t budget_us = 0; ///< time allowed for one solve
   bool cold_start = false;
@@ -36,8 +36,8 @@ struct RhcSettings {
 struct SolveReport {
   SolveStatus status = SolveStatus::None;
   int iterations = 0;
-  double cost = 0.0;
-  double dcost = 0.0;
+  Real cost = 0.0;
+  Real dcost = 0.0;
   std::uint32_t compute_us = 0;
   bool preempted = false;  ///< an ESTOP cut the solve short
 };
@@ -45,18 +45,18 @@ struct SolveReport {
 /** @brief Weighted average of the last three iteration times (newest weighs most). */
 class IterationTimePredictor {
  public:
-  void reset(double initial_us) {
-    for (double& s : samples_) s = initial_us;
+  void reset(Real initial_us) {
+    for (Real& s : samples_) s = initial_us;
   }
-  void push(double us) {
+  void push(Real us) {
     samples_[0] = samples_[1];
     samples_[1] = samples_[2];
     samples_[2] = us;
   }
-  double predict() const { return (2.0 * samples_[0] + 4.0 * samples_[1] + 10.0 * samples_[2]) / 16.0; }
+  Real predict() const { return (2.0 * samples_[0] + 4.0 * samples_[1] + 10.0 * samples_[2]) / 16.0; }
 
  private:
-  double samples_[3] = {0.0, 0.0, 0.0};
+  Real samples_[3] = {0.0, 0.0, 0.0};
 };
 
 class RecedingHorizon {
@@ -64,7 +64,7 @@ class RecedingHorizon {
   RecedingHorizon(Optimizer* opt, Reference* ref) : opt_(opt), ref_(ref) {}
 
   /** @brief Apply settings; forgets the previous solution. */
-  Status configure(const RhcSettings& s, const CostWeights& w, double dt);
+  Status configure(const RhcSettings& s, const CostWeights& w, Real dt);
 
   /** @brief Forget the previous solution (next solve starts cold). */
   void reset() {
@@ -76,7 +76,7 @@ class RecedingHorizon {
    * @brief Optimize the window that starts at time @p t_start from @p x_start.
    * @param start_us the HAL time the budget is counted from.
    */
-  SolveReport solve(const State& x_start, double t_start, ClockFn clock, std::uint64_t start_us);
+  SolveReport solve(const State& x_start, Real t_start, ClockFn clock, std::uint64_t start_us);
 
   /** @brief First input of the last solution (valid unless the last status was Failed). */
   const Input& first_input() const { return opt_->u(0); }
@@ -91,14 +91,14 @@ class RecedingHorizon {
    * previous window already solved (it started whole steps earlier and the reference did
    * not change there) are shifted instead of solving the reference map again.
    */
-  bool fill_reference(double t_start);
+  bool fill_reference(Real t_start);
 
   Optimizer* opt_;
   Reference* ref_;
   bool have_window_ = false;  ///< the optimizer's xref holds the window from window_start_
-  double window_start_ = 0.0;
+  Real window_start_ = 0.0;
   RhcSettings settings_;
-  double dt_ = 0.1;
+  Real dt_ = 0.1;
   bool have_solution_ = false;
   IterationTimePredictor predictor_;
 };

@@ -61,14 +61,14 @@ Status lq_step(const MatA& a, const MatB& b, const State& qlin, const Input& rli
 }
 
 Status dare_gain(const MatA& a, const MatB& b, const MatA& q, const MatUU& r, Gain* k, MatA* p,
-                 int max_iterations, double tol, PreemptFn preempt) {
+                 int max_iterations, Real tol, PreemptFn preempt) {
   *p = q;
   for (int it = 0; it < max_iterations; ++it) {
     if (preempt_due(preempt, it)) return Status::Preempted;
     const MatA before = *p;
     const Status st = lqr_step(a, b, q, r, p, k);
     if (st != Status::Ok) return st;
-    const double change = (*p - before).cwiseAbs().maxCoeff();
+    const Real change = (*p - before).cwiseAbs().maxCoeff();
     if (!std::isfinite(change)) return Status::NotConverged;
     if (change <= tol * (1.0 + p->cwiseAbs().maxCoeff())) return Status::Ok;
   }

@@ -7,6 +7,8 @@
  */
 #pragma once
 
+#include <limits>
+
 #include <Eigen/Cholesky>
 
 #include "model.hpp"
@@ -30,11 +32,16 @@ Status lqr_step(const MatA& a, const MatB& b, const MatA& q, const MatUU& r, Mat
 Status lq_step(const MatA& a, const MatB& b, const State& qlin, const Input& rlin, const MatA& qq, const MatB& s,
                const MatUU& rr, MatA* p, State* bvec, Gain* k, Input* c);
 
+/** @brief dare_gain's default tolerance: 1e-12 in double, 100 ulp in float (rounding stops P there). */
+constexpr Real kDareTolerance = 100 * std::numeric_limits<Real>::epsilon() > 1e-12
+                                    ? static_cast<Real>(100 * std::numeric_limits<Real>::epsilon())
+                                    : static_cast<Real>(1e-12);
+
 /**
  * @brief Infinite-horizon discrete LQR gain by iterating lqr_step to a fixed point.
  * @param max_iterations cap; NotConverged if the relative change of P stays above @p tol.
  */
 Status dare_gain(const MatA& a, const MatB& b, const MatA& q, const MatUU& r, Gain* k, MatA* p,
-                 int max_iterations = 20000, double tol = 1e-12, PreemptFn preempt = nullptr);
+                 int max_iterations = 20000, Real tol = kDareTolerance, PreemptFn preempt = nullptr);
 
 }  // namespace virhc

@@ -8,14 +8,14 @@ namespace {
 // exp(-x) for x >= 0 to about 1e-13 relative: halve x below 1/16, sum its Taylor series,
 // square back. The C library's exp would add 2.6 KB of tables to the board, more than the
 // small build has left (the same reason as barrier_log in input_barrier.hpp).
-double exp_minus(double x) {
-  if (!(x < 40.0)) return 0.0;  // e^-40 = 4e-18: no servo lag a double could tell from none
+Real exp_minus(Real x) {
+  if (!(x < 40.0)) return 0.0;  // e^-40 = 4e-18: no servo lag a float or double could tell from none
   int halvings = 0;
   while (x > 0.0625) {
     x *= 0.5;
     ++halvings;
   }
-  double term = 1.0, sum = 1.0;
+  Real term = 1.0, sum = 1.0;
   for (int n = 1; n <= 10; ++n) {
     term *= -x / n;
     sum += term;
@@ -25,11 +25,11 @@ double exp_minus(double x) {
 }
 }  // namespace
 
-void ServoLag::set(const Input& tau, double dt) {
+void ServoLag::set(const Input& tau, Real dt) {
   dt_ = dt;
   active_ = false;
   for (int i = 0; i < kNk; ++i) {
-    const double t = tau[i];
+    const Real t = tau[i];
     tau_[i] = t;
     if (t > 0.0 && std::isfinite(t) && dt > 0.0) {
       decay_[i] = exp_minus(dt / t);
@@ -47,7 +47,7 @@ void ServoLag::set(const Input& tau, double dt) {
 Input ServoLag::reached(const State& x, const Input& u) const {
   Input ue = u;
   for (int i = 0; i < kNk; ++i) {
-    const double c = lag_[i];
+    const Real c = lag_[i];
     ue[i] = (1.0 - c) * u[i] + c * (x[q_row(i)] + dt_ * x[v_row(i)]);
   }
   return ue;
@@ -55,8 +55,8 @@ Input ServoLag::reached(const State& x, const Input& u) const {
 
 void ServoLag::set_velocities(const State& x, const Input& u, State* x_next) const {
   for (int i = 0; i < kNk; ++i) {
-    const double a = decay_[i];
-    const double commanded = (u[i] - x[q_row(i)]) / dt_;
+    const Real a = decay_[i];
+    const Real commanded = (u[i] - x[q_row(i)]) / dt_;
     (*x_next)[v_row(i)] = (1.0 - a) * commanded + a * x[v_row(i)];
   }
 }
@@ -64,14 +64,14 @@ void ServoLag::set_velocities(const State& x, const Input& u, State* x_next) con
 void ServoLag::chain_jacobians(MatA* a, MatB* b) const {
   for (int i = 0; i < kNk; ++i) {
     // d u_eff_i = (1 - c) du_i + c dq_i + c dt dv_i
-    const double c = lag_[i];
+    const Real c = lag_[i];
     a->col(q_row(i)) += c * b->col(i);
     a->col(v_row(i)) += c * dt_ * b->col(i);
     b->col(i) *= 1.0 - c;
   }
   for (int i = 0; i < kNk; ++i) {
     // The velocity rows are the servo's, not the VI's.
-    const double d = decay_[i];
+    const Real d = decay_[i];
     a->row(v_row(i)).setZero();
     b->row(v_row(i)).setZero();
     (*a)(v_row(i), q_row(i)) = -(1.0 - d) / dt_;
@@ -91,14 +91,14 @@ void ServoLag::chain_hessians(MatA* hxx, MatB* hxu, MatUU* huu) const {
   // the Jacobians' column operations give H_vi M; on its transpose (M' H_vi, H_vi being
   // symmetric) they give (M' H_vi M)', the same symmetric matrix.
   constexpr int n = kNx + kNu;
-  Eigen::Matrix<double, n, n> h;
+  Eigen::Matrix<Real, n, n> h;
   h.topLeftCorner<kNx, kNx>() = *hxx;
   h.topRightCorner<kNx, kNu>() = *hxu;
   h.bottomLeftCorner<kNu, kNx>() = hxu->transpose();
   h.bottomRightCorner<kNu, kNu>() = *huu;
   for (int pass = 0; pass < 2; ++pass) {
     for (int i = 0; i < kNk; ++i) {
-      const double c = lag_[i];
+      const Real c = lag_[i];
       const int e = kNx + i;
       h.col(q_row(i)) += c * h.col(e);
       h.col(v_row(i)) += c * dt_ * h.col(e);

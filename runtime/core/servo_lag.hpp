@@ -27,10 +27,10 @@ namespace virhc {
 
 class ServoLag {
  public:
-  using KinVec = Eigen::Matrix<double, kNk, 1>;
+  using KinVec = Eigen::Matrix<Real, kNk, 1>;
 
   /** @brief Time constants per input (force inputs' entries ignored) at step @p dt. */
-  void set(const Input& tau, double dt);
+  void set(const Input& tau, Real dt);
   /** @brief Any servo not ideal: the step must be wrapped. */
   bool active() const { return active_; }
   /**
@@ -64,7 +64,7 @@ class ServoLag {
   static constexpr int v_row(int i) { return kNq + kNd + i; }
 
   bool active_ = false;
-  double dt_ = 1.0;
+  Real dt_ = 1.0;
   KinVec decay_ = KinVec::Zero();  ///< a = exp(-dt / tau)
   KinVec lag_ = KinVec::Zero();    ///< c = tau (1 - a) / dt
   KinVec tau_ = KinVec::Zero();

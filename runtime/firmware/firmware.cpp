@@ -140,13 +140,9 @@ proto::Info info() {
     if (k > 1 && out < end) *out++ = ',';
     for (const char* c = names[k]; *c != '\0' && out < end; ++c) *out++ = *c;
   }
-  // The model's own limits: what CONFIGURE limits default to and may not exceed.
-  const Input lo = ModelFacts::input_min(), hi = ModelFacts::input_max(), speed = ModelFacts::input_speed_max();
-  for (int k = 0; k < kNu; ++k) {
-    i.input_min[k] = lo[k];
-    i.input_max[k] = hi[k];
-    i.input_speed_max[k] = speed[k];
-  }
+  // The model's own limits: what CONFIGURE limits default to and may not exceed (as the
+  // description gives them, whatever the core's Real).
+  ModelFacts::input_limits(i.input_min, i.input_max, i.input_speed_max);
   proto::copy_text(i.discretization, proto::Info::kDiscretizationLen, VIRHC_DISCRETIZATION);
   return i;
 }
@@ -272,7 +268,7 @@ void on_measurement(const proto::Packet& p, const proto::Measurement& m, std::ui
   const bool accepted = proto::validate(m, &why);
   if (!accepted) refuse_value(p, why);
   const bool valid = accepted && (m.flags & proto::kMeasValid) != 0;
-  const CommandOut cmd = g_core.on_measurement(m.tick, m.time, valid, Config(m.q), received_us);
+  const CommandOut cmd = g_core.on_measurement(m.tick, m.time, valid, from_wire<Config>(m.q), received_us);
   send(to_message(cmd), p.seq);
   if (g_core.mode() != Mode::Run) return;
   // How long sending took depends on the line; what the optimizer takes must not.
@@ -359,7 +355,7 @@ void handle(const proto::Packet& p, std::uint64_t received_us) {
       proto::Refusal why;
       if (!proto::validate(m, &why)) {
         refuse_value(p, why);
-      } else if (!g_core.push_reference(m.time, Output(m.y))) {
+      } else if (!g_core.push_reference(m.time, from_wire<Output>(m.y))) {
         refuse_value(p, {static_cast<std::uint8_t>(proto::ReferencePointField::Time), "time: not later than the last point"});
       }
       break;

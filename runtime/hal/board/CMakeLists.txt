@@ -21,7 +21,7 @@ target_compile_options(virhc_hal_board PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${VIRHC
 # The board's name and QEMU machine, for the identity line in the ELF (startup.cpp) and the
 # selftest's `board` reply.
 target_compile_definitions(virhc_hal_board PUBLIC
-  VIRHC_BOARD_NAME="${VIRHC_BOARD}" VIRHC_BOARD_MACHINE="${VIRHC_BOARD_MACHINE}")
+  VIRHC_BOARD_NAME="${VIRHC_BOARD}" VIRHC_BOARD_MACHINE="${VIRHC_BOARD_MACHINE}" VIRHC_REAL_NAME="${VIRHC_REAL}")
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
 
