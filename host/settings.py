@@ -117,15 +117,20 @@ class RunSettings:
     def streamed(self) -> bool:
         return self.reference is not None
 
+    def _plant(self):
+        """The scenario's plant as host/prediction.py reads it."""
+        from .model_plant import config_from_crane
+        from .plant import SCENARIOS
+
+        return config_from_crane(SCENARIOS[self.scenario])
+
     def prediction(self) -> dict:
         """CONFIGURE ``servo_tau``, ``latency_s`` and ``limits``: the scenario's unless set
         (host/prediction.py)."""
-        from .model_plant import config_from_crane
-        from .plant import SCENARIOS
         from .prediction import known_actuation_of
 
         nu = len(self.r_diag)
-        known = known_actuation_of(config_from_crane(SCENARIOS[self.scenario]), nu, LIMITS, self.rate_hz)
+        known = known_actuation_of(self._plant(), nu, LIMITS, self.rate_hz)
         if tuple(self.limits) != tuple(LIMITS):
             known["limits"] = tuple(self.limits)
         if self.servo_tau is not None:
@@ -137,13 +142,11 @@ class RunSettings:
     def prediction_flags(self) -> int:
         """CONFIGURE flags the scenario asks for: input_bounds with servos of limited acceleration,
         unless ``input_bounds`` says otherwise."""
-        from .model_plant import config_from_crane
-        from .plant import SCENARIOS
         from .prediction import configure_flags_of
 
         if self.input_bounds is not None:
             return proto.CFG_INPUT_BOUNDS if self.input_bounds else 0
-        return configure_flags_of(config_from_crane(SCENARIOS[self.scenario]))
+        return configure_flags_of(self._plant())
 
     def configure_message(self) -> proto.Configure:
         flags = (proto.CFG_COLD_START if self.cold_start else 0) | (

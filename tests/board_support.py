@@ -91,3 +91,23 @@ def nm(elf: Path) -> list[tuple[int | None, int | None, str, str]]:
 def forbidden_symbols(elf: Path) -> list[str]:
     defined = {name for _, _, kind, name in nm(elf) if kind not in ("U", "w", "v")}
     return sorted(n for n in defined if n in FORBIDDEN or n.startswith(("_Znw", "_Zna")))
+
+
+def run_on_host_and_board(model, settings, discretization: str = "vi") -> dict:
+    """One closed loop of ``model`` on the host firmware and on the emulated board (each built
+    into build-<name>[-<map>]/ and build-board-<name>[-<map>]/ when missing): ``{"host": result,
+    "qemu": result, "board": the board's figures}``."""
+    from host.model_loop import run_model_loop
+    from host.model_run import board_figures, open_model_target
+
+    out = {}
+    for where in ("host", "qemu"):
+        target = open_model_target(model, model.name, where, discretization=discretization)
+        try:
+            out[where] = run_model_loop(model, target.link, settings, info=target.info)
+            if target.board is not None:
+                out["board"] = board_figures(out[where], target.board.elf)
+        finally:
+            target.close()
+    return out
+

@@ -11,10 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from board_support import missing_prerequisite
+from board_support import missing_prerequisite, run_on_host_and_board
 from codegen.models import PENDCART
-from host.model_loop import ModelLoopSettings, run_model_loop
-from host.model_run import board_figures, open_model_target
+from host.model_loop import ModelLoopSettings
 
 pytestmark = pytest.mark.board
 MAPS = ("vi-left", "euler", "rk4")
@@ -27,16 +26,7 @@ def host_and_board(request):
         pytest.skip(reason)
     settings = ModelLoopSettings(controller="rhc", rate_hz=10.0, horizon=15, duration_s=2.0,
                                  discretization=request.param)
-    out = {}
-    for where in ("host", "qemu"):
-        target = open_model_target(PENDCART, PENDCART.name, where, discretization=request.param)
-        try:
-            out[where] = run_model_loop(PENDCART, target.link, settings, info=target.info)
-            if target.board is not None:
-                out["board"] = board_figures(out[where], target.board.elf)
-        finally:
-            target.close()
-    return request.param, out
+    return request.param, run_on_host_and_board(PENDCART, settings, request.param)
 
 
 def test_the_board_steps_the_map_it_reports_as_the_host_does(host_and_board):

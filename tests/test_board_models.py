@@ -14,10 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from board_support import missing_prerequisite
+from board_support import missing_prerequisite, run_on_host_and_board
 from codegen.models import CARTPOLE, CRANE3D, PENDCART
-from host.model_loop import ModelLoopSettings, model_codec, run_model_loop
-from host.model_run import board_figures, open_model_target
+from host.model_loop import ModelLoopSettings, model_codec
 
 MODELS = {m.name: m for m in (PENDCART, CRANE3D, CARTPOLE)}
 DURATION_S = 4.0
@@ -31,16 +30,7 @@ def host_and_board(request):
     model = MODELS[request.param]
     own = model_codec(model).classes["Configure"]()
     settings = ModelLoopSettings(controller="rhc", rate_hz=own.rate_hz, horizon=own.horizon, duration_s=DURATION_S)
-    out = {}
-    for where in ("host", "qemu"):  # builds build-<name>/ and build-board-<name>/ when missing
-        target = open_model_target(model, model.name, where)
-        try:
-            out[where] = run_model_loop(model, target.link, settings, info=target.info)
-            if target.board is not None:
-                out["board"] = board_figures(out[where], target.board.elf)
-        finally:
-            target.close()
-    return model, out
+    return model, run_on_host_and_board(model, settings)
 
 
 def test_board_runs_the_model_as_the_host_does(host_and_board):

@@ -73,11 +73,14 @@ MeasurementResult Ekf::update(const Config& z, bool valid) {
   far_in_a_row_ = 0;
   // H = [(1 - s) I, 0, s I]: S = H P H' + R, K = P H' S^-1, solved column by column
   // (no heap on the board). With s = 0 the products are those of H = [I 0] exactly.
-  MatAQ pht = p_.leftCols<kNq>();
-  MatQQ s = pht.topRows<kNq>();
+  MatAQ pht;
+  MatQQ s;
   if constexpr (kNlag > 0) {
     pht = (1.0 - s_) * p_.leftCols<kNq>() + s_ * p_.rightCols<kNlag>();
     s = (1.0 - s_) * pht.topRows<kNq>() + s_ * pht.bottomRows<kNlag>();
+  } else {
+    pht = p_.leftCols<kNq>();
+    s = pht.topRows<kNq>();
   }
   s.diagonal() += noise_.meas_std.cwiseAbs2();
   const Eigen::LLT<MatQQ> llt(s);

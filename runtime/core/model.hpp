@@ -51,17 +51,15 @@ class ModelVi {
   Real dt() const { return prm_[0]; }
   void set_params(const Params& prm) {
     prm_ = prm;
-    if (kActuatorModelBuilt) servo_.set(servo_tau_, dt());
+    if (kActuatorModelBuilt) servo_.set(servo_.tau(), dt());
   }
   /**
    * @brief The actuators' first-order velocity servos (servo_lag.hpp), folded into every
    * step and its derivatives: per input the time constant, 0 = ideal (the default).
    */
   void set_servo_tau(const Input& tau) {
-    servo_tau_ = tau;
-    if (kActuatorModelBuilt) servo_.set(servo_tau_, dt());
+    if (kActuatorModelBuilt) servo_.set(tau, dt());
   }
-  const Input& servo_tau() const { return servo_tau_; }
   /** @brief The acceleration bounds' gain of each input (ServoLag::accel_gain; ones: ideal). */
   Input accel_gain() const { return servo_active() ? servo_.accel_gain() : Input::Ones(); }
 
@@ -104,7 +102,6 @@ class ModelVi {
   bool servo_active() const { return kActuatorModelBuilt && servo_.active(); }
 
   Params prm_;
-  Input servo_tau_ = Input::Zero();
   ServoLag servo_;
 };
 

@@ -26,11 +26,11 @@ Real exp_minus(Real x) {
 }  // namespace
 
 void ServoLag::set(const Input& tau, Real dt) {
+  tau_ = tau;
   dt_ = dt;
   active_ = false;
   for (int i = 0; i < kNk; ++i) {
     const Real t = tau[i];
-    tau_[i] = t;
     if (t > 0.0 && std::isfinite(t) && dt > 0.0) {
       decay_[i] = exp_minus(dt / t);
       // 1 - a loses digits for dt << tau; tau is at most 1 s and dt at least 5 ms here,

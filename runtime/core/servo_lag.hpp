@@ -31,6 +31,8 @@ class ServoLag {
 
   /** @brief Time constants per input (force inputs' entries ignored) at step @p dt. */
   void set(const Input& tau, Real dt);
+  /** @brief The time constants last set (zeros: ideal actuators). */
+  const Input& tau() const { return tau_; }
   /** @brief Any servo not ideal: the step must be wrapped. */
   bool active() const { return active_; }
   /**
@@ -67,7 +69,7 @@ class ServoLag {
   Real dt_ = 1.0;
   KinVec decay_ = KinVec::Zero();  ///< a = exp(-dt / tau)
   KinVec lag_ = KinVec::Zero();    ///< c = tau (1 - a) / dt
-  KinVec tau_ = KinVec::Zero();
+  Input tau_ = Input::Zero();
 };
 
 }  // namespace virhc
