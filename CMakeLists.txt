@@ -3,6 +3,11 @@ cmake_minimum_required(VERSION 3.16)
 file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml virhc_version_line REGEX "^version = \"[0-9.]+\"")
 string(REGEX REPLACE "^version = \"([0-9.]+)\".*" "\\1" virhc_version "${virhc_version_line}")
 project(virhc VERSION ${virhc_version} LANGUAGES C CXX)
+if(SKBUILD_STATE STREQUAL "editable")
+  # `make setup`'s editable install: the checkout's Python runs the binaries of build/
+  # (`make build`), so the wheel's build has nothing to make (cmake/python_package.cmake).
+  return()
+endif()
 include(GNUInstallDirs)  # CMAKE_INSTALL_INCLUDEDIR / LIBDIR, used by the targets' install interfaces
 
 # One build for the host (POSIX) and, with cmake/arm-none-eabi.cmake, the board.
@@ -27,7 +32,7 @@ if(VIRHC_SANITIZE)
 endif()
 
 # --- generated C: the model's VI, never edited by hand ------------------------
-# Every model generated into the directory (python -m codegen [--model FILE.py --out DIR]).
+# Every model generated into the directory (python -m virhc codegen [--model FILE.py --out DIR]).
 set(VIRHC_GENERATED_DIR ${CMAKE_CURRENT_SOURCE_DIR}/generated_c CACHE PATH
     "directory of the generated model code (default: the shipped models' generated_c/)")
 include(cmake/select_model.cmake)
@@ -80,12 +85,15 @@ enable_testing()
 add_subdirectory(runtime)
 # The C++ unit tests exercise the crane (the protocol vectors and the core's tests use its
 # sizes and names); a build for another model builds its firmware and the VI drivers.
-if(NOT CMAKE_CROSSCOMPILING AND VIRHC_MODEL STREQUAL "crane" AND VIRHC_REAL STREQUAL "double")
+# A wheel's build (SKBUILD) and the sources it ships (virhc/_source) have no tests.
+if(NOT CMAKE_CROSSCOMPILING AND VIRHC_MODEL STREQUAL "crane" AND VIRHC_REAL STREQUAL "double" AND NOT SKBUILD
+   AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp)
   add_subdirectory(tests/cpp)
 endif()
 
 # --- C test driver for the generated code (one per model) ---------------------
-if(NOT CMAKE_CROSSCOMPILING AND VIRHC_REAL STREQUAL "double")
+if(NOT CMAKE_CROSSCOMPILING AND VIRHC_REAL STREQUAL "double" AND NOT SKBUILD
+   AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/c)
   foreach(model ${VIRHC_MODELS})
     string(TOUPPER ${model} model_upper)
     add_executable(vi_driver_${model} tests/c/vi_driver.c)
@@ -103,7 +111,9 @@ endif()
 # Host builds only: the board build links firmware images, not a package for others.
 # The package is of this build's model and discretization (VIRHC_MODEL, VIRHC_DISCRETIZATION):
 # virhc_model.h and the generated C are that model's.
-if(NOT CMAKE_CROSSCOMPILING)
+if(SKBUILD)
+  include(cmake/python_package.cmake)
+elseif(NOT CMAKE_CROSSCOMPILING)
   include(CMakePackageConfigHelpers)
   set(virhc_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/virhc)
   install(TARGETS virhc_generated virhc_protocol_enums virhc_protocol virhc_core virhc_firmware

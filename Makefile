@@ -34,14 +34,14 @@ build: setup $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
 codegen: setup
-	$(VPY) -m codegen
+	$(VPY) -m virhc codegen
 
 check-codegen: setup
-	$(VPY) -m codegen --check
+	$(VPY) -m virhc codegen --check
 
 # The main demo: RHC (N = 15) at 10 Hz on the host firmware against the simulated plant.
 demo: build
-	$(VPY) -m host run --controller rhc --rate 10 --horizon 15 --out out/demo
+	$(VPY) -m virhc run --controller rhc --rate 10 --horizon 15 --out out/demo
 	@echo "plot: out/demo/tracking.png"
 	@if [ -n "$$DISPLAY" ] && command -v xdg-open >/dev/null 2>&1; then xdg-open out/demo/tracking.png >/dev/null 2>&1 & fi
 
@@ -106,17 +106,17 @@ fuzz-coverage: setup
 
 # An hour of 30 Hz (1e5 ticks, lockstep) with a streamed reference: RSS, heap, misses, counters.
 soak: build
-	VIRHC_BUILD_DIR=$(abspath $(BUILD)) $(VPY) -m host soak --ticks 100000 --out out/soak
+	VIRHC_BUILD_DIR=$(abspath $(BUILD)) $(VPY) -m virhc soak --ticks 100000 --out out/soak
 
 bench: build
-	$(VPY) -m codegen bench
-	$(VPY) -m host bench --out out/bench
+	$(VPY) -m virhc codegen bench
+	$(VPY) -m virhc bench --out out/bench
 
 table1: build
-	$(VPY) -m host table1 --out out/table1
+	$(VPY) -m virhc table1 --out out/table1
 
 fig1: build
-	$(VPY) -m host fig1 --out out/fig1
+	$(VPY) -m virhc fig1 --out out/fig1
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(BOARD_BUILD) build-* out  # build-<model>, build-board-<model>, fuzz builds
@@ -126,4 +126,4 @@ acados-venv:
 	tools/setup-acados-venv.sh
 
 bench-peers: build acados-venv
-	$(VPY) -m host bench --peers --no-board --out out/bench-peers
+	$(VPY) -m virhc bench --peers --no-board --out out/bench-peers

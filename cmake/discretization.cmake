@@ -1,9 +1,9 @@
 # The discrete map the firmware's model steps with: -DVIRHC_DISCRETIZATION=vi (default, the
 # checked-in generated_c/) or vi-left, euler, rk4 (docs/discretizations.md). Another map than
-# the VI is generated at configure time by `python -m codegen` into <build>/generated_<map>/,
+# the VI is generated at configure time by `python -m virhc codegen` into <build>/generated_<map>/,
 # which then stands in for VIRHC_GENERATED_DIR: the same runtime compiles against it unchanged.
 # (A model of your own: generate it with --discretization yourself and give VIRHC_GENERATED_DIR;
-# `python -m host run --discretization` does that.)
+# `python -m virhc run --discretization` does that.)
 set(VIRHC_DISCRETIZATION vi CACHE STRING "the discrete map of the model: vi, vi-left, euler or rk4")
 set_property(CACHE VIRHC_DISCRETIZATION PROPERTY STRINGS vi vi-left euler rk4)
 set(VIRHC_REPOSITORY_DIR ${CMAKE_CURRENT_LIST_DIR}/..)  # (inside the function it is the caller's)
@@ -24,7 +24,7 @@ function(virhc_generate_discretization out_var)
   endif()
   set(out ${CMAKE_BINARY_DIR}/generated_${VIRHC_DISCRETIZATION})
   execute_process(
-    COMMAND ${python} -m codegen --model ${VIRHC_MODEL} --discretization ${VIRHC_DISCRETIZATION} --out ${out}
+    COMMAND ${python} -m virhc codegen --model ${VIRHC_MODEL} --discretization ${VIRHC_DISCRETIZATION} --out ${out}
     WORKING_DIRECTORY ${VIRHC_REPOSITORY_DIR}
     RESULT_VARIABLE rc OUTPUT_VARIABLE log ERROR_VARIABLE log)
   if(NOT rc EQUAL 0)

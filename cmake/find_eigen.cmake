@@ -9,6 +9,19 @@ if(NOT Eigen3_FOUND)
   find_package(Eigen3 ${VIRHC_EIGEN_MIN_VERSION} QUIET NO_MODULE PATHS ${virhc_venv_eigen}
                NO_CMAKE_FIND_ROOT_PATH)
 endif()
+set(virhc_python ${Python_EXECUTABLE})
+if(NOT virhc_python)
+  set(virhc_python ${Python3_EXECUTABLE})
+endif()
+if(NOT Eigen3_FOUND AND virhc_python)
+  # A wheel's build (scikit-build-core names the interpreter): the cmeel-eigen wheel of that
+  # interpreter's environment.
+  execute_process(COMMAND ${virhc_python} -c
+                  "import sysconfig; print(sysconfig.get_paths()['purelib'] + '/cmeel.prefix')"
+                  OUTPUT_VARIABLE virhc_python_eigen OUTPUT_STRIP_TRAILING_WHITESPACE)
+  find_package(Eigen3 ${VIRHC_EIGEN_MIN_VERSION} QUIET NO_MODULE PATHS ${virhc_python_eigen}
+               NO_CMAKE_FIND_ROOT_PATH)
+endif()
 if(NOT Eigen3_FOUND)
   message(FATAL_ERROR "Eigen ${VIRHC_EIGEN_MIN_VERSION} or newer not found. Run `make setup` (installs the "
                       "cmeel-eigen wheel into .venv, found from there), install libeigen3-dev, or pass "

@@ -6,7 +6,7 @@ set(VIRHC_SELECT_MODEL_DIR ${CMAKE_CURRENT_LIST_DIR})
 
 function(virhc_select_model generated_target generated_dir)
   if(NOT EXISTS ${generated_dir}/${VIRHC_MODEL}_dims.h)
-    message(FATAL_ERROR "VIRHC_MODEL=${VIRHC_MODEL}: no ${generated_dir}/${VIRHC_MODEL}_dims.h (python -m codegen)")
+    message(FATAL_ERROR "VIRHC_MODEL=${VIRHC_MODEL}: no ${generated_dir}/${VIRHC_MODEL}_dims.h (python -m virhc codegen)")
   endif()
   string(TOUPPER ${VIRHC_MODEL} VIRHC_MODEL_UPPER)
   set(out ${CMAKE_BINARY_DIR}/generated)

@@ -1,7 +1,7 @@
 /* GENERATED FILE - DO NOT EDIT.
  * Written by virhc codegen (generator version 1, CasADi 3.8.2)
  * from model "cartpole" (hash 590a953080edbe4d).
- * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.
+ * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
 
 #ifndef CARTPOLE_DIMS_H
@@ -41,7 +41,7 @@
 #define CARTPOLE_NEWTON_TOL 1e-12  /* 2-norm of the step residual */
 #define CARTPOLE_NEWTON_MAX_ITER 20
 
-/* The model's controller facts (codegen/model.py; docs/models.md). */
+/* The model's controller facts (virhc/codegen/model.py; docs/models.md). */
 #define CARTPOLE_MODEL_DESCRIPTION "cart-pole: a pole of length l upright on a cart pushed by a force F"
 #define CARTPOLE_NY 1  /* tracked outputs y = h(q, prm) */
 #define CARTPOLE_NREF 3  /* reference map unknowns [q, nu, lambda] */

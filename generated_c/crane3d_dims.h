@@ -1,7 +1,7 @@
 /* GENERATED FILE - DO NOT EDIT.
  * Written by virhc codegen (generator version 1, CasADi 3.8.2)
  * from model "crane3d" (hash 92b793eb74a5770a).
- * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.
+ * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
 
 #ifndef CRANE3D_DIMS_H
@@ -47,7 +47,7 @@
 #define CRANE3D_NEWTON_TOL 1e-12  /* 2-norm of the step residual */
 #define CRANE3D_NEWTON_MAX_ITER 20
 
-/* The model's controller facts (codegen/model.py; docs/models.md). */
+/* The model's controller facts (virhc/codegen/model.py; docs/models.md). */
 #define CRANE3D_MODEL_DESCRIPTION "gantry crane: payload (xm, ym, zm) on a rope of length r from a hook at (xr, h0, zr)"
 #define CRANE3D_NY 3  /* tracked outputs y = h(q, prm) */
 #define CRANE3D_NREF 10  /* reference map unknowns [q, nu, lambda] */

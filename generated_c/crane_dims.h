@@ -1,7 +1,7 @@
 /* GENERATED FILE - DO NOT EDIT.
  * Written by virhc codegen (generator version 1, CasADi 3.8.2)
  * from model "crane" (hash b2638d15f30ee2ba).
- * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.
+ * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
 
 #ifndef CRANE_DIMS_H
@@ -42,7 +42,7 @@
 #define CRANE_NEWTON_TOL 1e-12  /* 2-norm of the step residual */
 #define CRANE_NEWTON_MAX_ITER 20
 
-/* The model's controller facts (codegen/model.py; docs/models.md). */
+/* The model's controller facts (virhc/codegen/model.py; docs/models.md). */
 #define CRANE_MODEL_DESCRIPTION "planar crane: payload (xm, ym) hanging from robot xr at height h0 on a string of length r"
 #define CRANE_NY 2  /* tracked outputs y = h(q, prm) */
 #define CRANE_NREF 7  /* reference map unknowns [q, nu, lambda] */

@@ -1,7 +1,7 @@
 /* GENERATED FILE - DO NOT EDIT.
  * Written by virhc codegen (generator version 1, CasADi 3.8.2)
  * from model "pendcart" (hash f1f6731e57f4ee16).
- * Regenerate with `python -m codegen`; `python -m codegen --check` tells if stale.
+ * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
 
 #ifndef PENDCART_DIMS_H
@@ -37,7 +37,7 @@
 #define PENDCART_NEWTON_TOL 1e-12  /* 2-norm of the step residual */
 #define PENDCART_NEWTON_MAX_ITER 20
 
-/* The model's controller facts (codegen/model.py; docs/models.md). */
+/* The model's controller facts (virhc/codegen/model.py; docs/models.md). */
 #define PENDCART_MODEL_DESCRIPTION "pendulum of length l on a cart whose position xc is prescribed"
 #define PENDCART_NY 1  /* tracked outputs y = h(q, prm) */
 #define PENDCART_NREF 3  /* reference map unknowns [q, nu, lambda] */

@@ -97,8 +97,8 @@ def run_on_host_and_board(model, settings, discretization: str = "vi") -> dict:
     """One closed loop of ``model`` on the host firmware and on the emulated board (each built
     into build-<name>[-<map>]/ and build-board-<name>[-<map>]/ when missing): ``{"host": result,
     "qemu": result, "board": the board's figures}``."""
-    from host.model_loop import run_model_loop
-    from host.model_run import board_figures, open_model_target
+    from virhc.host.model_loop import run_model_loop
+    from virhc.host.model_run import board_figures, open_model_target
 
     out = {}
     for where in ("host", "qemu"):

@@ -5,9 +5,9 @@ import os
 from pathlib import Path
 
 
-from host import protocol as proto
-from host.settings import RunSettings
-from host.targets import start_host_firmware
+from virhc.host import protocol as proto
+from virhc.host.settings import RunSettings
+from virhc.host.targets import start_host_firmware
 
 
 def host_target(built: Path, faults=None):

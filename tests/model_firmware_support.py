@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from codegen.model import MechanicalModel
-from host import protocol as proto
-from host.model_loop import ModelLoopResult, model_firmware_path, run_model_loop, start_model_firmware, summary
-from host.model_run import build_dir as model_build_dir
+from virhc.codegen.model import MechanicalModel
+from virhc.host import protocol as proto
+from virhc.host.model_loop import ModelLoopResult, model_firmware_path, run_model_loop, start_model_firmware, summary
+from virhc.host.model_run import build_dir as model_build_dir
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -64,9 +64,9 @@ def build_model_firmware(model: MechanicalModel, build: Path) -> Path:
 
 def shipped_model_firmware(model: MechanicalModel) -> Path:
     """The firmware of a shipped model, in ``$VIRHC_<NAME>_BUILD_DIR`` or ``build-<name>/``
-    (host/model_run.py's tree), configured once and brought up to date.
+    (virhc/host/model_run.py's tree), configured once and brought up to date.
 
-    Not host.model_run.ensure_host_firmware: that honours ``$VIRHC_FIRMWARE``, which other
+    Not virhc.host.model_run.ensure_host_firmware: that honours ``$VIRHC_FIRMWARE``, which other
     tests point at the crane's binary, and would keep a tree configured for another model.
     """
     build = Path(os.environ.get(f"VIRHC_{model.name.upper()}_BUILD_DIR", model_build_dir(model)))

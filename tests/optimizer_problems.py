@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-import codegen
-from codegen.servo_lag import ServoLagModel
-from host.reference import Superellipse
-from host.reference_optimizer import InputBarrier, QuadraticCost
-from host.settings import Q_DIAG, R_DIAG
+from virhc import codegen
+from virhc.codegen.servo_lag import ServoLagModel
+from virhc.host.reference import Superellipse
+from virhc.host.reference_optimizer import InputBarrier, QuadraticCost
+from virhc.host.settings import Q_DIAG, R_DIAG
 
 WEIGHTS_Q = np.array(Q_DIAG)
 WEIGHTS_R = np.array(R_DIAG)
@@ -53,7 +53,7 @@ class Problem:
     r: np.ndarray = field(default_factory=lambda: WEIGHTS_R.copy())
     p: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())
     bounds: Bounds | None = None
-    servo_tau: tuple | None = None  # the inputs act through velocity servos (codegen.servo_lag)
+    servo_tau: tuple | None = None  # the inputs act through velocity servos (virhc.codegen.servo_lag)
 
     @property
     def dt(self) -> float:
@@ -95,7 +95,7 @@ def full_horizon(rate: float, duration: float = 10.0) -> Problem:
     return reference_window(rate, 0, int(round(duration * rate)))
 
 
-# Servos of the realistic plant (host/plant.py): 1.5 m/s on both axes.
+# Servos of the realistic plant (virhc/host/plant.py): 1.5 m/s on both axes.
 SERVO_SPEED = (1.5, 1.5)
 
 

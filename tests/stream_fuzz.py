@@ -12,7 +12,7 @@ non-canonical and overrunning COBS, and random bytes.
 How it is checked, after every batch (which ends with 0x00, HELLO, GET_FAULTS):
 
 * the link counters of FAULTS (frames_ok, cobs_errors, crc_errors, short_frames,
-  oversize_frames) equal those of ``host.protocol.FrameDecoder`` fed exactly the bytes
+  oversize_frames) equal those of ``virhc.host.protocol.FrameDecoder`` fed exactly the bytes
   sent, at the position of every GET_FAULTS in the stream, not only the probe;
 * the message-layer counters (version_errors, unknown_type, bad_length, bad_value,
   bad_mode) equal a replay of the decoded packets through the firmware's rules
@@ -40,7 +40,7 @@ toward the no-measurement stop like any unusable tick. The fuzzer never makes CO
 that could be accepted except its own (an IK one by default, ``--controller`` for another),
 so no garbage configuration can make the firmware compute for long.
 
-Differences between ``host.protocol``'s own classification (``Packet.error``) and the
+Differences between ``virhc.host.protocol``'s own classification (``Packet.error``) and the
 firmware's are counted in ``FuzzReport.python_vs_firmware`` (a finding, not a failure):
 the Python decoder decodes device -> host types like any other, the firmware refuses
 them as unknown_type (protocol.md section 5).
@@ -75,7 +75,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from host import protocol as proto  # noqa: E402
+from virhc.host import protocol as proto  # noqa: E402
 
 # --- targets ---------------------------------------------------------------------------
 ASAN_ENV = "VIRHC_ASAN_BUILD_DIR"
@@ -243,13 +243,13 @@ class PtyDevice(Device):
 
 
 class QemuDevice(Device):
-    """The board ELF under QEMU (host/qemu.py); UART0 over TCP."""
+    """The board ELF under QEMU (virhc/host/qemu.py); UART0 over TCP."""
 
     name = "qemu"
 
     def __init__(self, elf: Path) -> None:
         super().__init__()
-        from host.qemu import QemuBoard
+        from virhc.host.qemu import QemuBoard
 
         self.board = QemuBoard(elf)
         self.board.start()
@@ -296,7 +296,7 @@ def open_device(target: str) -> Device:
             raise FileNotFoundError(why)
         return PtyDevice(asan_firmware())
     if target == "qemu":
-        from host.targets import board_elf_path
+        from virhc.host.targets import board_elf_path
 
         return QemuDevice(board_elf_path())
     raise ValueError(f"unknown target {target!r} (host, asan or qemu)")
@@ -434,7 +434,7 @@ def msg_frame(msg, seq: int) -> bytes:
 
 def ik_configure(watchdog_s: float = 5.0, controller: str = "ik") -> proto.Configure:
     """What the fuzzer runs while in RUN: by default IK (cheap and never fails), default limits."""
-    from host.settings import RunSettings
+    from virhc.host.settings import RunSettings
 
     return RunSettings(controller=controller, rate_hz=10.0, horizon=15, duration_s=10.0,
                        watchdog_s=watchdog_s).configure_message()
@@ -766,7 +766,7 @@ class Replay:
         self.report = report
         self.mode = proto.Mode.IDLE
         self.configured = False
-        from host.settings import LIMITS
+        from virhc.host.settings import LIMITS
 
         self.limits: tuple | None = tuple(LIMITS)  # the firmware's defaults before any CONFIGURE
         self.counts = Counter({k: 0 for k in MESSAGE})

@@ -1,4 +1,4 @@
-"""``python -m host ablation`` (host/ablation.py, host/model_metrics.py): the smoke grid.
+"""``python -m virhc ablation`` (virhc/host/ablation.py, virhc/host/model_metrics.py): the smoke grid.
 
 The crane, the VI and RK4, RHC at 2 and 10 Hz, the nominal plant, 4 s, and one case no
 firmware accepts; the RK4 firmware is built into build-crane-rk4/ the first time (about 40 s).
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from host.ablation import ROW_KEYS, ablation
+from virhc.host.ablation import ROW_KEYS, ablation
 
 # A window far beyond any firmware's capacity: CONFIGURE is refused, the run fails.
 IMPOSSIBLE = {"discretization": "vi", "controller": "rhc", "rate_hz": 5.0, "scenario": "nominal",
@@ -92,12 +92,12 @@ def test_the_vi_keeps_the_undamped_swing_where_rk4_loses_it(smoke):
 
 
 def test_generic_normed_cost_is_the_cranes():
-    from host.metrics import normed_cost as crane_normed_cost, reference_configs
-    from host.model_loop import ModelLoopSettings
-    from host.model_metrics import normed_cost
-    from host.model_run import run_model
-    from host.settings import RunSettings
-    from codegen.models import CRANE
+    from virhc.host.metrics import normed_cost as crane_normed_cost, reference_configs
+    from virhc.host.model_loop import ModelLoopSettings
+    from virhc.host.model_metrics import normed_cost
+    from virhc.host.model_run import run_model
+    from virhc.host.settings import RunSettings
+    from virhc.models import CRANE
 
     res = run_model("crane", "host", None, ModelLoopSettings(controller="rhc", rate_hz=10.0, duration_s=4.0),
                     "nominal", progress=False)["result"]
@@ -111,7 +111,7 @@ def test_generic_normed_cost_is_the_cranes():
 
 
 def test_help_lists_the_grid_options():
-    out = subprocess.run([sys.executable, "-m", "host", "ablation", "--help"], cwd=ROOT, capture_output=True,
+    out = subprocess.run([sys.executable, "-m", "virhc", "ablation", "--help"], cwd=ROOT, capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0
     for option in ("--discretizations", "--controllers", "--rates", "--scenarios", "--duration", "--jobs",

@@ -1,7 +1,7 @@
 """Host-in-the-loop runs against the ASan+UBSan firmware: every controller, short runs.
 
-The same closed loop as `python -m host run` (host.runner.run_closed_loop over
-host.targets.start_host_firmware, VIRHC_FIRMWARE pointing at the ASan binary): each run
+The same closed loop as `python -m virhc run` (virhc.host.runner.run_closed_loop over
+virhc.host.targets.start_host_firmware, VIRHC_FIRMWARE pointing at the ASan binary): each run
 completes, tracks within loose but meaningful bounds, every COMMAND is finite and within
 the limits, and crane_fw exits 0 with no sanitizer report on its stderr.
 """
@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 import stream_fuzz as sf
-from host import protocol as proto
-from host.runner import run_closed_loop
-from host.settings import LIMITS, RunSettings
-from host.targets import start_host_firmware
+from virhc.host import protocol as proto
+from virhc.host.runner import run_closed_loop
+from virhc.host.settings import LIMITS, RunSettings
+from virhc.host.targets import start_host_firmware
 
 DURATION_S = 4.0
 # (controller, scenario) -> (rms, max) tracking error bounds in m. Measured here (4 s at

@@ -14,7 +14,7 @@ ROW_KEYS = {"solver", "rate_hz", "horizon", "solve_us_median", "solve_us_p99", "
 
 def test_bench_smoke_run_writes_a_complete_report(built, tmp_path):
     env = dict(os.environ, VIRHC_FIRMWARE=str(built / "bin" / "crane_fw"))
-    out = subprocess.run([sys.executable, "-m", "host", "bench", "--quick", "--no-progress", "--out", str(tmp_path)],
+    out = subprocess.run([sys.executable, "-m", "virhc", "bench", "--quick", "--no-progress", "--out", str(tmp_path)],
                          capture_output=True, text=True, cwd=ROOT, env=env, timeout=600)
     assert out.returncode == 0, out.stderr[-3000:]
     report = json.loads((tmp_path / "bench.json").read_text())

@@ -84,7 +84,7 @@ class Console:
 
 @pytest.fixture(scope="module")
 def console(selftest_elf):
-    from host.qemu import QemuBoard
+    from virhc.host.qemu import QemuBoard
 
     with QemuBoard(selftest_elf) as board:
         port = board.open_serial(timeout=10.0)
@@ -125,7 +125,7 @@ def _spin(console, n: int) -> tuple[int, str]:
 
 
 def test_spin_is_deterministic_and_scales(console):
-    from host.qemu import instructions_from_us
+    from virhc.host.qemu import instructions_from_us
 
     n = 200
     first = _spin(console, n)
@@ -157,7 +157,7 @@ def test_rx_backpressure_loses_nothing(console):
 
 
 def test_fault_is_reported(selftest_elf):
-    from host.qemu import QemuBoard
+    from virhc.host.qemu import QemuBoard
 
     divide = next((addr, size) for addr, size, _, name in _nm(selftest_elf)
                   if name == "virhc_selftest_divide")

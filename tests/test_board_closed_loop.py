@@ -1,6 +1,6 @@
 """The controller firmware on the emulated Cortex-M7 board, through its UART over TCP.
 
-Board time is instruction time (QEMU -icount, host/qemu.py): budgets and
+Board time is instruction time (QEMU -icount, virhc/host/qemu.py): budgets and
 deadlines are enforced in it, and the counts are deterministic.
 Measured (nominal, seed 0): RHC N=15 at 10 Hz tracks with 1.00 cm RMS, same as
 the host build; host and board commands differ by < 1e-15 m.
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from board_support import BOARD_DIR, build_board, forbidden_symbols
-from host.experiment import run_one
-from host.settings import RunSettings
+from virhc.host.experiment import run_one
+from virhc.host.settings import RunSettings
 
 pytestmark = pytest.mark.board
 CRANE_ELF = BOARD_DIR / "crane_fw.elf"

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from board_support import missing_prerequisite, run_on_host_and_board
-from codegen.models import PENDCART
-from host.model_loop import ModelLoopSettings
+from virhc.models import PENDCART
+from virhc.host.model_loop import ModelLoopSettings
 
 pytestmark = pytest.mark.board
 MAPS = ("vi-left", "euler", "rk4")

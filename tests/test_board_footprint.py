@@ -19,12 +19,12 @@ import pytest
 
 from board_support import BOARD_DIR, ROOT, build_board, forbidden_symbols, missing_prerequisite
 from firmware_fixtures import configure_message
-from host import protocol as proto
-from host.board_figures import elf_sizes
-from host.experiment import run_one
-from host.link import LinkError
-from host.settings import RunSettings
-from host.targets import start_qemu_board
+from virhc.host import protocol as proto
+from virhc.host.board_figures import elf_sizes
+from virhc.host.experiment import run_one
+from virhc.host.link import LinkError
+from virhc.host.settings import RunSettings
+from virhc.host.targets import start_qemu_board
 
 pytestmark = pytest.mark.board
 
@@ -70,7 +70,7 @@ def stack_reserve(small_elf) -> int:
 
 @contextlib.contextmanager
 def board_elf(elf: Path):
-    """The host's board runs (host/targets.py board_elf_path) use ``elf`` meanwhile."""
+    """The host's board runs (virhc/host/targets.py board_elf_path) use ``elf`` meanwhile."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("VIRHC_BOARD_ELF", str(elf))
         yield

@@ -20,12 +20,12 @@ import numpy as np
 import pytest
 
 from board_support import BOARD_DIR, M4F_BOARD_DIR, M4F_SMALL_BUILD, build_board, forbidden_symbols, nm
-from host import protocol as proto
-from host.board_figures import elf_sizes
-from host.experiment import run_one
-from host.qemu import BOARD_ENV, QemuBoard, QemuError, firmware_board, firmware_precision
-from host.settings import RunSettings
-from host.targets import board_elf_path, start_qemu_board
+from virhc.host import protocol as proto
+from virhc.host.board_figures import elf_sizes
+from virhc.host.experiment import run_one
+from virhc.host.qemu import BOARD_ENV, QemuBoard, QemuError, firmware_board, firmware_precision
+from virhc.host.settings import RunSettings
+from virhc.host.targets import board_elf_path, start_qemu_board
 
 needs_board = pytest.mark.board  # the tests that build firmware and run QEMU
 
@@ -48,7 +48,7 @@ def m4f_elf() -> Path:
 
 @contextlib.contextmanager
 def on_board(board: str, elf: Path):
-    """The host's qemu runs (host/targets.py) use ``board`` with the crane's ``elf`` meanwhile."""
+    """The host's qemu runs (virhc/host/targets.py) use ``board`` with the crane's ``elf`` meanwhile."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv(BOARD_ENV, board)
         mp.setenv("VIRHC_BOARD_M4F_ELF" if board == "m4f" else "VIRHC_BOARD_ELF", str(elf))
@@ -73,7 +73,7 @@ def m4f_rhc(m4f_elf) -> dict:
 # ---- choosing the board (host only) --------------------------------------------------------
 
 def test_the_board_flag_selects_machine_and_firmware(monkeypatch, tmp_path):
-    from host.cli import parser
+    from virhc.host.cli import parser
 
     # setenv, then delenv: monkeypatch restores only what it has recorded, and delenv of an
     # unset variable records nothing; the flag below must not outlive the test.
@@ -182,7 +182,7 @@ def test_software_doubles_give_the_fpu_s_bits(m4f_elf):
 
 @needs_board
 def test_rhc_closed_loop_commands_are_finite_and_within_limits(m4f_rhc):
-    from codegen.models import CRANE
+    from virhc.models import CRANE
 
     s = m4f_rhc["summary"]
     assert s["target"] == "qemu" and s["firmware"]["board"] and s["steps"] == 30

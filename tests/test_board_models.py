@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from board_support import missing_prerequisite, run_on_host_and_board
-from codegen.models import CARTPOLE, CRANE3D, PENDCART
-from host.model_loop import ModelLoopSettings, model_codec
+from virhc.models import CARTPOLE, CRANE3D, PENDCART
+from virhc.host.model_loop import ModelLoopSettings, model_codec
 
 MODELS = {m.name: m for m in (PENDCART, CRANE3D, CARTPOLE)}
 DURATION_S = 4.0

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-import codegen
-import codegen.__main__ as codegen_main
-from host.protocol import VERSION as PROTOCOL_VERSION
+from virhc import codegen
+import virhc.codegen.__main__ as codegen_main
+from virhc.host.protocol import VERSION as PROTOCOL_VERSION
 
 ROOT = Path(__file__).resolve().parent.parent
 CMAKE = shutil.which("cmake")
@@ -36,9 +36,10 @@ def _expected_version() -> str:
 
 
 # --- --version ---------------------------------------------------------------------------------
-@pytest.mark.parametrize("module", ["host", "codegen"])
-def test_version_of_both_clis(module):
-    proc = subprocess.run([sys.executable, "-m", module, "--version"], cwd=ROOT, capture_output=True,
+@pytest.mark.parametrize("argv", [["-m", "virhc"], ["-m", "virhc", "codegen"], ["-m", "virhc.codegen"]],
+                         ids=["virhc", "virhc-codegen", "module-codegen"])
+def test_version_of_the_cli_and_its_generator(argv):
+    proc = subprocess.run([sys.executable, *argv, "--version"], cwd=ROOT, capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == (f"virhc {_expected_version()} (protocol v{PROTOCOL_VERSION}, "

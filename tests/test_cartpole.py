@@ -1,4 +1,4 @@
-"""A force-input model through the real firmware: the cart-pole (codegen/models/cartpole.py).
+"""A force-input model through the real firmware: the cart-pole (virhc/models/cartpole.py).
 
 Its input is a force on the cart (``force_inputs``), not a prescribed configuration, and its
 upright is unstable: the firmware must catch the pole from a tilt, hold it up and move its tip
@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen.api import DiscreteModel
-from codegen.models import CARTPOLE
-from host import protocol as proto
-from host.link import LinkError
-from host.model_loop import ModelLoopSettings, model_codec, nominal_plant, run_model_loop, start_model_firmware
-from host.model_plant import ModelPlant
+from virhc.codegen.api import DiscreteModel
+from virhc.models import CARTPOLE
+from virhc.host import protocol as proto
+from virhc.host.link import LinkError
+from virhc.host.model_loop import ModelLoopSettings, model_codec, nominal_plant, run_model_loop, start_model_firmware
+from virhc.host.model_plant import ModelPlant
 from model_firmware_support import (assert_info_describes, assert_rhc_converged, assert_safe_run, firmware_info,
                                     run_loops, shipped_model_firmware)
 
@@ -94,7 +94,7 @@ def test_open_loop_lets_the_pole_fall_and_the_firmware_stops(cartpole_fw):
 
 
 def test_the_vi_is_second_order_in_a_force_input():
-    """What a force input adds is split evenly between the step's ends (codegen/vi.py), so the
+    """What a force input adds is split evenly between the step's ends (virhc/codegen/vi.py), so the
     VI under a varying push converges to the continuous plant at second order (measured error
     ratios 4.12 and 4.06 for dt 0.02 -> 0.01 -> 0.005, passive damping off: trep's convention for
     it, f^+ = 0, is first order; with trep's convention for the input too the VI was 2 % off the

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host.experiment import run_one
-from host.settings import CONTROLLERS, RunSettings
+from virhc.host.experiment import run_one
+from virhc.host.settings import CONTROLLERS, RunSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 SUMMARY_KEYS = {"controller", "rate_hz", "horizon", "steps", "normed_cost", "rms_error_m", "max_error_m",
@@ -127,7 +127,7 @@ def test_link_faults_are_survived_and_counted(built, tmp_path):
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "host", *args], capture_output=True, text=True, cwd=ROOT,
+    return subprocess.run([sys.executable, "-m", "virhc", *args], capture_output=True, text=True, cwd=ROOT,
                           env={**os.environ})
 
 

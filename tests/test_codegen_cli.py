@@ -9,14 +9,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import codegen
+from virhc import codegen
 
 ROOT = Path(__file__).resolve().parent.parent
 GEN = ROOT / "generated_c"
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "codegen", *args], capture_output=True, text=True, cwd=ROOT)
+    return subprocess.run([sys.executable, "-m", "virhc", "codegen", *args], capture_output=True, text=True, cwd=ROOT)
 
 
 def test_regenerating_into_a_fresh_directory_is_byte_identical(tmp_path):

@@ -9,10 +9,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import codegen
-from codegen.emit import dims_header
-from codegen.model import KinematicLimits, MechanicalModel
-from codegen.vi import build_vi
+from virhc import codegen
+from virhc.codegen.emit import dims_header
+from virhc.codegen.model import KinematicLimits, MechanicalModel
+from virhc.codegen.vi import build_vi
 from model_cases import CASES, crane_inverse_kinematics
 
 MODELS = ["crane", "pendcart", "crane3d"]

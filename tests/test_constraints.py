@@ -1,6 +1,6 @@
 """Input bounds in the optimizer (issue 12, first step): relaxed log barriers on the kinematic
 inputs' position, speed and acceleration, in C++ (runtime/core/input_barrier.hpp) and in the
-Python twin (host/reference_optimizer.py). docs/constraints.md describes the method.
+Python twin (virhc/host/reference_optimizer.py). docs/constraints.md describes the method.
 
 Parity of whole bounded optimizations is in test_optimizer_parity.py; here: the barrier's
 derivatives, that the bounds hold where the unconstrained optimum breaks them, an infeasible
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host.reference_optimizer import METHODS, ProjectionOptimizer, relaxed_log, rollout
+from virhc.host.reference_optimizer import METHODS, ProjectionOptimizer, relaxed_log, rollout
 from optimizer_problems import Bounds, OptimizerDriver, bounded_problems
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -167,9 +167,9 @@ def bounds_firmware() -> Path:
 
 def test_host_firmware_with_bounds_never_clamps_on_the_nominal_plant(bounds_firmware, tmp_path, monkeypatch):
     """30 Hz: unconstrained, the first commands ask 3.8 m/s of the 3 m/s robot and are clamped."""
-    from host import protocol as proto
-    from host.experiment import run_one
-    from host.settings import RunSettings
+    from virhc.host import protocol as proto
+    from virhc.host.experiment import run_one
+    from virhc.host.settings import RunSettings
 
     # VIRHC_FIRMWARE wins over VIRHC_BUILD_DIR (and other tests set it): name this binary itself.
     monkeypatch.setenv("VIRHC_FIRMWARE", str(bounds_firmware / "bin" / "crane_fw"))

@@ -1,6 +1,6 @@
-"""The 3-D crane through the real firmware: crane3d_fw <-> link <-> ModelPlant (host/model_loop.py).
+"""The 3-D crane through the real firmware: crane3d_fw <-> link <-> ModelPlant (virhc/host/model_loop.py).
 
-The gantry crane in 3-D (codegen/models/crane3d.py: payload xm, ym, zm; hook xr, zr and rope
+The gantry crane in 3-D (virhc/models/crane3d.py: payload xm, ym, zm; hook xr, zr and rope
 length r; nx = 12, nu = 3, ny = 3) is built as its own firmware (``cmake -DVIRHC_MODEL=crane3d``,
 into build-crane3d/ or $VIRHC_CRANE3D_BUILD_DIR) and closed in lockstep with the generic plant,
 nominal (ideal servos, no noise), for one period (12 s) of the built-in figure eight
@@ -34,9 +34,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen.models import CRANE3D
-from codegen.protocol import model_defaults
-from host.model_loop import ModelLoopSettings, model_codec, summary
+from virhc.models import CRANE3D
+from virhc.codegen.protocol import model_defaults
+from virhc.host.model_loop import ModelLoopSettings, model_codec, summary
 from model_firmware_support import (assert_info_describes, assert_rhc_converged, assert_safe_run, firmware_info,
                                     run_loops, shipped_model_firmware)
 

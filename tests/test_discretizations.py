@@ -1,4 +1,4 @@
-"""The discretizations other than the VI (codegen/discretizations.py) behind the VI's interface.
+"""The discretizations other than the VI (virhc/codegen/discretizations.py) behind the VI's interface.
 
 Exact derivatives against finite differences, the compiled C against CasADi, the orders of
 Euler and RK4 against a fine reference, the constraint drift over long runs, the VI's own
@@ -15,9 +15,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import codegen
-from codegen import discretizations as disc
-from codegen.emit import emit_model
+from virhc import codegen
+from virhc.codegen import discretizations as disc
+from virhc.codegen.emit import emit_model
 from model_cases import CASES, sample_state
 from test_generated_c import RATES_HZ, _rel
 from test_vi_derivatives import _central
@@ -80,7 +80,7 @@ def test_vi_left_differs_from_the_vi_only_through_force_inputs():
 
 
 def test_cli_writes_elsewhere_and_never_into_generated_c(tmp_path):
-    run = lambda *a: subprocess.run([sys.executable, "-m", "codegen", *a], cwd=ROOT, capture_output=True, text=True)
+    run = lambda *a: subprocess.run([sys.executable, "-m", "virhc", "codegen", *a], cwd=ROOT, capture_output=True, text=True)
     bad = run("--discretization", "rk4", "--model", "pendcart")
     assert bad.returncode == 2 and "--out" in bad.stderr
     ok = run("--discretization", "rk4", "--model", "pendcart", "--out", str(tmp_path))
@@ -308,8 +308,8 @@ def test_rk4_crane_firmware_runs_the_loop_and_reports_its_map(tmp_path):
     crane_fw from it and closes the loop: INFO names the map and the RK4 fingerprint (not the
     VI's: the host refuses a firmware of another map), and RHC tracks the superellipse.
     Slow the first time (the 0.5 MB RK4 C file), a few seconds when up to date."""
-    from host.model_loop import ModelLoopSettings, ModelMismatch, start_model_firmware
-    from host.model_run import ensure_host_firmware, run_model
+    from virhc.host.model_loop import ModelLoopSettings, ModelMismatch, start_model_firmware
+    from virhc.host.model_run import ensure_host_firmware, run_model
 
     model = codegen.get_model("crane")
     exe = ensure_host_firmware(model, "crane", "rk4")

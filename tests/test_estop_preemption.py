@@ -16,8 +16,8 @@ import pytest
 
 from board_support import BOARD_DIR, build_board
 from firmware_fixtures import configure_message, host_target
-from host import protocol as proto
-from host.targets import start_qemu_board
+from virhc.host import protocol as proto
+from virhc.host.targets import start_qemu_board
 
 ESTOP_BOUND_US = 1000  # the safety requirement, in board time
 

@@ -25,10 +25,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host import protocol as proto
-from host.experiment import run_one
-from host.link import FaultInjection, cobs_code_positions, flip_one_data_bit
-from host.settings import RunSettings
+from virhc.host import protocol as proto
+from virhc.host.experiment import run_one
+from virhc.host.link import FaultInjection, cobs_code_positions, flip_one_data_bit
+from virhc.host.settings import RunSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 LINK_ERRORS = ("cobs_errors", "crc_errors", "short_frames", "oversize_frames")
@@ -127,9 +127,9 @@ def test_rhc_at_30hz_realtime_with_5_percent_of_measurements_dropped(built):
 
 
 def test_run_help_explains_the_fault_options():
-    out = subprocess.run([sys.executable, "-m", "host", "run", "--help"], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run([sys.executable, "-m", "virhc", "run", "--help"], capture_output=True, text=True, cwd=ROOT)
     for opt in ("--corrupt-prob", "--drop-prob", "--setup-corrupt-prob", "--setup-drop-prob", "--fault-seed"):
         assert opt in out.stdout
-    bad = subprocess.run([sys.executable, "-m", "host", "run", "--drop-prob", "1.0"], capture_output=True,
+    bad = subprocess.run([sys.executable, "-m", "virhc", "run", "--drop-prob", "1.0"], capture_output=True,
                          text=True, cwd=ROOT)
     assert bad.returncode == 2 and "must be in [0, 1), got 1.0" in bad.stderr

@@ -6,10 +6,10 @@ import time
 
 import pytest
 
-import codegen
-from codegen.protocol import SCHEMA
+from virhc import codegen
+from virhc.codegen.protocol import SCHEMA
 from firmware_fixtures import configure_message, host_target
-from host import protocol as proto
+from virhc.host import protocol as proto
 
 
 @pytest.fixture
@@ -157,7 +157,7 @@ def test_port_mode_on_a_tty_the_host_opened(built):
     import pty
     import subprocess
 
-    from host.link import Link
+    from virhc.host.link import Link
 
     master, slave = pty.openpty()
     path = os.ttyname(slave)

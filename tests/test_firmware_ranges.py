@@ -1,4 +1,4 @@
-"""The ranges and defaults the schema documents (codegen/protocol/catalog.py, protocol.md
+"""The ranges and defaults the schema documents (virhc/codegen/protocol/catalog.py, protocol.md
 section 8), against the host firmware over its pty.
 
 * CONFIGURE: every field with a machine check (a range, per-element segments, an enum or a
@@ -27,9 +27,9 @@ from typing import Any
 
 import pytest
 
-from codegen.protocol import SCHEMA
+from virhc.codegen.protocol import SCHEMA
 from firmware_fixtures import host_target
-from host import protocol as proto
+from virhc.host import protocol as proto
 
 E = proto.ErrorCode
 CONFIGURE = SCHEMA.message("CONFIGURE")

@@ -25,8 +25,8 @@ import time
 import pytest
 
 import stream_fuzz as sf
-from host import protocol as proto
-from host.settings import CONTROLLERS, LIMITS, RunSettings
+from virhc.host import protocol as proto
+from virhc.host.settings import CONTROLLERS, LIMITS, RunSettings
 
 M = proto.Mode
 E = proto.ErrorCode

@@ -5,7 +5,7 @@
 * each harness fuzzes for VIRHC_FUZZ_SECONDS (default 30) without a crash or a failed
   invariant (the persistent corpus in build-fuzz/corpus/ grows from run to run);
 * the seeds are what tests/fuzz/make_seeds.py writes, and their frames carry this
-  protocol's version (host.protocol.VERSION; the harnesses use proto::kVersion).
+  protocol's version (virhc.host.protocol.VERSION; the harnesses use proto::kVersion).
 
 Needs clang++ with libFuzzer (Debian: clang, libclang-rt-14-dev; tools/ensure-fuzz-deps.sh
 installs them as root), else skipped. Long campaigns: FUZZ_SECONDS=600 tools/fuzz.sh.
@@ -91,8 +91,8 @@ def test_seeds_are_current():
 
 
 def test_seed_frames_carry_the_protocol_version():
-    """Every good frame of the decoder seeds is of host.protocol.VERSION (regenerate after a bump)."""
-    from host import protocol as p
+    """Every good frame of the decoder seeds is of virhc.host.protocol.VERSION (regenerate after a bump)."""
+    from virhc.host import protocol as p
 
     seeds = ROOT / "tests" / "fuzz" / "corpus" / "fuzz_decoders" / "seeds"
     checked = 0

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import codegen
+from virhc import codegen
 from model_cases import CASES, sample_state
 from vi_driver import VIDriver
 
@@ -89,7 +89,7 @@ def test_generated_c_is_plain_c99_without_heap_or_mutable_state(tmp_path, model)
 def test_every_generated_file_has_banner_and_no_timestamp(name):
     text = (GEN / name).read_text()
     assert text.startswith("/* GENERATED FILE - DO NOT EDIT.")
-    assert "python -m codegen" in text.split("*/")[0]
+    assert "python -m virhc codegen" in text.split("*/")[0]
     assert not re.search(r"\b20\d\d-\d\d-\d\d\b|\d\d:\d\d:\d\d", text), "timestamp in generated file"
 
 
@@ -250,7 +250,7 @@ def test_vi_function_bodies_do_not_depend_on_the_new_functions(tmp_path, model):
     """The VI's own functions come first, and their generated code is byte-identical to
     what CasADi writes for them alone: the controller's arithmetic is unchanged."""
     import casadi as ca
-    from codegen import emit
+    from virhc.codegen import emit
     fn = codegen.api._functions(model)
     names = [f.name() for f in fn.emitted()]
     vi_names = [f"{model}_vi_{s}" for s in ("guess", "newton", "state", "linearize", "hessian_z", "rest_state")]

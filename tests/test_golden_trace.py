@@ -39,9 +39,9 @@ CASES = {
 
 def run_case(name: str, firmware: Path) -> dict:
     """Run one case on ``firmware`` and return its trace as plain JSON-able data."""
-    from host.runner import run_closed_loop
-    from host.settings import RunSettings
-    from host.targets import start_host_firmware
+    from virhc.host.runner import run_closed_loop
+    from virhc.host.settings import RunSettings
+    from virhc.host.targets import start_host_firmware
 
     settings = RunSettings(scenario="nominal", seed=0, **CASES[name])
     old = os.environ.get("VIRHC_FIRMWARE")
@@ -142,7 +142,7 @@ def main(argv=None) -> int:
     ap.add_argument("--record", action="store_true", help="run the cases and (re)write tests/golden/*.json")
     ap.add_argument("--firmware", type=Path, default=None, help="crane_fw to use (default: build/bin/crane_fw)")
     args = ap.parse_args(argv)
-    from host.targets import firmware_path
+    from virhc.host.targets import firmware_path
 
     firmware = args.firmware or firmware_path()
     if args.record:

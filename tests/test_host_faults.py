@@ -1,7 +1,7 @@
 """When a process dies: the host names the firmware's death, the firmware does not outlive
 the host that started it, and the firmware's watchdog stops the loop when its host goes silent.
 
-Every run here is ``python -m host run`` as a subprocess (the way people run it), realtime
+Every run here is ``python -m virhc run`` as a subprocess (the way people run it), realtime
 so that it is still running when its firmware or itself is killed. Processes are found by
 PID (``/proc/<pid>/task/*/children``) and ended by PID.
 
@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host import protocol as proto
-from host.plant import SCENARIOS, CranePlant
-from host.settings import RunSettings
+from virhc.host import protocol as proto
+from virhc.host.plant import SCENARIOS, CranePlant
+from virhc.host.settings import RunSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 WATCHDOG_S = 1.0  # RunSettings' default, what the host configures
@@ -75,12 +75,12 @@ def _trace_rows(out: Path) -> int:
 
 
 class HostRun:
-    """``python -m host run ...`` in a subprocess, until it has made a few ticks."""
+    """``python -m virhc run ...`` in a subprocess, until it has made a few ticks."""
 
     def __init__(self, built: Path, out: Path, *args: str):
         env = {**os.environ, "VIRHC_FIRMWARE": str(built / "bin" / "crane_fw")}
         self.out = out
-        self.proc = subprocess.Popen([sys.executable, "-m", "host", "run", "--realtime", "--no-progress",
+        self.proc = subprocess.Popen([sys.executable, "-m", "virhc", "run", "--realtime", "--no-progress",
                                       "--out", str(out), *args], cwd=ROOT, env=env,
                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -258,7 +258,7 @@ def test_watchdog_fires_one_watchdog_period_after_the_last_measurement(built):
     """The test is the host: it drives 10 ticks at 10 Hz, then goes silent."""
     settings = RunSettings(controller="rhc", rate_hz=10.0)
     fw, pty = _start_firmware(built)
-    from host.link import Link, open_port
+    from virhc.host.link import Link, open_port
 
     link = Link(open_port(pty))
     try:
@@ -299,7 +299,7 @@ def test_watchdog_fires_one_watchdog_period_after_the_last_measurement(built):
 @pytest.mark.parametrize("action", ["send", "wait"])
 def test_a_vanished_pty_is_a_link_error_not_a_termios_error(action):
     """pyserial raises termios.error / SerialException when the pty's other side is gone."""
-    from host.link import Link, LinkError, open_port
+    from virhc.host.link import Link, LinkError, open_port
 
     master, slave = os.openpty()
     link = Link(open_port(os.ttyname(slave)))

@@ -1,6 +1,6 @@
-"""A second model through the real firmware: pendcart_fw <-> link <-> ModelPlant (host/model_loop.py).
+"""A second model through the real firmware: pendcart_fw <-> link <-> ModelPlant (virhc/host/model_loop.py).
 
-The pendulum on a cart (codegen/models/pendcart.py) is built as its own firmware
+The pendulum on a cart (virhc/models/pendcart.py) is built as its own firmware
 (``cmake -DVIRHC_MODEL=pendcart``, into build-pendcart/ or $VIRHC_PENDCART_BUILD_DIR) and
 closed in lockstep with the generic plant, nominal (ideal servos, no noise), for 8 s of the
 built-in moving target x_tip = 0.3 sin(2 pi t / 4) with the model's CONFIGURE defaults.
@@ -34,14 +34,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen.models import PENDCART
-from codegen.protocol import model_defaults
-from host.model_loop import ModelLoopSettings, ModelMismatch, check_info, model_codec, start_model_firmware, summary
+from virhc.models import PENDCART
+from virhc.codegen.protocol import model_defaults
+from virhc.host.model_loop import ModelLoopSettings, ModelMismatch, check_info, model_codec, start_model_firmware, summary
 from model_firmware_support import (assert_info_describes, assert_rhc_converged, assert_safe_run, firmware_info,
                                     run_loops, shipped_model_firmware)
 
 DURATION_S = 8.0
-# Positions heavy, momenta and velocities light (cf. the crane's tuning in codegen/models/crane.py).
+# Positions heavy, momenta and velocities light (cf. the crane's tuning in virhc/models/crane.py).
 TUNED = {"q_diag": (10.0, 100.0, 0.01, 0.01), "r_diag": (0.1,), "p_diag": (10.0, 100.0, 0.01, 0.01)}
 
 # (controller, rate, horizon, tuned) -> RMS bound on the x_tip error [m]: measured above, ~25 % margin.

@@ -11,17 +11,18 @@ import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from codegen.api import DiscreteModel
-from codegen.models import get_model
-from host import protocol as proto
-from host.link import FaultInjection
-from host.model_loop import ModelLoopSettings, run_model_loop, start_model_firmware
-from host.mouse import MouseReference
+from virhc.codegen.api import DiscreteModel
+from virhc.models import get_model
+from virhc.host import protocol as proto
+from virhc.host.link import FaultInjection
+from virhc.host.model_loop import ModelLoopSettings, run_model_loop, start_model_firmware
+from virhc.host.mouse import MouseReference
 from model_firmware_support import ROOT, assert_commands_within_limits, shipped_model_firmware
 
 PENDCART = get_model("pendcart")
@@ -34,7 +35,7 @@ def pendcart_fw():
 
 
 def host(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "host", *args], cwd=ROOT, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "virhc", *args], cwd=ROOT, capture_output=True, text=True,
                           timeout=timeout)
 
 
@@ -127,11 +128,16 @@ def test_table1_and_fig1_run_for_another_model(pendcart_fw, tmp_path):
     assert rms["rhc"] < rms["lqr"] < rms["ik"], rms
     assert "| RHC (N = 15) |" in (tmp_path / "t1" / "table1.md").read_text()
     assert (tmp_path / "t1" / "table1.png").stat().st_size > 10_000
+    # A sweep: every run's folder is kept, and the study started again runs nothing.
+    assert all((Path(r["run_dir"]) / "trace.csv").is_file() for r in rows)
+    again = host("table1", "--model", "pendcart", "--rates", "10", "--no-progress", "--out", str(tmp_path / "t1"))
+    assert again.returncode == 0 and "5 runs (0 run now, 5 saved before)" in again.stderr, again.stderr[-2000:]
+    assert json.loads((tmp_path / "t1" / "table1.json").read_text())["rows"] == rows
     out = host("fig1", "--model", "pendcart", "--rates", "10", "--horizons", "0.5", "1.5", "--jobs", "2",
                "--no-progress", "--out", str(tmp_path / "f1"))
     assert out.returncode == 0, out.stderr[-3000:]
     rows = json.loads((tmp_path / "f1" / "fig1.json").read_text())["rows"]
-    assert [r["horizon"] for r in rows] == [5, 15] and all(r["converged"] == 100 for r in rows), rows
+    assert [r["horizon"] for r in rows] == [5, 15] and all(r["status_converged"] == 100 for r in rows), rows
     assert (tmp_path / "f1" / "fig1.png").stat().st_size > 10_000
 
 

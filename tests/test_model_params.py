@@ -9,10 +9,10 @@ import sys
 
 import pytest
 
-import codegen
+from virhc import codegen
 from firmware_fixtures import configure_message, host_target
-from host import protocol as proto
-from host.settings import PARAM_NAMES, RunSettings
+from virhc.host import protocol as proto
+from virhc.host.settings import PARAM_NAMES, RunSettings
 
 CRANE = codegen.get_model("crane")
 ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
@@ -69,7 +69,7 @@ def test_a_parameter_out_of_range_is_refused_naming_params(fw, index, value):
 
 def test_host_param_option_reaches_the_firmware(built, tmp_path):
     out = tmp_path / "run"
-    proc = subprocess.run([sys.executable, "-m", "host", "run", "--controller", "lqr", "--duration", "1",
+    proc = subprocess.run([sys.executable, "-m", "virhc", "run", "--controller", "lqr", "--duration", "1",
                            "--param", "m=0.2", "--no-progress", "--out", str(out)],
                           capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert proc.returncode == 0, proc.stderr[-2000:]
@@ -84,7 +84,7 @@ def test_unknown_parameter_is_refused_by_the_host_naming_the_known_ones():
 
 def test_the_host_reference_follows_the_controllers_rail_height():
     """Metrics compare with what the firmware tracks: its reference moves with its h0."""
-    from host.metrics import reference_configs
+    from virhc.host.metrics import reference_configs
 
     times = [0.0, 2.5, 5.0]
     base = reference_configs(RunSettings(), times)

@@ -1,7 +1,7 @@
-"""The generic continuous-time plant (host/model_plant.py).
+"""The generic continuous-time plant (virhc/host/model_plant.py).
 
-It is checked against the crane's own plant (host/plant.py, pendulum coordinates, written
-independently), against a fine-step VI of each shipped model (codegen/vi.py, the controller's
+It is checked against the crane's own plant (virhc/host/plant.py, pendulum coordinates, written
+independently), against a fine-step VI of each shipped model (virhc/codegen/vi.py, the controller's
 discretization), and on invariants: energy without damping, the constraint, the momentum at an
 ideal-servo jump. Measured values are in the comments next to their bounds.
 """
@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
-import codegen
-from codegen.models import CRANE, PENDCART
-from host.model_plant import ModelPlant, ModelPlantConfig, config_from_crane
-from host.plant import SCENARIOS, CranePlant
+from virhc import codegen
+from virhc.models import CRANE, PENDCART
+from virhc.host.model_plant import ModelPlant, ModelPlantConfig, config_from_crane
+from virhc.host.plant import SCENARIOS, CranePlant
 
 
 def _ideal(model, **kw) -> ModelPlantConfig:

@@ -1,4 +1,4 @@
-"""``python -m host run --model`` and ``python -m host models``: any model from the command line.
+"""``python -m virhc run --model`` and ``python -m virhc models``: any model from the command line.
 
 The firmware of a shipped model is built into build-<name>/ when missing (tests/conftest.py
 builds the crane's; test_model_firmware.py may have built pendcart's already).
@@ -13,7 +13,7 @@ from conftest import ROOT
 
 
 def host(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "host", *args], cwd=ROOT, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "virhc", *args], cwd=ROOT, capture_output=True, text=True,
                           timeout=timeout)
 
 
@@ -30,7 +30,7 @@ def test_run_model_writes_summary_trace_and_plot(tmp_path):
     header = (tmp_path / "trace.csv").read_text().splitlines()[0].split(",")
     assert header[:3] == ["t", "ref_x_tip", "x_tip"] and "cmd_xc" in header
     rows = (tmp_path / "trace.csv").read_text().splitlines()[1:]
-    assert len(rows) == 40 and all(float(v) == float(v) for v in rows[-1].split(",")[:3])
+    assert len(rows) == 41 and all(float(v) == float(v) for v in rows[-1].split(",")[:3])
     assert (tmp_path / "tracking.png").stat().st_size > 10_000
     assert "lqr on pendcart at 10 Hz on host" in out.stdout
 

@@ -1,10 +1,10 @@
-"""The C++ optimizer against the readable Python reference (host/reference_optimizer.py)."""
+"""The C++ optimizer against the readable Python reference (virhc/host/reference_optimizer.py)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from host.reference_optimizer import METHODS, ProjectionOptimizer, rollout
+from virhc.host.reference_optimizer import METHODS, ProjectionOptimizer, rollout
 from optimizer_problems import Bounds, OptimizerDriver, bounded_problems, full_horizon, reference_window
 
 

@@ -1,14 +1,14 @@
 """Adding a model touches one file: tests/models/double_pendulum_cart.py, end to end.
 
 The model file lives outside the package and is registered nowhere. From it alone this
-module generates the C (``python -m codegen --model FILE --out TMP/generated``), builds its
+module generates the C (``python -m virhc codegen --model FILE --out TMP/generated``), builds its
 firmware against that directory (``cmake -DVIRHC_GENERATED_DIR=TMP/generated
 -DVIRHC_MODEL=double_pendcart``, target ``double_pendcart_fw``) and closes the loop through
-the real binary with the generic plant (host/model_plant.py) and loop (host/model_loop.py).
+the real binary with the generic plant (virhc/host/model_plant.py) and loop (virhc/host/model_loop.py).
 Nothing in the repository is written: generated_c/ and the protocol files stay as they were.
 
 The model is named ``double_pendcart``, not after its file: INFO carries the model name in 16
-characters (codegen/protocol/catalog.py), and a longer name (``double_pendulum_cart`` is 20)
+characters (virhc/codegen/protocol/catalog.py), and a longer name (``double_pendulum_cart`` is 20)
 builds, but the firmware reports it cut to ``double_pendulum_``, which the host then refuses
 as another model.
 
@@ -44,10 +44,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from codegen.models import load_model_file
-from codegen.protocol import model_defaults
-from host.model_loop import ModelLoopSettings, nominal_plant, summary
-from host.model_plant import ModelPlantConfig
+from virhc.models import load_model_file
+from virhc.codegen.protocol import model_defaults
+from virhc.host.model_loop import ModelLoopSettings, nominal_plant, summary
+from virhc.host.model_plant import ModelPlantConfig
 from model_firmware_support import (assert_info_describes, assert_rhc_converged, assert_safe_run, build_model_firmware,
                                     configure_model_build, firmware_info, run_loops, run_or_fail)
 
@@ -79,12 +79,12 @@ RUNS = {
 
 def _tree_state() -> tuple[str, dict[str, str]]:
     """``git status --porcelain generated_c runtime`` and the content hash of every file that
-    ``python -m codegen`` could write in the tree (generated_c/ and the protocol files)."""
+    ``python -m virhc codegen`` could write in the tree (generated_c/ and the protocol files)."""
     proc = subprocess.run(["git", "status", "--porcelain", "generated_c", "runtime"], cwd=ROOT,
                           capture_output=True, text=True)
     if proc.returncode != 0:
         pytest.fail(f"git status failed: {proc.stderr}")
-    from codegen.protocol.generate import protocol_files
+    from virhc.codegen.protocol.generate import protocol_files
     paths = sorted((ROOT / "generated_c").glob("*")) + sorted(protocol_files())
     return proc.stdout, {str(p): hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "" for p in paths}
 
@@ -110,10 +110,10 @@ def built_model(tmp_path_factory) -> Built:
     before = _tree_state()
     times = {}
     t0 = time.perf_counter()
-    run_or_fail([sys.executable, "-m", "codegen", "--model", str(MODEL_FILE), "--out", str(generated)], "generation")
+    run_or_fail([sys.executable, "-m", "virhc", "codegen", "--model", str(MODEL_FILE), "--out", str(generated)], "generation")
     times["generate"] = time.perf_counter() - t0
     # --check right after generation (not timed): the directory is what the generator writes.
-    check = subprocess.run([sys.executable, "-m", "codegen", "--check", "--model", str(MODEL_FILE),
+    check = subprocess.run([sys.executable, "-m", "virhc", "codegen", "--check", "--model", str(MODEL_FILE),
                             "--out", str(generated)], cwd=ROOT, capture_output=True, text=True)
     t1 = time.perf_counter()
     configure_model_build(MODEL, build, generated)

@@ -1,4 +1,4 @@
-"""The benchmark's closed-loop peers (host/peers/): the continuous model, the protocol, the
+"""The benchmark's closed-loop peers (virhc/host/peers/): the continuous model, the protocol, the
 IPOPT peer, and acados when .venv-acados exists (skipped with the reason when it does not).
 
 Bounds are loose, from measurements (3 s of nominal at 10 Hz, true state; docs/peers.md):
@@ -12,12 +12,12 @@ import sys
 import numpy as np
 import pytest
 
-from host.peers import acados_env
-from host.peers import continuous_crane as cc
-from host.peers.bench_peers import report_lines
-from host.peers.peer_loop import peer_settings, run_peer
-from host.peers.peer_protocol import PeerError, PeerProcess, decode, encode
-from host.plant import SCENARIOS, CranePlant
+from virhc.host.peers import acados_env
+from virhc.host.peers import continuous_crane as cc
+from virhc.host.peers.bench_peers import report_lines
+from virhc.host.peers.peer_loop import peer_settings, run_peer
+from virhc.host.peers.peer_protocol import PeerError, PeerProcess, decode, encode
+from virhc.host.plant import SCENARIOS, CranePlant
 
 
 def test_continuous_model_is_the_nominal_plant():
@@ -25,7 +25,7 @@ def test_continuous_model_is_the_nominal_plant():
     # jumps are no event, so integrating it reproduces the nominal plant across jumps.
     import casadi as ca
 
-    from codegen.models import CRANE
+    from virhc.models import CRANE
 
     prm, dt = dict(CRANE.params), 0.1
     x, u = ca.SX.sym("x", cc.NX), ca.SX.sym("u", cc.NU)
@@ -54,7 +54,7 @@ def test_protocol_round_trips_exactly():
 
 def test_protocol_through_a_process():
     # The stand-in peer (no solver) behind the same serve() loop the acados peer uses.
-    argv = [sys.executable, str(acados_env.ROOT / "host" / "peers" / "peer_protocol.py"), "--echo"]
+    argv = [sys.executable, str(acados_env.SOURCE_ROOT / "virhc" / "host" / "peers" / "peer_protocol.py"), "--echo"]
     with PeerProcess(argv) as p:
         info = p.request({"op": "configure", "rate_hz": 10.0})
         assert info["echo"]["rate_hz"] == 10.0
@@ -68,7 +68,7 @@ def test_protocol_through_a_process():
 
 @pytest.mark.parametrize("state", ["true", "fd"])
 def test_ipopt_peer_tracks_nominal(state):
-    from host.peers.ipopt_peer import IpoptPeer
+    from virhc.host.peers.ipopt_peer import IpoptPeer
 
     settings = peer_settings(10.0, "nominal", duration_s=3.0)
     peer = IpoptPeer(settings)
@@ -81,7 +81,7 @@ def test_ipopt_peer_tracks_nominal(state):
 def test_acados_peers_track_nominal():
     if not acados_env.available():
         pytest.skip(acados_env.how_to_create())
-    from host.peers.acados_client import AcadosPeer
+    from virhc.host.peers.acados_client import AcadosPeer
 
     settings = peer_settings(10.0, "nominal", duration_s=3.0)
     for nlp, rms_bound, max_bound in (("rti", 0.035, 0.10), ("sqp", 0.025, 0.08)):

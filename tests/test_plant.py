@@ -1,4 +1,4 @@
-"""The simulated real plant (host/plant.py, host/servo.py).
+"""The simulated real plant (virhc/host/plant.py, virhc/host/servo.py).
 
 The plant shares no code with the controller's VI; the first tests compare the two on the
 same ideal-servo motion, which also checks the plant's treatment of the velocity jumps (without
@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-import codegen
-from host.plant import C_NOMINAL, G, M_NOMINAL, SCENARIOS, CranePlant, PlantConfig
-from host.servo import VelocityServo
+from virhc import codegen
+from virhc.host.plant import C_NOMINAL, G, M_NOMINAL, SCENARIOS, CranePlant, PlantConfig
+from virhc.host.servo import VelocityServo
 
 NOMINAL = SCENARIOS["nominal"]
 

@@ -1,5 +1,5 @@
 """The actuators, the latency and the input bounds in the prediction, closed loop against the
-plant with the matching settings (host/prediction.py, runtime/core/servo_lag.hpp, ekf.hpp;
+plant with the matching settings (virhc/host/prediction.py, runtime/core/servo_lag.hpp, ekf.hpp;
 docs/constraints.md has the figures these bounds were set from).
 
 Each run is RHC N = 15 for 10 s on the host firmware, seed 0: "known" is the host's default
@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import pytest
 
-from host import protocol as proto
-from host.experiment import run_one
-from host.prediction import known_actuation
-from host.settings import LIMITS, RunSettings
+from virhc.host import protocol as proto
+from virhc.host.experiment import run_one
+from virhc.host.prediction import known_actuation
+from virhc.host.settings import LIMITS, RunSettings
 
 IDEAL = dict(servo_tau=0.0, latency_s=0.0, input_bounds=False, limits=LIMITS)
 
@@ -75,10 +75,10 @@ def test_planning_within_the_servos_acceleration_keeps_limited_stable(firmware, 
 
 
 def test_any_model_predicts_with_its_realistic_plant_s_servos(built):
-    """The generic path (host.model_loop): the 3-D crane on its `realistic` plant (30 ms servos at
+    """The generic path (virhc.host.model_loop): the 3-D crane on its `realistic` plant (30 ms servos at
     the model's limits, one frame of latency). Measured 1.57 -> 0.89 cm RMS at 10 Hz."""
-    from host.model_loop import ModelLoopSettings
-    from host.model_run import run_model
+    from virhc.host.model_loop import ModelLoopSettings
+    from virhc.host.model_run import run_model
 
     def rms(**configure):
         settings = ModelLoopSettings(controller="rhc", rate_hz=10.0, horizon=15, duration_s=10.0, configure=configure)

@@ -1,4 +1,4 @@
-"""The host protocol codec (host/protocol.py) against runtime/protocol.md and the shared
+"""The host protocol codec (virhc/host/protocol.py) against runtime/protocol.md and the shared
 test vectors (runtime/protocol/protocol_vectors.txt); the C++ codec is checked against the
 same vectors by tests/cpp/test_protocol.cpp."""
 from __future__ import annotations
@@ -15,10 +15,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from codegen.models import CRANE
-from codegen.protocol import MODEL_DEFAULT, model_defaults
-from host import protocol as p
-from host import protocol_vectors
+from virhc.models import CRANE
+from virhc.codegen.protocol import MODEL_DEFAULT, model_defaults
+from virhc.host import protocol as p
+from virhc.host import protocol_vectors
 
 ROOT = Path(__file__).resolve().parent.parent
 VECTORS = ROOT / "runtime" / "protocol" / "protocol_vectors.txt"
@@ -140,7 +140,7 @@ def test_max_sizes() -> None:
 
 # --- the shared vectors -----------------------------------------------------------------
 def test_vectors_file_is_up_to_date() -> None:
-    assert protocol_vectors.main(["--check"]) == 0, "run python -m host.protocol_vectors"
+    assert protocol_vectors.main(["--check"]) == 0, "run python -m virhc.protocol_vectors"
 
 
 def test_vectors_cover_the_catalog() -> None:

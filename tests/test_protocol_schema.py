@@ -1,15 +1,15 @@
 """The protocol is one description: growing it is one schema edit, and everything generated
 from the schema follows it.
 
-* On a copy of ``codegen.protocol.SCHEMA`` with one more CONFIGURE field (``with_field``)
-  and one more message, the Python codec (``host.protocol.build_codec``) and the C++ codec
+* On a copy of ``virhc.codegen.protocol.SCHEMA`` with one more CONFIGURE field (``with_field``)
+  and one more message, the Python codec (``virhc.host.protocol.build_codec``) and the C++ codec
   generated from the copy (``emit_protocol_cpp``, compiled here with the hand-written
   framing sources) carry the new field, agree on its bytes and its text form, and both
   refuse it outside its range, naming its index.
 * Every enum member, message code, field, range and default of the checked-in schema is in
   the generated C++ (or, for the defaults, which the C++ does not carry, accepted by the
   generated validators and the Python codec's defaults).
-* ``python -m codegen --check`` passes on the checked-in tree and names an altered
+* ``python -m virhc codegen --check`` passes on the checked-in tree and names an altered
   generated protocol file.
 """
 from __future__ import annotations
@@ -26,11 +26,11 @@ from typing import Any
 
 import pytest
 
-from codegen.models import CRANE
-from codegen.protocol import MODEL_DEFAULT, SCHEMA, Field, Message, Range, Schema, model_defaults, model_dims, with_field
-from codegen.protocol.emit_cpp import OUT_DIR, emit_protocol_cpp
-from codegen.protocol.schema import WIRE_TYPES, snake_to_camel
-from host import protocol as p
+from virhc.models import CRANE
+from virhc.codegen.protocol import MODEL_DEFAULT, SCHEMA, Field, Message, Range, Schema, model_defaults, model_dims, with_field
+from virhc.codegen.protocol.emit_cpp import OUT_DIR, emit_protocol_cpp
+from virhc.codegen.protocol.schema import WIRE_TYPES, snake_to_camel
+from virhc.host import protocol as p
 
 ROOT = Path(__file__).resolve().parent.parent
 GENERATED = ROOT / OUT_DIR
@@ -59,7 +59,7 @@ NEW = grown_schema()
 CODEC = p.build_codec(NEW)
 
 
-# --- a minimal codec over any Codec: the same generic helpers host.protocol uses -------------
+# --- a minimal codec over any Codec: the same generic helpers virhc.host.protocol uses -------------
 def encode(codec: p.Codec, msg: Any) -> bytes:
     return codec.encode_payload(msg)
 
@@ -301,7 +301,7 @@ def _double(x: float) -> str:
 
 def test_checked_in_cpp_is_what_the_schema_generates() -> None:
     for rel, text in emit_protocol_cpp(SCHEMA).items():
-        assert (ROOT / rel).read_text() == text, f"{rel} is stale: run python -m codegen"
+        assert (ROOT / rel).read_text() == text, f"{rel} is stale: run python -m virhc codegen"
 
 
 def test_every_enum_member_and_message_code_is_in_protocol_enums() -> None:
@@ -403,9 +403,9 @@ def test_defaults_are_accepted_by_the_generated_validators(grown_cpp: Path) -> N
     assert "VALID" in out and "flags=1" in out["TEXT"]
 
 
-# --- python -m codegen --check ------------------------------------------------------------------
+# --- python -m virhc codegen --check ------------------------------------------------------------------
 def _check(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "codegen", "--check", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "virhc", "codegen", "--check", *args], capture_output=True,
                           text=True, cwd=ROOT, timeout=600)
 
 
@@ -414,8 +414,8 @@ def test_codegen_check_passes_and_names_an_altered_protocol_file(monkeypatch, ca
     assert proc.returncode == 0, proc.stderr
     assert "protocol files up to date" in proc.stdout
     # The generator wants one file to differ from the checked-in one (the tree is not touched).
-    import codegen.__main__ as cli
-    from codegen.protocol import generate
+    import virhc.codegen.__main__ as cli
+    from virhc.codegen.protocol import generate
 
     real = generate.protocol_files
     target = GENERATED / "protocol_enums.hpp"
@@ -453,8 +453,8 @@ def test_cpp_and_python_texts_agree_on_a_negative_nan(grown_cpp: Path) -> None:
 # --- another model: the codec follows its dimensions and defaults ------------------------------
 def test_the_codec_of_another_model_has_its_sizes_and_defaults() -> None:
     """pendcart (nq 2, nx 4, nu 1, np 4): every array, length and default from its description."""
-    from codegen.models import PENDCART
-    from codegen.protocol import model_dims
+    from virhc.models import PENDCART
+    from virhc.codegen.protocol import model_dims
 
     dims, defaults = model_dims(PENDCART), model_defaults(PENDCART)
     codec = p.build_codec(SCHEMA, dims, defaults)
@@ -474,7 +474,7 @@ def test_an_info_of_other_sizes_decodes_with_the_sizes_it_reports() -> None:
     """INFO's arrays follow the sizes it carries before them, so a host with another model's
     codec still reads who the firmware is (and can refuse it by name); any other message of
     the wrong length stays bad_length."""
-    from codegen.models import get_model
+    from virhc.models import get_model
 
     pendcart = p.build_codec(SCHEMA, model_dims(get_model("pendcart")), model_defaults(get_model("pendcart")))
     crane_info = p.Info(model_name="crane", nq=4, nx=8, nu=2, ny=2, nr=5, param_names="m,g,c,h0",

@@ -7,11 +7,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from host.experiment import run_one
-from codegen.models import CRANE, get_model
-from host.mouse import MouseReference
-from host.reference import Superellipse
-from host.settings import RunSettings
+from virhc.host.experiment import run_one
+from virhc.models import CRANE, get_model
+from virhc.host.mouse import MouseReference
+from virhc.host.reference import Superellipse
+from virhc.host.settings import RunSettings
 
 
 def test_realtime_run_is_paced_by_the_wall_clock(built, tmp_path):

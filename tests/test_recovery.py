@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from firmware_fixtures import host_target
-from host import protocol as proto
-from host.plant import SCENARIOS, CranePlant
-from host.settings import RunSettings
+from virhc.host import protocol as proto
+from virhc.host.plant import SCENARIOS, CranePlant
+from virhc.host.settings import RunSettings
 
 RATE = 30.0
 DT = 1.0 / RATE

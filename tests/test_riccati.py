@@ -22,7 +22,7 @@ def test_lqr_gain_matches_scipy_dare(built, rate):
     A = np.array(rows["A"], float).reshape(8, 8)
     B = np.array(rows["B"], float).reshape(8, 2)
     # The linearization the C++ used is the one the Python API gives.
-    import codegen
+    from virhc import codegen
     mdl = codegen.load_model("crane", dt=1.0 / rate)
     x_eq = mdl.rest_state(q_eq)
     A_py, B_py = mdl.linearize(x_eq, q_eq[2:])

@@ -1,4 +1,4 @@
-"""Run files (host/run_config.py): ``python -m host run --config FILE`` and its checks.
+"""Run files (virhc/host/run_config.py): ``python -m virhc run --config FILE`` and its checks.
 
 A run file is read, flags given explicitly override it (argparse's defaults do not), every key
 and value is checked before anything starts, and summary.json's ``config`` key repeats the run.
@@ -13,11 +13,11 @@ import sys
 import pytest
 
 from conftest import ROOT
-from host import cli, run_config
+from virhc.host import cli, run_config
 
 
 def host(*args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "host", *args], cwd=ROOT, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "virhc", *args], cwd=ROOT, capture_output=True, text=True,
                           timeout=timeout)
 
 

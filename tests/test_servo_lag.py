@@ -1,4 +1,4 @@
-"""The prediction's velocity servos (codegen/servo_lag.py, runtime/core/servo_lag.hpp): the
+"""The prediction's velocity servos (virhc/codegen/servo_lag.py, runtime/core/servo_lag.hpp): the
 wrapped step is the servo's exact motion, and its derivatives are exact."""
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-import codegen
-from codegen.servo_lag import ServoLagModel
+from virhc import codegen
+from virhc.codegen.servo_lag import ServoLagModel
 
 TAU = (0.03, 0.05)
 

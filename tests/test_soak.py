@@ -1,5 +1,5 @@
 """A short soak: 10^4 ticks of RHC at 30 Hz (lockstep) with one streamed reference point per
-tick, through ``python -m host soak`` as people run it (``make soak`` runs 10^5).
+tick, through ``python -m virhc soak`` as people run it (``make soak`` runs 10^5).
 
 Measured here: 10^4 ticks in 14 s (870 ticks/s); crane_fw RSS 2.2 MiB, flat (0 KiB growth
 after warm-up); host RSS 95 MiB, +36 KiB after warm-up (it was +225 MB per hour of 30 Hz
@@ -19,7 +19,7 @@ TICKS = 10_000
 
 def test_soak_memory_is_flat_and_the_run_is_clean(built, tmp_path):
     env = {**os.environ, "VIRHC_FIRMWARE": str(built / "bin" / "crane_fw")}
-    out = subprocess.run([sys.executable, "-m", "host", "soak", "--ticks", str(TICKS), "--sample-every", "250",
+    out = subprocess.run([sys.executable, "-m", "virhc", "soak", "--ticks", str(TICKS), "--sample-every", "250",
                           "--out", str(tmp_path), "--no-progress"], capture_output=True, text=True, cwd=ROOT,
                          env=env, timeout=600)
     assert out.returncode == 0, out.stderr

@@ -2,7 +2,7 @@
 
 >= 1e5 random and mutated frames in batches of 2000; after every batch the firmware still
 answers HELLO, every FAULTS it sent equals the model of exactly the bytes sent (link
-counters from host.protocol.FrameDecoder, message counters from the firmware's rules),
+counters from virhc.host.protocol.FrameDecoder, message counters from the firmware's rules),
 every reply is the one the rules ask for, every COMMAND is finite and within the limits;
 at the end it exits 0 on SIGTERM with no sanitizer report on stderr.
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 import pytest
 
 import stream_fuzz as sf
-from host import protocol as proto
+from virhc.host import protocol as proto
 
 FRAMES = 100_000
 

@@ -1,4 +1,4 @@
-"""Sweeps on Dask (host/sweep.py): expansion, a small sweep on a LocalCluster, resuming.
+"""Sweeps on Dask (virhc/host/sweep.py): expansion, a small sweep on a LocalCluster, resuming.
 
 The small sweep is 2 controllers x 2 plant masses x 1 seed of 3 s pendcart runs on 2 worker
 processes (13 s here, cluster start included). Resuming is checked on counts: a sweep started
@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from conftest import ROOT
-from host import sweep
+from virhc.host import sweep
 
 SMALL = {"name": "small", "base": {"model": "pendcart", "duration_s": 3.0},
          "grid": {"controller": ["rhc", "lqr"], "plant_params": {"m": {"scale": [0.8, 1.2]}}}}
@@ -43,6 +43,20 @@ def test_a_grid_expands_to_every_combination_with_stable_keys():
     assert len(sweep.expand(twice).runs) == 2
 
 
+def test_cases_go_together_and_cross_the_grid():
+    """[[cases]] gives settings that belong together (a horizon and its rate's budget), each case
+    merged over the base and crossed with the grid: how fig1 pairs rates with horizons."""
+    data = {"name": "paired", "base": {"model": "pendcart", "controller": "rhc"},
+            "cases": [{"rate_hz": 10.0, "horizon": 5, "budget_us": 100000},
+                      {"rate_hz": 30.0, "horizon": 15, "budget_us": 33333}],
+            "grid": {"seed": [0, 1]}}
+    s = sweep.expand(data)
+    assert s.swept == ["rate_hz", "horizon", "budget_us", "seed"] and not s.keep_runs
+    got = sorted((r.config["rate_hz"], r.config["horizon"], r.config["budget_us"], r.config["seed"]) for r in s.runs)
+    assert got == [(10.0, 5, 100000, 0), (10.0, 5, 100000, 1), (30.0, 15, 33333, 0), (30.0, 15, 33333, 1)]
+    assert sweep.expand({**data, "keep_runs": True}).keep_runs
+
+
 def test_monte_carlo_draws_are_seeded_bounded_and_get_their_own_noise_seeds():
     data = {"base": {"model": "pendcart", "duration_s": 3.0, "seed": 10},
             "grid": {"controller": ["rhc", "lqr"]},
@@ -68,6 +82,9 @@ def test_monte_carlo_draws_are_seeded_bounded_and_get_their_own_noise_seeds():
     ({"monte_carlo": {"draws": 0}}, "monte_carlo.draws = 0"),
     ({"monte_carlo": {"draws": 2, "vary": {"tolerance": {"gauss": [1, 2]}}}}, "monte_carlo.vary.tolerance"),
     ({"base": {"model": "pendcart"}, "grid": {"q_diag": [[1.0, 1.0, 1.0, -1.0]]}}, "q_diag[3] = -1.0"),
+    ({"cases": []}, "cases = []: expected a non-empty list of tables"),
+    ({"cases": [{"horizon": 0}]}, "horizon"),
+    ({"keep_runs": "yes"}, "keep_runs = 'yes'"),
 ])
 def test_a_bad_sweep_file_is_refused_naming_the_key(data, message):
     with pytest.raises(ValueError) as err:
@@ -103,7 +120,7 @@ def test_a_small_sweep_on_two_workers_writes_its_table_and_resumes(tmp_path, cli
     # (lockstep on the nominal plant is deterministic).
     lost = s.runs[2]
     saved = json.loads((tmp_path / "runs" / f"{lost.key}.json").read_text())
-    assert saved["config"] == lost.config  # a saved row repeats with `python -m host run --config`
+    assert saved["config"] == lost.config  # a saved row repeats with `python -m virhc run --config`
     (tmp_path / "runs" / f"{lost.key}.json").unlink()
     again = sweep.run_sweep(s, tmp_path, client=client, progress=False)
     assert (again.executed, again.skipped) == (1, 3)
@@ -132,7 +149,7 @@ def test_the_shipped_robustness_study_expands_to_its_420_runs(tmp_path):
     assert {r.config["scenario"] for r in s.runs} == {"realistic"}
     assert sorted({round(r.columns["plant_params.m scale"], 2) for r in s.runs}) == [0.7, 0.8, 0.9, 1.0, 1.1, 1.2,
                                                                                        1.3]
-    listed = subprocess.run([sys.executable, "-m", "host", "sweep", str(ROOT / "examples" / "robustness.toml"),
+    listed = subprocess.run([sys.executable, "-m", "virhc", "sweep", str(ROOT / "examples" / "robustness.toml"),
                              "--out", str(tmp_path), "--dry-run"], cwd=ROOT, capture_output=True, text=True,
                             timeout=300)
     assert listed.returncode == 0, listed.stderr[-3000:]

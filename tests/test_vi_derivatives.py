@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import codegen
+from virhc import codegen
 from model_cases import CASES, sample_state
 
 MODELS = ["crane", "pendcart", "crane3d", "cartpole"]

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import codegen
+from virhc import codegen
 from vi_driver import VIDriver, VIDriverError
 
 DT = 0.2

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import codegen
+from virhc import codegen
 from model_cases import CASES, initial_angles
 from vi_driver import VIDriver
 

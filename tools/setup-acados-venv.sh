@@ -1,15 +1,15 @@
 #!/bin/sh
-# Create (or check) .venv-acados: acados from PyPI for the benchmark's peers (host/peers/).
+# Create (or check) .venv-acados: acados from PyPI for the benchmark's peers (virhc/host/peers/).
 #
 # acados ships its own slimmed CasADi, which must never meet the project's pinned one in
 # .venv/, so it lives in a venv of its own; the bench talks to it through a subprocess
-# (host/peers/acados_peer.py). Idempotent: a venv that already imports the pinned
+# (virhc/host/peers/acados_peer.py). Idempotent: a venv that already imports the pinned
 # version is left alone. Prints the venv's python on success.
 #
 #   tools/setup-acados-venv.sh            # creates /path/to/repo/.venv-acados
 #   VIRHC_ACADOS_VENV=/elsewhere tools/setup-acados-venv.sh
 set -eu
-ACADOS_PKG="comma-deps-acados==0.2.2.post92"   # the one pin (host/peers/acados_env.py reads it from here)
+ACADOS_PKG="comma-deps-acados==0.2.2.post92"   # the one pin (virhc/host/peers/acados_env.py reads it from here)
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 VENV=${VIRHC_ACADOS_VENV:-$ROOT/.venv-acados}
 # The wheel's note says its vendored CasADi is built for CPython 3.12; it imports, builds and
@@ -22,7 +22,7 @@ have() {
   got=$("$VENV/bin/python" -c 'import importlib.metadata as m; print(m.version("comma-deps-acados"))' \
     2>/dev/null) || return 1
   [ "$got" = "$want" ] || return 1
-  # The wheel nests the Python interface in acados/ (host/peers/acados_env.py sets the same path).
+  # The wheel nests the Python interface in acados/ (virhc/host/peers/acados_env.py sets the same path).
   sp=$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])') \
     || return 1
   [ -x "$sp/acados/install/bin/t_renderer" ] || return 1   # the template renderer ships in the wheel

@@ -2,7 +2,7 @@
 
 namespace virhc {
 
-// The wire layout of the arrays below is the schema's (codegen/protocol/catalog.py).
+// The wire layout of the arrays below is the schema's (virhc/codegen/protocol/catalog.py).
 static_assert(proto::Configure::kFieldCount == 20, "a CONFIGURE field was added: map it here");
 static_assert(proto::kNx == static_cast<std::size_t>(kNx) && proto::kNu == static_cast<std::size_t>(kNu) &&
                   proto::kNq == static_cast<std::size_t>(kNq) && proto::kNp == static_cast<std::size_t>(kNprm - 1) &&

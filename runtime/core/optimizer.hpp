@@ -9,7 +9,7 @@
  * steepest while dcost > 0 or the LQ is not strictly convex), then an Armijo
  * search over projected trials. Every accepted iterate is a rollout of the VI,
  * so stopping after any iteration leaves valid controls. The Python twin is
- * host/reference_optimizer.py; tests hold the two to 1e-8.
+ * virhc/host/reference_optimizer.py; tests hold the two to 1e-8.
  *
  * Optional box bounds on the kinematic inputs (input_barrier.hpp, off by default): relaxed
  * log barriers in the running cost with exact gradient and Hessian, eps lowered each time

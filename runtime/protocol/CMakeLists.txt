@@ -1,6 +1,6 @@
 # The host <-> firmware protocol codec (runtime/protocol.md). Freestanding C++17: no heap,
 # no exceptions, no RTTI, so the same sources build for the board. generated/ is written by
-# `python -m codegen` from codegen/protocol/catalog.py; COBS, CRC and framing are by hand.
+# `python -m virhc codegen` from virhc.codegen/protocol/catalog.py; COBS, CRC and framing are by hand.
 
 # The codes alone (modes, statuses, flags, field ids): the control core uses them too.
 add_library(virhc_protocol_enums INTERFACE)

@@ -29,7 +29,7 @@ inline virhc::ControllerConfig default_config(virhc::ControllerKind kind, double
   c.controller = kind;
   c.rate_hz = rate;
   c.horizon = horizon;
-  c.weights.q << 100, 100, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1;  // host/settings.py Q_DIAG
+  c.weights.q << 100, 100, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1;  // virhc/host/settings.py Q_DIAG
   c.weights.r << 0.1, 0.1;
   c.weights.p = c.weights.q;
   return c;

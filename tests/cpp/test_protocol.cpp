@@ -6,7 +6,7 @@
  *
  * No expected value is written out here: a good vector is decoded by the generated decoder
  * of its type (chosen through VIRHC_PROTO_MESSAGES), its to_text() form is compared with the
- * file's `= name ...` line (written by host/protocol.py message_text()), and it re-encodes
+ * file's `= name ...` line (written by virhc/host/protocol.py message_text()), and it re-encodes
  * to the same frame. The validate() tests derive their edge values from the generated range
  * constants, flag masks and is_<enum>() predicates.
  */

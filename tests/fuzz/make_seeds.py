@@ -4,13 +4,13 @@
     .venv/bin/python tests/fuzz/make_seeds.py --check  # fails if the checked-in seeds differ
 
 fuzz_decoders seeds are byte streams of frames: every vector of
-runtime/protocol/protocol_vectors.txt (host.protocol_vectors), one stream of all of them,
+runtime/protocol/protocol_vectors.txt (virhc.host.protocol_vectors), one stream of all of them,
 and corrupted variants. fuzz_firmware seeds are programs in the format of
 tests/fuzz/program.hpp: one valid session per controller (CONFIGURE encoded by
-host.protocol, START, measurements, STOP / ESTOP / RESET), plus sessions that reach the
+virhc.host.protocol, START, measurements, STOP / ESTOP / RESET), plus sessions that reach the
 watchdog, the streamed reference and the refusals (validate() ranges, reserved MEASUREMENT
 flag bits, REFERENCE_POINT out of range, CONFIGURE relations). Version bytes come from
-host.protocol.VERSION, so the seeds follow the protocol version.
+virhc.host.protocol.VERSION, so the seeds follow the protocol version.
 """
 from __future__ import annotations
 
@@ -22,9 +22,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from host import protocol as p  # noqa: E402
-from host import protocol_vectors as pv  # noqa: E402
-from host.settings import RunSettings  # noqa: E402
+from virhc.host import protocol as p  # noqa: E402
+from virhc.host import protocol_vectors as pv  # noqa: E402
+from virhc.host.settings import RunSettings  # noqa: E402
 
 CORPUS = Path(__file__).resolve().parent / "corpus"
 

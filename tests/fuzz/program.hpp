@@ -14,7 +14,7 @@
 //             41..48 proc_std, 49 watchdog_s) to: kind < 0x40 an interesting value (table in
 //             fuzz_firmware.cpp), 0x40..0xEF the template's value times 2^(kind - 0x98)
 //             (integers: plus kind - 0x98), >= 0xF0 the 8 bytes (f64, or integer low bytes)
-//   1 CFG_RAW proto::Configure::kSize bytes: a CONFIGURE payload as it is (host.protocol encodes them)
+//   1 CFG_RAW proto::Configure::kSize bytes: a CONFIGURE payload as it is (virhc.host.protocol encodes them)
 //   2 START   3 STOP   4 ESTOP   5 RESET   6 HELLO   7 GET_FAULTS   (no operands)
 //   8 MEAS    ctl u8; [tick u32 if ctl & 2]; [time f64 if ctl & 4]; [q 4 x f64 if ctl & 8,
 //             else pert u8: q = (xm, ym) of the last TELEMETRY estimate, xm offset by

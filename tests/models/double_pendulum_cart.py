@@ -19,14 +19,14 @@ With the defaults (m1 = m2 = 0.2 kg, l1 = l2 = 0.3 m) the linearized modes about
 have periods 2 pi / sqrt((g / l)(2 -+ sqrt 2)) = 1.43 s and 0.59 s: the target's 6 s period is
 well below both, so following it needs little swing.
 
-This file is loaded by path (``python -m codegen --model tests/models/double_pendulum_cart.py``)
-and imports only :mod:`codegen.model`, casadi and math.
+This file is loaded by path (``python -m virhc codegen --model tests/models/double_pendulum_cart.py``)
+and imports only :mod:`virhc.codegen.model`, casadi and math.
 """
 import math
 
 import casadi as ca
 
-from codegen.model import KinematicLimits, MechanicalModel, ReferenceParam
+from virhc.codegen.model import KinematicLimits, MechanicalModel, ReferenceParam
 
 
 def _positions(q, p):

@@ -21,7 +21,7 @@ extern InitFn __init_array_start[], __init_array_end[];
 }
 
 // Which board this image is for, as one text line in the ELF file: a non-allocated
-// section (mps2_sections.ld), so it costs no flash and nothing at run time. host/qemu.py
+// section (mps2_sections.ld), so it costs no flash and nothing at run time. virhc/host/qemu.py
 // reads it to start the matching QEMU machine and to refuse another board's firmware
 // (a Cortex-M7 image would fault on the M4F's first double instruction), and the core's
 // floating-point type (VIRHC_REAL), which the benchmark reports.

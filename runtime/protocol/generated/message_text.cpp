@@ -1,6 +1,6 @@
 // GENERATED FILE - DO NOT EDIT. A text form of every message, for tests.
-// Written by `python -m codegen` (generator version 1) from
-// codegen/protocol/catalog.py; `python -m codegen --check` tells if it is stale.
+// Written by `python -m virhc codegen` (generator version 1) from
+// virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #include "message_text.hpp"
 

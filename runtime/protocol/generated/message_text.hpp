@@ -1,6 +1,6 @@
 // GENERATED FILE - DO NOT EDIT. A text form of every message, for tests (not built into firmware).
-// Written by `python -m codegen` (generator version 1) from
-// codegen/protocol/catalog.py; `python -m codegen --check` tells if it is stale.
+// Written by `python -m virhc codegen` (generator version 1) from
+// virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #pragma once
 
@@ -13,7 +13,7 @@ namespace virhc::proto {
 /**
  * @brief `name=value ...` in wire order into @p out (NUL-terminated, cut at @p cap):
  * integers in decimal, doubles as %.17g, arrays comma-separated, texts as hex bytes.
- * host/protocol.py message_text() writes the same, so the codecs compare decoded values.
+ * virhc/host/protocol.py message_text() writes the same, so the codecs compare decoded values.
  * @{
  */
 void to_text(const Hello& msg, char* out, std::size_t cap);

@@ -1,6 +1,6 @@
 // GENERATED FILE - DO NOT EDIT. The message catalog: structs, codecs, validators.
-// Written by `python -m codegen` (generator version 1) from
-// codegen/protocol/catalog.py; `python -m codegen --check` tells if it is stale.
+// Written by `python -m virhc codegen` (generator version 1) from
+// virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #pragma once
 
@@ -177,7 +177,7 @@ struct Info {
   double input_min[kNu];  ///< the model's lower limit of each input (kinematic: position; force: force), CONFIGURE `limits`' default [input units]
   double input_max[kNu];  ///< the model's upper limit of each input [input units]
   double input_speed_max[kNu];  ///< the model's limit of each input's abs(rate); CONFIGURE `limits` may not exceed it [input units/s]
-  char discretization[kDiscretizationLen + 1];  ///< the discrete map the controller's model steps with: vi, vi-left, euler or rk4 (python -m codegen --discretization) (NUL-terminated)
+  char discretization[kDiscretizationLen + 1];  ///< the discrete map the controller's model steps with: vi, vi-left, euler or rk4 (python -m virhc codegen --discretization) (NUL-terminated)
 };
 static_assert(Info::kSize <= kMaxPayload, "INFO must fit a packet for this model");
 

@@ -1,6 +1,6 @@
 // GENERATED FILE - DO NOT EDIT. Protocol constants and every code on the wire.
-// Written by `python -m codegen` (generator version 1) from
-// codegen/protocol/catalog.py; `python -m codegen --check` tells if it is stale.
+// Written by `python -m virhc codegen` (generator version 1) from
+// virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #pragma once
 

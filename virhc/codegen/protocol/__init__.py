@@ -1,0 +1,47 @@
+"""The serial protocol as one description (``catalog.SCHEMA``) and what is generated from it.
+
+``python -m virhc codegen`` writes the C++ codec (``emit_cpp``), protocol.md's tables
+(``emit_doc``) and the shared test vectors (``virhc.host.protocol_vectors``); the Python codec
+(``virhc.host.protocol``) interprets the schema at import.
+"""
+from __future__ import annotations
+
+from .catalog import SCHEMA
+from .schema import MODEL_DEFAULT, EnumDef, Field, Member, Message, Range, Schema, resolve, with_field
+
+__all__ = ["MODEL_DEFAULT", "SCHEMA", "EnumDef", "Field", "Member", "Message", "Range", "Schema",
+           "model_defaults", "model_dims", "resolve", "with_field"]
+
+
+def model_dims(model) -> dict[str, int]:
+    """The protocol's array dimensions of a mechanical model (no symbolic work needed)."""
+    return {"nq": model.nq, "nx": model.nq + model.nd + model.nk, "nu": model.nu, "np": len(model.params),
+            "ny": model.ny, "nr": len(model.reference_defaults)}
+
+
+def model_defaults(model) -> dict[str, tuple[float, ...]]:
+    """The defaults of the fields whose default is the model's (MODEL_DEFAULT): its physical
+    parameters, its actuator limits (per input min, max, then per input the speed), its
+    built-in reference's parameters and its tuning; what the model leaves out gets a neutral value."""
+    dims = model_dims(model)
+    lim = [model.limit(n) for n in model.inputs]
+    # An unlimited actuator gets the widest limits CONFIGURE accepts (the schema's segments).
+    (_, position), (_, speed) = SCHEMA.message("CONFIGURE").field("limits").segments
+    # A kinematic input's limits also lie within its plausibility bounds (the firmware refuses
+    # others: a measurement outside them could never be checked).
+    bounds = [model.plausible_bounds(n) if n in model.kinematic else (position.lo, position.hi)
+              for n in model.inputs]
+    limits = tuple(v for l, (lo, hi) in zip(lim, bounds)
+                   for v in (max(l.min, position.lo, lo), min(l.max, position.hi, hi)))
+    limits += tuple(min(l.speed, speed.hi) for l in lim)
+    measured = model.measured_std
+    neutral = {
+        "q_diag": (1.0,) * dims["nx"], "p_diag": (1.0,) * dims["nx"], "r_diag": (0.1,) * dims["nu"],
+        "proc_std": (1e-3,) * dims["nx"],
+        "meas_std": tuple(max(measured.get(n, 1e-3), 1e-9) for n in model.configs),
+    }
+    neutral["rate_hz"], neutral["horizon"] = (10.0,), (15.0,)
+    tuned = {key: tuple(float(v) for v in model.tuning.get(key, values)) for key, values in neutral.items()}
+    reference = tuple(float(v.default) for v in model.reference_defaults.values())
+    return {"params": tuple(float(v) for v in model.params.values()), "limits": limits,
+            "reference": reference, **tuned}

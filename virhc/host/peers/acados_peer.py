@@ -1,0 +1,159 @@
+"""acados NMPC for the crane, as a peer process of the bench (runs in .venv-acados only).
+
+    .venv-acados/bin/python virhc/host/peers/acados_peer.py     # speaks virhc/host/peers/peer_protocol.py
+
+started by :mod:`virhc.host.peers.acados_env`, which sets ACADOS_SOURCE_DIR, LD_LIBRARY_PATH and
+the import path. Imports numpy, acados_template and acados's own vendored CasADi (this venv's
+``casadi``, never the project's), and its two sibling files by path: the model
+(continuous_crane.py) and the protocol.
+
+The OCP: the continuous crane (state xr, r, th, vt; velocity inputs), multiple shooting with
+an explicit (ERK, RK4) or implicit (IRK, Gauss-Legendre) integrator over each control period,
+a nonlinear least-squares cost with the firmware's weights (Gauss-Newton Hessian), the
+configured speed limits as input bounds and the position limits as state bounds on xr, r
+(stages 1..N), HPIPM on the partially condensed QP. ``nlp: "rti"`` is one SQP iteration per
+tick (real-time iteration), ``nlp: "sqp"`` iterates to convergence. Each tick warm-starts
+from the previous solution shifted by one stage.
+
+Generated code and the solver library go to ``build_root/<name>/``, named by a hash of every
+setting that enters the code, and are reused when present (a second run does not rebuild).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))  # the siblings, by path: this venv has no `host` package
+
+import continuous_crane as cc  # noqa: E402
+import peer_protocol  # noqa: E402
+
+# Keys of the configure message that change the generated code (the rest are per run).
+CODE_KEYS = ("rate_hz", "horizon", "q_diag", "r_diag", "p_diag", "limits", "params", "nlp", "integrator",
+             "max_iter", "tol", "steps_per_period", "globalization")
+
+
+def solver_name(config: dict) -> str:
+    blob = json.dumps({k: config.get(k) for k in CODE_KEYS}, sort_keys=True)
+    return f"crane_{config['nlp']}_" + hashlib.sha1(blob.encode()).hexdigest()[:10]
+
+
+def build_ocp(config: dict, name: str, export_dir: Path):
+    import casadi as ca  # acados's vendored CasADi, in this venv
+    import numpy as np
+    from acados_template import AcadosModel, AcadosOcp
+
+    prm = config["params"]
+    dt, n = 1.0 / config["rate_hz"], int(config["horizon"])
+    xr_min, xr_max, r_min, r_max, vx_max, vr_max = config["limits"]
+
+    x, u, xdot = ca.SX.sym("x", cc.NX), ca.SX.sym("u", cc.NU), ca.SX.sym("xdot", cc.NX)
+    f = cc.rhs(ca, x, u, prm)
+    model = AcadosModel()
+    model.name, model.x, model.u, model.xdot = name, x, u, xdot
+    model.f_expl_expr = f
+    model.f_impl_expr = xdot - f
+    model.cost_y_expr = cc.cost_y(ca, x, u, prm, dt)
+    model.cost_y_expr_e = cc.cost_y_e(ca, x, prm)
+
+    ocp = AcadosOcp()
+    ocp.model = model
+    ocp.dims.N = n
+    w, w_e = cc.weights(config["q_diag"], config["r_diag"], config["p_diag"])
+    ocp.cost.cost_type, ocp.cost.cost_type_e = "NONLINEAR_LS", "NONLINEAR_LS"
+    ocp.cost.W, ocp.cost.W_e = np.diag(w), np.diag(w_e)
+    ocp.cost.yref, ocp.cost.yref_e = np.zeros(cc.NY), np.zeros(cc.NY_E)
+
+    c = ocp.constraints
+    c.x0 = np.array([0.0, 1.0, 0.0, 0.0])
+    c.idxbu, c.lbu, c.ubu = np.array([0, 1]), np.array([-vx_max, -vr_max]), np.array([vx_max, vr_max])
+    c.idxbx, c.lbx, c.ubx = np.array([0, 1]), np.array([xr_min, r_min]), np.array([xr_max, r_max])
+    c.idxbx_e, c.lbx_e, c.ubx_e = np.array([0, 1]), np.array([xr_min, r_min]), np.array([xr_max, r_max])
+
+    o = ocp.solver_options
+    o.tf = n * dt
+    o.qp_solver = "PARTIAL_CONDENSING_HPIPM"
+    o.hessian_approx = "GAUSS_NEWTON"
+    o.integrator_type = config["integrator"]
+    o.sim_method_num_stages = 4 if config["integrator"] == "ERK" else 2  # RK4 / 4th-order Gauss
+    o.sim_method_num_steps = int(config["steps_per_period"])
+    o.nlp_solver_type = "SQP_RTI" if config["nlp"] == "rti" else "SQP"
+    if config["nlp"] == "sqp":
+        o.nlp_solver_max_iter = int(config["max_iter"])
+        o.nlp_solver_tol_stat = o.nlp_solver_tol_eq = o.nlp_solver_tol_ineq = o.nlp_solver_tol_comp = config["tol"]
+        o.globalization = config.get("globalization") or "FIXED_STEP"
+    o.qp_solver_warm_start = 1
+    o.print_level = 0
+    ocp.code_export_directory = str(export_dir / "c_generated_code")
+    return ocp
+
+
+class AcadosCrane:
+    """One acados solver; ``step`` takes the state and the window's cost references."""
+
+    def __init__(self, config: dict):
+        import numpy as np
+        from acados_template import AcadosOcpSolver
+
+        self.np = np
+        name = solver_name(config)
+        export = Path(config["build_root"]).resolve() / name
+        export.mkdir(parents=True, exist_ok=True)
+        json_file = export / "acados_ocp.json"
+        t0 = time.perf_counter()
+        ocp = build_ocp(config, name, export)
+        lib = export / "c_generated_code" / f"libacados_ocp_solver_{name}.so"
+        cached = lib.is_file() and json_file.is_file()
+        cwd = os.getcwd()
+        os.chdir(export)  # acados writes a few helper files into the working directory
+        try:
+            self.solver = AcadosOcpSolver(ocp, json_file=str(json_file), build=not cached, generate=not cached,
+                                          verbose=False)
+        finally:
+            os.chdir(cwd)
+        self.n = int(config["horizon"])
+        self.started = False
+        self.info = {"build_s": time.perf_counter() - t0, "cached": cached, "name": name, "dir": str(export)}
+
+    def step(self, msg: dict) -> dict:
+        np, s, n = self.np, self.solver, self.n
+        t0 = time.perf_counter()
+        x0 = np.asarray(msg["x"], float)
+        if not self.started:  # first window: the state held, inputs zero
+            for i in range(n + 1):
+                s.set(i, "x", x0)
+            for i in range(n):
+                s.set(i, "u", np.zeros(cc.NU))
+            self.started = True
+        s.set(0, "lbx", x0)
+        s.set(0, "ubx", x0)
+        for i, yref in enumerate(msg["yref"]):
+            s.set(i, "yref", np.asarray(yref, float))
+        s.set(n, "yref", np.asarray(msg["yref_e"], float))
+        status = s.solve()
+        u0 = s.get(0, "u")
+        solve_us = float(np.ravel(s.get_stats("time_tot"))[0]) * 1e6  # acados's own clock
+        iterations = int(np.ravel(s.get_stats("sqp_iter"))[0])
+        # Warm start of the next window: this solution, one stage on.
+        for i in range(n - 1):
+            s.set(i, "x", s.get(i + 1, "x"))
+            s.set(i, "u", s.get(i + 1, "u"))
+        s.set(n - 1, "x", s.get(n, "x"))
+        step_us = (time.perf_counter() - t0) * 1e6
+        if not all(math.isfinite(v) for v in u0):
+            raise RuntimeError(f"acados returned a non-finite input (status {status})")
+        return {"u": [float(v) for v in u0], "solve_us": solve_us, "step_us": step_us, "iterations": iterations,
+                "status": int(status)}
+
+
+if __name__ == "__main__":
+    if sys.argv[1:]:
+        print(__doc__, file=sys.stderr)
+        sys.exit(2)
+    sys.exit(peer_protocol.serve(AcadosCrane))

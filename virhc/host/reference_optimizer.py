@@ -1,0 +1,368 @@
+"""Readable Python reference of the firmware's trajectory optimizer.
+
+trep's discrete projection-based optimal control (``discopt.DOptimizer``) on the
+``codegen`` Python API, written for clarity: it is the test oracle of the C++
+solver (``runtime/core/optimizer.*``: same algorithm, same branch decisions) and the
+"paper-style Python implementation" baseline of the benchmarks.
+
+One iteration from a feasible trajectory ``(X, U)`` (the README's firmware section describes the same steps):
+linearize; projection gains by time-varying LQR (``Qproj = I``, ``Rproj = I``);
+a descent direction from a time-varying LQ with the steepest, quasi-Newton or
+Newton model; ``dcost = DJ . (dX, dU)`` with fallback Newton -> quasi -> steepest
+while ``dcost > 0`` or the LQ is not strictly convex; converged when
+``|dcost| < tol``; else an Armijo search over projected trials.
+
+Optional box bounds on the kinematic inputs (:class:`InputBarrier`, the twin of
+``runtime/core/input_barrier.hpp``): relaxed log barriers added to the running cost with
+their exact gradient and Hessian, and a continuation that lowers their weight ``eps`` each
+time the iteration converges, down to ``eps_final`` (docs/constraints.md).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from virhc.codegen import DiscreteModel, VIStepError
+
+METHODS = ("steepest", "quasi", "newton")
+ARMIJO_BETA = 0.7
+ARMIJO_ALPHA = 1e-5
+ARMIJO_MAX_TRIALS = 30
+
+
+@dataclass
+class QuadraticCost:
+    """``J = sum_k 1/2|x_k - xref_k|_Q^2 + 1/2|u_k - uref_k|_R^2 + 1/2|x_N - xref_N|_P^2``."""
+
+    Q: np.ndarray
+    R: np.ndarray
+    P: np.ndarray
+    xref: np.ndarray  # (N+1, nx)
+    uref: np.ndarray  # (N, nu)
+
+    @property
+    def horizon(self) -> int:
+        return len(self.uref)
+
+    def total(self, X: np.ndarray, U: np.ndarray) -> float:
+        dx, du = X - self.xref, U - self.uref
+        running = np.einsum("ki,ij,kj->", dx[:-1], self.Q, dx[:-1]) + np.einsum("ki,ij,kj->", du, self.R, du)
+        return 0.5 * float(running + dx[-1] @ self.P @ dx[-1])
+
+    def gradients(self, X, U) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, r)``: ``q_k = l_x`` for k < N and ``q_N = m_x``; ``r_k = l_u``."""
+        dx = X - self.xref
+        q = dx @ self.Q.T
+        q[-1] = self.P @ dx[-1]
+        return q, (U - self.uref) @ self.R.T
+
+
+def relaxed_log(z: float, delta: float) -> tuple[float, float, float]:
+    """``beta_delta(z)`` and its first two derivatives: ``-log z`` above ``delta``, below it the
+    quadratic with the same value, slope and curvature at ``delta`` (C2, finite everywhere)."""
+    if z > delta:
+        return -np.log(z), -1.0 / z, 1.0 / (z * z)
+    t = (z - 2.0 * delta) / delta
+    return 0.5 * (t * t - 1.0) - np.log(delta), t / delta, 1.0 / (delta * delta)
+
+
+@dataclass
+class InputBarrier:
+    """Bounds of the kinematic inputs as ``eps * beta_delta(z - margin)`` per bound and stage.
+
+    Every bound is affine in ``(x_k, u_k)``: the state holds the kinematic configuration
+    ``q_k`` (the previous input) and velocity ``v_k``. Per kinematic input ``i``, slack ``z``
+    normalized by the bound's scale: position ``min <= u <= max`` (scale half the range),
+    speed ``|(u - q)/dt| <= speed``, acceleration ``g |(u - q)/dt - v| / dt <= accel`` (``g``
+    = ``accel_gain``: 1 for ideal actuators, ``dt / tau`` for velocity servos, whose
+    acceleration starts at ``(vc - v) / tau``, :mod:`virhc.codegen.servo_lag`); a bound that is not
+    finite or not > 0 is absent.
+    ``delta = delta_per_eps * eps``.
+    """
+
+    umin: np.ndarray
+    umax: np.ndarray
+    speed: np.ndarray
+    accel: np.ndarray
+    dt: float
+    nd: int  # state = [q (nd dynamic, then nk kinematic), nd momenta, nk kinematic velocities]
+    nq: int
+    eps_start: float = 1e-2
+    eps_final: float = 1e-4
+    eps_factor: float = 0.1
+    delta_per_eps: float = 1.0
+    margin: float = 0.02
+    accel_gain: np.ndarray | None = None  # per kinematic input; None: ones
+
+    def bounds(self, x, u):
+        """Each bound as ``(z, i, cu, cq, cv)``: slack and its derivatives by ``u_i``, ``q_i``, ``v_i``."""
+        out = []
+        for i in range(len(self.umin)):
+            uq = u[i] - x[self.nd + i]
+            lo, hi, sp, ac = self.umin[i], self.umax[i], self.speed[i], self.accel[i]
+            if np.isfinite(lo) and np.isfinite(hi) and hi > lo:
+                h = 0.5 * (hi - lo)
+                out += [((hi - u[i]) / h, i, -1.0 / h, 0.0, 0.0), ((u[i] - lo) / h, i, 1.0 / h, 0.0, 0.0)]
+            if np.isfinite(sp) and sp > 0:
+                c = 1.0 / (sp * self.dt)
+                out += [(1.0 - uq * c, i, -c, c, 0.0), (1.0 + uq * c, i, c, -c, 0.0)]
+            if np.isfinite(ac) and ac > 0:
+                g = 1.0 if self.accel_gain is None else self.accel_gain[i]
+                c, cv = g / (ac * self.dt**2), g / (ac * self.dt)
+                a = uq * c - x[self.nq + self.nd + i] * cv
+                out += [(1.0 - a, i, -c, c, cv), (1.0 + a, i, c, -c, -cv)]
+        return out
+
+    def stage(self, eps, x, u):
+        """``(f, gx, gu, hxx, hxu, huu)`` of one stage's barriers."""
+        nx, nu = len(x), len(u)
+        gx, gu = np.zeros(nx), np.zeros(nu)
+        hxx, hxu, huu = np.zeros((nx, nx)), np.zeros((nx, nu)), np.zeros((nu, nu))
+        f = 0.0
+        for z, i, cu, cq, cv in self.bounds(x, u):
+            b, d1, d2 = relaxed_log(z - self.margin, self.delta_per_eps * eps)
+            gxi = np.zeros(nx)
+            gxi[self.nd + i], gxi[self.nq + self.nd + i] = cq, cv
+            gui = np.zeros(nu)
+            gui[i] = cu
+            f += eps * b
+            gx += eps * d1 * gxi
+            gu += eps * d1 * gui
+            hxx += eps * d2 * np.outer(gxi, gxi)
+            hxu += eps * d2 * np.outer(gxi, gui)
+            huu += eps * d2 * np.outer(gui, gui)
+        return f, gx, gu, hxx, hxu, huu
+
+    def total(self, eps, X, U) -> float:
+        return float(sum(self.stage(eps, X[k], U[k])[0] for k in range(len(U))))
+
+    def lowered(self, eps) -> float | None:
+        """The next eps of the continuation, or None at ``eps_final``."""
+        if not eps > self.eps_final:
+            return None
+        nxt = eps * self.eps_factor
+        return self.eps_final if nxt < self.eps_final * (1 + 1e-9) else nxt
+
+    def violation(self, X, U) -> float:
+        """The largest violation in normalized slack without the margin (<= 0: every bound holds)."""
+        return max(-z for k in range(len(U)) for z, *_ in self.bounds(X[k], U[k]))
+
+
+@dataclass
+class Trajectory:
+    """A dynamically feasible trajectory and the step solutions that produced it."""
+
+    X: np.ndarray  # (N+1, nx)
+    U: np.ndarray  # (N, nu)
+    W: np.ndarray  # (N, nw)
+
+
+@dataclass
+class IterationReport:
+    method: str  # the model finally used for the direction
+    cost: float  # cost after the iteration
+    dcost: float  # directional derivative along the direction found
+    converged: bool
+    trials: int = 0  # Armijo trials (0 when converged)
+    line_search_failed: bool = False
+    barrier_lowered: bool = False  # |dcost| < tol above eps_final: eps lowered instead of stopping
+    eps: float = 0.0  # the barrier weight after the iteration (0 without barriers)
+
+
+def rollout(model: DiscreteModel, x0, U) -> Trajectory:
+    """Simulate ``U`` from ``x0``; raises VIStepError when a step has no solution."""
+    return project(model, x0, np.zeros((len(U) + 1, model.nx)), np.asarray(U, float), None)
+
+
+def project(model: DiscreteModel, x0, bX, bU, K) -> Trajectory:
+    """Projection ``P``: ``U_k = bU_k - K_k (X_k - bX_k)``, ``X_{k+1} = f(X_k, U_k)``."""
+    N = len(bU)
+    X = np.zeros((N + 1, model.nx))
+    U = np.zeros((N, model.nu))
+    W = np.zeros((N, model.nw))
+    X[0] = x0
+    for k in range(N):
+        U[k] = bU[k] if K is None else bU[k] - K[k] @ (X[k] - bX[k])
+        W[k], _ = model.solve(X[k], U[k])
+        X[k + 1] = model.state(X[k], U[k], W[k])
+    return Trajectory(X, U, W)
+
+
+def tv_lqr(A, B, Q, R, P_final) -> np.ndarray:
+    """Gains ``K_k`` of the time-varying LQR ``u = -K x`` (the projection's feedback)."""
+    N = len(A)
+    K = np.zeros((N, B.shape[2], A.shape[1]))
+    P = P_final
+    for k in reversed(range(N)):
+        G = R + B[k].T @ P @ B[k]
+        K[k] = np.linalg.solve(G, B[k].T @ P @ A[k])
+        P = Q + A[k].T @ P @ (A[k] - B[k] @ K[k])
+        P = 0.5 * (P + P.T)
+    return K
+
+
+def tv_lq(A, B, q, r, Qs, Ss, Rs, Q_final):
+    """Time-varying LQ with linear terms: ``dU_k = -K_k dX_k - C_k``.
+
+    Minimizes ``sum q.dx + r.du + 1/2 dx'Q dx + dx'S du + 1/2 du'R du`` plus the
+    terminal ``q_N.dx + 1/2 dx'Q_N dx``. Returns None when a stage Hessian
+    ``G = R + B'PB`` is not positive definite (the model has no minimizer).
+    """
+    N = len(A)
+    nu, nx = B.shape[2], A.shape[1]
+    K = np.zeros((N, nu, nx))
+    C = np.zeros((N, nu))
+    P, b = Q_final, q[-1]
+    for k in reversed(range(N)):
+        G = Rs[k] + B[k].T @ P @ B[k]
+        H = Ss[k].T + B[k].T @ P @ A[k]
+        g = r[k] + B[k].T @ b
+        try:
+            L = np.linalg.cholesky(0.5 * (G + G.T))
+        except np.linalg.LinAlgError:
+            return None
+        K[k] = np.linalg.solve(L.T, np.linalg.solve(L, H))
+        C[k] = np.linalg.solve(L.T, np.linalg.solve(L, g))
+        P = Qs[k] + A[k].T @ P @ A[k] - K[k].T @ G @ K[k]
+        P = 0.5 * (P + P.T)
+        b = q[k] + A[k].T @ b - K[k].T @ g
+    return K, C
+
+
+@dataclass
+class ProjectionOptimizer:
+    """The optimizer state for one problem: model, cost, and the current iterate."""
+
+    model: DiscreteModel
+    cost: QuadraticCost
+    traj: Trajectory
+    tolerance: float = 1e-6
+    history: list = field(default_factory=list)
+    barrier: InputBarrier | None = None
+    eps: float = 0.0  # current barrier weight; starts at barrier.eps_start
+
+    def __post_init__(self):
+        if self.barrier is not None:
+            self.eps = self.barrier.eps_start
+
+    @classmethod
+    def from_guess(cls, model, cost, x0, U0, tolerance=1e-6, barrier=None) -> "ProjectionOptimizer":
+        return cls(model, cost, rollout(model, x0, U0), tolerance, barrier=barrier)
+
+    def objective(self, traj: Trajectory) -> float:
+        """The tracking cost plus, with bounds, the barriers at the current eps."""
+        j = self.cost.total(traj.X, traj.U)
+        return j if self.barrier is None else j + self.barrier.total(self.eps, traj.X, traj.U)
+
+    @property
+    def J(self) -> float:
+        return self.objective(self.traj)
+
+    def _gradients(self):
+        t = self.traj
+        q, r = self.cost.gradients(t.X, t.U)
+        if self.barrier is not None:
+            for k in range(len(t.U)):
+                _, gx, gu, *_ = self.barrier.stage(self.eps, t.X[k], t.U[k])
+                q[k] += gx
+                r[k] += gu
+        return q, r
+
+    def _barrier_hessians(self):
+        """Per stage ``(hxx, hxu, huu)`` of the barriers (zeros without bounds)."""
+        t, nx, nu = self.traj, self.model.nx, self.model.nu
+        if self.barrier is None:
+            return [(np.zeros((nx, nx)), np.zeros((nx, nu)), np.zeros((nu, nu)))] * len(t.U)
+        return [self.barrier.stage(self.eps, t.X[k], t.U[k])[3:] for k in range(len(t.U))]
+
+    def _linearize(self):
+        t, m = self.traj, self.model
+        AB = [m.linearize(t.X[k], t.U[k], t.W[k]) for k in range(len(t.U))]
+        return np.array([a for a, _ in AB]), np.array([b for _, b in AB])
+
+    def _model_terms(self, method, A, B, Kp, q, r):
+        nx, nu, N = self.model.nx, self.model.nu, len(A)
+        c = self.cost
+        if method == "steepest":
+            return [np.eye(nx)] * N, [np.zeros((nx, nu))] * N, [np.eye(nu)] * N, np.eye(nx)
+        bh = self._barrier_hessians()  # exact and positive semidefinite: added to both models
+        if method == "quasi":
+            return [c.Q + h[0] for h in bh], [h[1] for h in bh], [c.R + h[2] for h in bh], c.P
+        # Newton: the adjoint of the projected cost, then the VI's second derivatives.
+        t = self.traj
+        z = np.zeros((N + 1, nx))
+        z[N] = q[N]
+        for k in reversed(range(N)):
+            z[k] = q[k] - Kp[k].T @ r[k] + (A[k] - B[k] @ Kp[k]).T @ z[k + 1]
+        Qs, Ss, Rs = [], [], []
+        for k in range(N):
+            hxx, hxu, huu = self.model.hessian_z(t.X[k], t.U[k], z[k + 1], t.W[k])
+            Qs.append(c.Q + hxx + bh[k][0])
+            Ss.append(hxu + bh[k][1])
+            Rs.append(c.R + huu + bh[k][2])
+        return Qs, Ss, Rs, c.P
+
+    def direction(self, method, A, B, Kp, q, r):
+        """``(method_used, dX, dU, dcost)`` after the Newton -> quasi -> steepest fallback."""
+        N = len(A)
+        for m in METHODS[METHODS.index(method)::-1]:
+            sol = tv_lq(A, B, q, r, *self._model_terms(m, A, B, Kp, q, r))
+            if sol is None:
+                continue
+            K, C = sol
+            dX = np.zeros((N + 1, self.model.nx))
+            dU = np.zeros((N, self.model.nu))
+            for k in range(N):
+                dU[k] = -K[k] @ dX[k] - C[k]
+                dX[k + 1] = A[k] @ dX[k] + B[k] @ dU[k]
+            dcost = float(np.sum(q * dX) + np.sum(r * dU))
+            if dcost <= 0 or m == "steepest":
+                return m, dX, dU, dcost
+        raise AssertionError("steepest descent always has a direction")
+
+    def iterate(self, method: str = "newton") -> IterationReport:
+        """One iteration; the iterate stays feasible whatever happens."""
+        t = self.traj
+        A, B = self._linearize()
+        nx, nu = self.model.nx, self.model.nu
+        Kp = tv_lqr(A, B, np.eye(nx), np.eye(nu), np.eye(nx))
+        q, r = self._gradients()
+        used, dX, dU, dcost = self.direction(method, A, B, Kp, q, r)
+        J0 = self.J
+        if abs(dcost) < self.tolerance:
+            # Converged for this eps: lower it and go on, or stop at eps_final.
+            nxt = None if self.barrier is None else self.barrier.lowered(self.eps)
+            if nxt is not None:
+                self.eps = nxt
+                rep = IterationReport(used, self.J, dcost, False, barrier_lowered=True, eps=self.eps)
+            else:
+                rep = IterationReport(used, J0, dcost, True, eps=self.eps)
+            self.history.append(rep)
+            return rep
+        for trial in range(ARMIJO_MAX_TRIALS):
+            lam = ARMIJO_BETA**trial
+            try:
+                cand = project(self.model, t.X[0], t.X + lam * dX, t.U + lam * dU, Kp)
+            except VIStepError:
+                continue  # a trial without a VI solution is a failed trial
+            J = self.objective(cand)
+            if J < J0 + ARMIJO_ALPHA * lam * dcost:
+                self.traj = cand
+                rep = IterationReport(used, J, dcost, False, trial + 1, eps=self.eps)
+                self.history.append(rep)
+                return rep
+        rep = IterationReport(used, J0, dcost, False, ARMIJO_MAX_TRIALS, line_search_failed=True, eps=self.eps)
+        self.history.append(rep)
+        return rep
+
+    def optimize(self, max_iterations=100, first_method="quasi", first_iterations=2,
+                 second_method="newton") -> bool:
+        """trep's schedule: ``first_method`` for the first iterations, then ``second_method``."""
+        for i in range(max_iterations):
+            rep = self.iterate(first_method if i < first_iterations else second_method)
+            if rep.converged:
+                return True
+            if rep.line_search_failed:
+                return False
+        return False
