@@ -84,19 +84,47 @@ if(NOT CMAKE_CROSSCOMPILING AND VIRHC_MODEL STREQUAL "crane" AND VIRHC_REAL STRE
   add_subdirectory(tests/cpp)
 endif()
 
-# --- C test driver for the generated code (one per model) ---------------------
+# --- Python binding of the core (nanobind), one module per model: runtime/python ------
+# nanobind is found through the Python interpreter that has it (the venv's: pass
+# -DPython_EXECUTABLE=.venv/bin/python when it is not the first python3 on the PATH;
+# Python3_EXECUTABLE is taken too).
 if(NOT CMAKE_CROSSCOMPILING AND VIRHC_REAL STREQUAL "double")
-  foreach(model ${VIRHC_MODELS})
-    string(TOUPPER ${model} model_upper)
-    add_executable(vi_driver_${model} tests/c/vi_driver.c)
-    target_link_libraries(vi_driver_${model} PRIVATE virhc::generated)
-    target_compile_definitions(vi_driver_${model} PRIVATE
-      VI_MODEL=${model} VI_UP=${model_upper}
-      VI_HEADER_H="${model}_vi.h" VI_DIMS_H="${model}_dims.h")
-    set_target_properties(vi_driver_${model} PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF
-      RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-    target_compile_options(vi_driver_${model} PRIVATE -Wall -Wextra -Werror)
-  endforeach()
+  if(NOT DEFINED Python_EXECUTABLE AND DEFINED Python3_EXECUTABLE)
+    set(Python_EXECUTABLE ${Python3_EXECUTABLE})
+  elseif(NOT DEFINED Python_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/.venv/bin/python)
+    set(Python_EXECUTABLE ${CMAKE_CURRENT_SOURCE_DIR}/.venv/bin/python)
+  endif()
+  # nanobind's CMake wants FindPython's names (Python_*).
+  find_package(Python 3.8 COMPONENTS Interpreter Development.Module QUIET)
+  set(virhc_nanobind_dir "")
+  if(Python_FOUND)
+    execute_process(COMMAND ${Python_EXECUTABLE} -m nanobind --cmake_dir
+                    OUTPUT_VARIABLE virhc_nanobind_dir OUTPUT_STRIP_TRAILING_WHITESPACE
+                    RESULT_VARIABLE virhc_nanobind_rc ERROR_QUIET)
+    if(NOT virhc_nanobind_rc EQUAL 0)
+      set(virhc_nanobind_dir "")
+    endif()
+  endif()
+  # Not in a sanitized build: its modules would need the sanitizer runtime preloaded into Python.
+  if(virhc_nanobind_dir AND NOT VIRHC_SANITIZE)
+    set(virhc_python_default ON)
+  else()
+    set(virhc_python_default OFF)
+  endif()
+  option(VIRHC_PYTHON "Build the Python modules of the core (needs nanobind in Python_EXECUTABLE's environment)"
+         ${virhc_python_default})
+  if(VIRHC_PYTHON)
+    if(NOT virhc_nanobind_dir)
+      message(FATAL_ERROR "VIRHC_PYTHON=ON but '${Python_EXECUTABLE}' -m nanobind --cmake_dir failed: "
+                          "pip install 'nanobind>=2.4' into that Python, or set Python_EXECUTABLE")
+    endif()
+    find_package(nanobind CONFIG REQUIRED PATHS ${virhc_nanobind_dir} NO_DEFAULT_PATH)
+    message(STATUS "virhc: Python modules (nanobind ${nanobind_VERSION}, ${Python_EXECUTABLE}) into ${CMAKE_BINARY_DIR}/python")
+    add_subdirectory(runtime/python)
+  else()
+    message(STATUS "virhc: no Python modules (VIRHC_PYTHON=OFF or nanobind not found with "
+                   "'${Python_EXECUTABLE}'): the tests and benchmarks that use host/core_binding.py need them")
+  endif()
 endif()
 
 # --- install / export: find_package(virhc) and virhc::core for other CMake projects ----

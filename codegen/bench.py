@@ -1,7 +1,7 @@
 """``python -m codegen bench``: microseconds per call of the compiled generated C.
 
-Runs the C test driver (built by CMake) so the timing loop itself is in C and
-nothing of Python's call overhead is measured.
+Times in the build's binding of the generated C (host/core_binding.py, virhc_vi_<model>): the
+timing loop itself is in C, so nothing of Python's call overhead is measured.
 """
 from __future__ import annotations
 
@@ -36,7 +36,10 @@ def _operating_point(mdl) -> tuple[np.ndarray, np.ndarray]:
         q[:nd] = 0.3
     qdot = np.full(mdl.nq, 0.3)
     x = mdl.state_from_continuous(q, qdot)
-    return x, q[nd:] + mdl.dt * qdot[nd:]
+    # Kinematic inputs: where the configurations go next; force inputs (the cart-pole's): zero.
+    u = np.zeros(mdl.nu)
+    u[:mdl.nq - nd] = q[nd:] + mdl.dt * qdot[nd:]
+    return x, u
 
 
 def run_bench(models, calls: int) -> int:
@@ -49,10 +52,10 @@ def run_bench(models, calls: int) -> int:
     for model in models:
         mdl = load_model(model.name, dt=0.1)
         x, u = _operating_point(mdl)
-        exe = build / "bin" / f"vi_driver_{model.name}"
-        request = " ".join(["bench", str(calls)] + [repr(float(v)) for v in np.r_[x, u, mdl.prm]])
-        out = subprocess.run([str(exe)], input=request + "\n", capture_output=True, text=True, check=True)
-        rows = {line.split()[0]: line.split()[1:] for line in out.stdout.splitlines()}
-        print(f"{model.name:10s} {float(rows['step'][0]):10.3f} {rows['step'][1]:>10s} "
-              f"{float(rows['linearize'][0]):15.3f} {float(rows['hessian_z'][0]):15.3f}")
+        from host.core_binding import load_vi
+
+        f = lambda a: np.ascontiguousarray(a, dtype=float)
+        r = load_vi(model.name, build).bench(calls, f(x), f(u), f(mdl.prm))
+        print(f"{model.name:10s} {r['step_us']:10.3f} {r['newton_iterations']:>10d} "
+              f"{r['linearize_us']:15.3f} {r['hessian_z_us']:15.3f}")
     return 0

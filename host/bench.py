@@ -4,7 +4,7 @@ For each rate and horizon N, one closed-loop RHC run on the host firmware gives
 the windows met along the reference (and the firmware's own per-tick timing);
 the same windows, from the same initial guesses (a rollout of the previous
 window's solution, shifted), are then solved by the C++ solver alone (timed in
-process, tools/solver_bench), the Python reference optimizer, and IPOPT. The
+process, the core module's solve_windows), the Python reference optimizer, and IPOPT. The
 emulated board runs the same closed loop and reports instructions per step.
 All figures of one report come from one run on one machine.
 """
@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import os
 import platform
-import subprocess
 import time
 from pathlib import Path
 
@@ -26,7 +25,6 @@ from . import protocol as proto
 from .metrics import stats
 from .reference import Superellipse
 from .settings import RunSettings
-from .targets import firmware_path
 
 TOLERANCE = 1e-6
 RATES = (10.0, 30.0)
@@ -66,17 +64,14 @@ def reference_window(settings: RunSettings, t_start: float, n: int):
 
 
 def solver_bench(settings: RunSettings, n: int, windows, guesses) -> list[dict]:
-    exe = firmware_path().parent / "solver_bench"
-    head = [settings.rate_hz, n, TOLERANCE, len(windows), *settings.q_diag, *settings.r_diag, *settings.p_diag]
-    body = [v for (t, x), g in zip(windows, guesses) for v in (t, *x, *np.ravel(g))]
-    text = " ".join(repr(float(v)) for v in head + body)
-    out = subprocess.run([str(exe)], input=text + "\n", capture_output=True, text=True, check=True).stdout
-    rows = []
-    for line in out.splitlines():
-        p = line.split()
-        rows.append({"us": float(p[1]), "iterations": int(p[2]), "cost": float(p[3]), "dcost": float(p[4]),
-                     "status": int(p[5]), "U": np.array(p[6:], float).reshape(n, 2)})
-    return rows
+    """The C++ solver alone on ``windows``, timed in process (the core module of make build's tree)."""
+    from .core_binding import load
+
+    f = lambda a: np.ascontiguousarray(a, dtype=float)
+    core = load("crane")
+    return core.solve_windows(settings.rate_hz, n, TOLERANCE, f(settings.q_diag), f(settings.r_diag),
+                              f(settings.p_diag), f([t for t, _ in windows]), f([x for _, x in windows]),
+                              f(np.array(guesses, float).reshape(len(windows), n, -1)))
 
 
 def python_bench(settings, n, windows, guesses) -> list[dict]:

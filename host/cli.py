@@ -53,7 +53,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                         "limited (realistic with servos at 1.5 m/s and 4 m/s^2), or one part of realistic "
                         "(servo, sensing, mismatch); another model than the crane: nominal or realistic")
     p.add_argument("--target", default="host",
-                   help="host (the firmware on a pty), qemu (the emulated board), or a pyserial URL / device path")
+                   help="host (the firmware on a pty), inproc (the firmware in this process; crane), qemu (the "
+                        "emulated board), or a pyserial URL / device path")
     p.add_argument("--board", choices=list(BOARDS), default=DEFAULT_BOARD, action=BoardAction, help=_BOARD_HELP)
     p.add_argument("--seed", type=int, default=0, help="plant noise seed (default 0)")
     p.add_argument("--realtime", action="store_true",

@@ -139,9 +139,14 @@ def connect(url: str, faults: FaultInjection | None = None, timeout: float = 5.0
 
 
 def open_target(spec: str, faults: FaultInjection | None = None) -> Target:
-    """``host``, ``qemu`` (the selected board, host.qemu.get_board), or a pyserial URL / device path."""
+    """``host``, ``inproc`` (the firmware in this process, host/inproc.py), ``qemu`` (the selected
+    board, host.qemu.get_board), or a pyserial URL / device path."""
     if spec == "host":
         return start_host_firmware(faults)
+    if spec == "inproc":
+        from .inproc import start_in_process
+
+        return start_in_process(faults=faults)
     if spec == "qemu":
         return start_qemu_board(faults)
     return connect(spec, faults)

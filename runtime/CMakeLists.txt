@@ -17,7 +17,4 @@ if(CMAKE_CROSSCOMPILING)
   add_subdirectory(hal/board)
 else()
   add_subdirectory(hal/posix)
-  if(VIRHC_REAL STREQUAL "double")  # the solver bench reads and prints doubles
-    add_subdirectory(tools)
-  endif()
 endif()

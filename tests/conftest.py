@@ -23,7 +23,8 @@ def built() -> Path:
     out = build_dir()
     if not (out / "CMakeCache.txt").is_file():
         subprocess.run(["cmake", "-S", str(ROOT), "-B", str(out), "-G", "Ninja" if shutil.which("ninja") else "Unix Makefiles",
-                        "-DCMAKE_BUILD_TYPE=Release"], check=True, capture_output=True)
+                        "-DCMAKE_BUILD_TYPE=Release", f"-DPython_EXECUTABLE={sys.executable}"],  # nanobind's
+                       check=True, capture_output=True)
     # VIRHC_BUILD_TARGETS="crane_fw ..." builds only those (e.g. while another target is broken).
     targets = os.environ.get("VIRHC_BUILD_TARGETS", "").split()
     proc = subprocess.run(["cmake", "--build", str(out), *(["--target", *targets] if targets else [])],

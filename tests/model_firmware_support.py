@@ -11,6 +11,7 @@ import dataclasses
 import os
 import shutil
 import subprocess
+import sys
 import sysconfig
 from pathlib import Path
 from typing import Any
@@ -47,7 +48,8 @@ def run_or_fail(cmd: list[str], what: str) -> subprocess.CompletedProcess:
 def configure_model_build(model: MechanicalModel, build: Path, generated: Path | None = None) -> None:
     """``cmake`` configure of ``build`` for ``model`` (Release; against ``generated`` C if given)."""
     cmd = ["cmake", "-S", str(ROOT), "-B", str(build), "-G", "Ninja" if shutil.which("ninja") else "Unix Makefiles",
-           "-DCMAKE_BUILD_TYPE=Release", f"-DVIRHC_MODEL={model.name}"]
+           "-DCMAKE_BUILD_TYPE=Release", f"-DVIRHC_MODEL={model.name}",
+           f"-DPython_EXECUTABLE={sys.executable}"]  # nanobind's, for the model's core module
     if generated is not None:
         cmd.append(f"-DVIRHC_GENERATED_DIR={generated}")
     cmeel = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix"  # Eigen from the venv

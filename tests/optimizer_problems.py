@@ -1,7 +1,6 @@
-"""Optimization problems shared by the optimizer tests, and the C++ driver wrapper."""
+"""Optimization problems shared by the optimizer tests, and the C++ optimizer through the binding."""
 from __future__ import annotations
 
-import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -9,6 +8,7 @@ import numpy as np
 
 import codegen
 from codegen.servo_lag import ServoLagModel
+from host import core_binding
 from host.reference import Superellipse
 from host.reference_optimizer import InputBarrier, QuadraticCost
 from host.settings import Q_DIAG, R_DIAG
@@ -37,9 +37,12 @@ class Bounds:
                             eps_final=self.eps_final, eps_factor=self.eps_factor, delta_per_eps=self.delta_per_eps,
                             margin=self.margin, accel_gain=accel_gain)
 
-    def numbers(self) -> list[float]:
-        return [*self.umin, *self.umax, *self.speed, *self.accel, self.eps_start, self.eps_final, self.eps_factor,
-                self.delta_per_eps, self.margin]
+    def settings(self) -> dict:
+        """The binding's ``bounds`` argument (host/core_binding.py, optimize)."""
+        return {"umin": np.array(self.umin, float), "umax": np.array(self.umax, float),
+                "speed": np.array(self.speed, float), "accel": np.array(self.accel, float),
+                "eps_start": self.eps_start, "eps_final": self.eps_final, "eps_factor": self.eps_factor,
+                "delta_per_eps": self.delta_per_eps, "margin": self.margin}
 
 
 @dataclass
@@ -121,40 +124,18 @@ def bounded_problems() -> dict[str, Problem]:
 
 
 class OptimizerDriver:
-    """The C++ optimizer through tests/cpp/optimizer_driver.cpp."""
+    """The C++ optimizer of the build's core module (runtime/python/optimizer_binding.cpp)."""
 
     def __init__(self, build: Path):
-        self.exe = build / "bin" / "optimizer_driver"
-
-    def run(self, request: str) -> list[list[str]]:
-        out = subprocess.run([str(self.exe)], input=request + "\n", capture_output=True, text=True, check=True)
-        return [line.split() for line in out.stdout.splitlines()]
+        self.core = core_binding.load("crane", build)
 
     def optimize(self, pb: Problem, tol: float, schedule=(1, 2, 2), max_iterations: int = 50):
         first, first_iters, second = schedule
-        nums = np.concatenate([pb.x0, pb.q, pb.r, pb.p, pb.xref.ravel(), pb.uref.ravel(), pb.guess.ravel(),
-                               [] if pb.bounds is None else pb.bounds.numbers(),
-                               [] if pb.servo_tau is None else pb.servo_tau])
-        request = "optimize_bounded" if pb.bounds is not None else "optimize"
-        if pb.servo_tau is not None:
-            request += "_servo"
-        head = f"{request} {pb.dt!r} {pb.horizon} {tol!r} {first} {first_iters} {second} {max_iterations}"
-        rows = self.run(head + " " + " ".join(repr(float(v)) for v in nums))
-        result = {"iterations": [], "start": None}
-        for row in rows:
-            if row[0] == "start":
-                result["start"] = float(row[1])
-            elif row[0] == "iter":
-                result["iterations"].append(dict(method=int(row[2]), cost=float(row[3]), dcost=float(row[4]),
-                                                 trials=int(row[5]), converged=bool(int(row[6])),
-                                                 status=int(row[7]), barrier_lowered=bool(int(row[8])),
-                                                 eps=float(row[9])))
-            elif row[0] == "X":
-                result["X"] = np.array(row[1:], float).reshape(pb.horizon + 1, 8)
-            elif row[0] == "U":
-                result["U"] = np.array(row[1:], float).reshape(pb.horizon, 2)
-            elif row[0] == "violation":
-                result["violation"] = float(row[1])
-            elif row[0] == "done":
-                result["done"] = " ".join(row[1:])
-        return result
+        f = lambda a: np.ascontiguousarray(a, dtype=float)
+        out = self.core.optimize(pb.dt, f(pb.x0), f(pb.q), f(pb.r), f(pb.p), f(pb.xref), f(pb.uref), f(pb.guess),
+                                  tol, first, first_iters, second, max_iterations,
+                                  None if pb.bounds is None else pb.bounds.settings(),
+                                  None if pb.servo_tau is None else f(pb.servo_tau))
+        out.setdefault("iterations", [])  # a failed start ran none
+        out.setdefault("start", None)
+        return out

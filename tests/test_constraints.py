@@ -33,11 +33,10 @@ POINTS = {"interior": (0.25, 1.01), "near speed bound": (0.2 + 0.1 * 1.5 * (1 - 
 
 
 def _cpp_barrier(built, x, u, b: Bounds, eps):
-    nums = [DT, *x, *u, *b.umin, *b.umax, *b.speed, *b.accel, eps, b.delta_per_eps, b.margin]
-    rows = OptimizerDriver(built).run("barrier " + " ".join(repr(float(v)) for v in nums))
-    out = {r[0]: np.array(r[1:], float) for r in rows}
-    return (float(out["f"][0]), out["gx"], out["gu"], out["hxx"].reshape(8, 8, order="F"),
-            out["hxu"].reshape(8, 2, order="F"), out["huu"].reshape(2, 2, order="F"))
+    f = lambda a: np.asarray(a, dtype=float)
+    out = OptimizerDriver(built).core.barrier(DT, f(x), f(u), f(b.umin), f(b.umax), f(b.speed), f(b.accel), eps,
+                                              b.delta_per_eps, b.margin)
+    return out["f"], out["gx"], out["gu"], out["hxx"], out["hxu"], out["huu"]
 
 
 def test_relaxed_log_is_c2_where_its_pieces_meet():
@@ -131,11 +130,10 @@ def test_every_bounded_iterate_is_a_vi_rollout():
 
 
 def _core_loop(built, rate, barriers, speed, ticks):
-    request = f"core_loop 2 {rate} {ticks} {int(barriers)} {speed[0]} {speed[1]} 1e-2 1e-4 0.02"  # 2: RHC
-    rows = OptimizerDriver(built).run(request)
-    r = rows[0]
-    assert r[0] == "loop" and r[1] == "clamped_flags", r
-    return dict(clamped=int(r[2]), counter=int(r[4]), max_speed=float(r[6]), failed=int(r[8]), rms=float(r[10]))
+    r = OptimizerDriver(built).core.core_loop(2, rate, ticks, barriers, np.asarray(speed, float), 1e-2, 1e-4, 0.02)
+    assert "refused" not in r, r  # controller 2: RHC
+    return dict(clamped=r["clamped_flags"], counter=r["counter"], max_speed=r["max_speed"], failed=r["failed"],
+                rms=r["rms"])
 
 
 @pytest.mark.parametrize("rate,speed", [(30, (3.0, 2.0)), (30, (1.5, 1.5)), (10, (1.5, 1.5))])

@@ -146,26 +146,47 @@ def test_rest_state_is_a_fixed_point_of_the_explicit_maps():
 
 
 # --- the compiled C -------------------------------------------------------------------------
-def _compile_driver(tmp: Path, model: str, name: str) -> Path:
-    """tests/c/vi_driver.c against ``model``'s emitted ``name`` in ``tmp`` (as vi_driver_<model>)."""
-    src = tmp / name
-    src.mkdir(parents=True, exist_ok=True)
-    for fname, text in emit_model(codegen.get_model(model), name).items():
-        (src / fname).write_text(text)
-    (tmp / "bin").mkdir(exist_ok=True)
-    exe = tmp / "bin" / f"vi_driver_{model}"
-    # -O1: the RK4 hessian is large and -O2 gains nothing for a correctness check.
-    subprocess.run(["gcc", "-std=c99", "-O1", "-ffp-contract=off", "-Wall", "-Wextra", "-Wno-unused-parameter",
-                    f"-DVI_MODEL={model}", f"-DVI_UP={model.upper()}", f'-DVI_HEADER_H="{model}_vi.h"',
-                    f'-DVI_DIMS_H="{model}_dims.h"', f"-I{src}", str(ROOT / "tests" / "c" / "vi_driver.c"),
-                    str(src / f"{model}_vi.c"), "-lm", "-o", str(exe)], check=True)
-    return tmp
+def _module_name(model: str, name: str) -> str:
+    return f"virhc_vi_{model}_{name.replace('-', '_')}"
+
+
+@pytest.fixture(scope="session")
+def variant_modules(tmp_path_factory) -> Path:
+    """Every model's emitted other discretizations, each compiled into a binding module of its
+    own (runtime/python/vi_variants) in one CMake tree; returns the tree."""
+    import shutil
+
+    tmp = tmp_path_factory.mktemp("vi_variants")
+    variants = []
+    for model in MODELS:
+        for name in OTHERS:
+            src = tmp / "src" / f"{model}-{name}"
+            src.mkdir(parents=True)
+            for fname, text in emit_model(codegen.get_model(model), name).items():
+                (src / fname).write_text(text)
+            variants.append(f"{_module_name(model, name)}={model}={src}")
+    build = tmp / "build"
+    gen = "Ninja" if shutil.which("ninja") else "Unix Makefiles"
+    for cmd in (["cmake", "-S", str(ROOT / "runtime" / "python" / "vi_variants"), "-B", str(build), "-G", gen,
+                 f"-DPython_EXECUTABLE={sys.executable}", f"-DVIRHC_VI_VARIANTS={';'.join(variants)}"],
+                ["cmake", "--build", str(build), "-j", "2"]):
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            pytest.fail(f"{' '.join(cmd)} failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
+    return build
+
+
+def _variant_driver(build: Path, model: str, name: str) -> VIDriver:
+    from host.core_binding import load_module
+
+    module = load_module(_module_name(model, name), build, "the variant_modules fixture's tree")
+    return VIDriver(None, model, module=module)
 
 
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("name", OTHERS)
-def test_compiled_c_matches_casadi(tmp_path, model, name):
-    drv = VIDriver(_compile_driver(tmp_path, model, name), model)
+def test_compiled_c_matches_casadi(variant_modules, model, name):
+    drv = _variant_driver(variant_modules, model, name)
     rng = np.random.default_rng(2)
     worst = {}
     try:
@@ -183,16 +204,16 @@ def test_compiled_c_matches_casadi(tmp_path, model, name):
                 "state": (drv.numbers("state", x, u, w_off, prm), fn.state(x, u, w_off, prm)),
                 "linearize": (drv.numbers("linearize", x, u, w, prm),
                               np.concatenate([np.ravel(np.asarray(m), order="F") for m in fn.linearize(x, u, w, prm)])),
-                "hessian_z": (drv.numbers("hessian", x, u, w, z, prm),
+                "hessian_z": (drv.numbers("hessian_z", x, u, w, z, prm),
                               np.concatenate([np.ravel(np.asarray(m), order="F")
                                               for m in fn.hessian_z(x, u, w, z, prm)])),
                 "step": (drv.step(x, u, prm), mdl.step(x, u)),
-                "rest_state": (drv.numbers("rest", x[:mdl.nq], prm), fn.rest_state(x[:mdl.nq], prm)),
+                "rest_state": (drv.numbers("rest_state", x[:mdl.nq], prm), fn.rest_state(x[:mdl.nq], prm)),
             }
             for key, (c_val, py_val) in checks.items():
                 worst[key] = max(worst.get(key, 0.0), _rel(c_val, np.asarray(py_val, dtype=float)))
             if name in disc.EXPLICIT:
-                assert drv.request("step", x, u, prm)[:2] == ["ok", "1"]  # the C loop stops at once too
+                assert drv.step_iterations(x, u, prm)[0] == 1  # the C loop stops at once too
     finally:
         drv.close()
     for key, err in worst.items():

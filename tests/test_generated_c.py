@@ -44,10 +44,10 @@ def test_compiled_c_matches_casadi_on_200_points(built, model):
                 "state": (drv.numbers("state", x, u, w, prm), fn.state(x, u, w, prm)),
                 "linearize": (drv.numbers("linearize", x, u, w, prm),
                               np.concatenate([np.ravel(np.asarray(m), order="F") for m in fn.linearize(x, u, w, prm)])),
-                "hessian_z": (drv.numbers("hessian", x, u, w, z, prm),
+                "hessian_z": (drv.numbers("hessian_z", x, u, w, z, prm),
                               np.concatenate([np.ravel(np.asarray(m), order="F") for m in fn.hessian_z(x, u, w, z, prm)])),
                 "step": (drv.step(x, u, prm), mdl.step(x, u)),
-                "rest_state": (drv.numbers("rest", x[:mdl.nq], prm), fn.rest_state(x[:mdl.nq], prm)),
+                "rest_state": (drv.numbers("rest_state", x[:mdl.nq], prm), fn.rest_state(x[:mdl.nq], prm)),
             }
             for name, (c_val, py_val) in checks.items():
                 worst[name] = max(worst.get(name, 0.0), _rel(c_val, np.asarray(py_val, dtype=float)))
@@ -111,16 +111,8 @@ def test_dims_header_matches_python(model):
 
 
 # --- the tracked output, the reference map and the controller facts ------------------
-def _facts(drv) -> dict[str, list[str]]:
-    out: dict[str, list[str]] = {}
-    key = None
-    for token in drv.request("facts"):
-        if key != "description" and token.endswith(":"):  # the description is last
-            key = token[:-1]
-            out[key] = []
-        else:
-            out[key].append(token)
-    return out
+def _facts(drv) -> dict:
+    return drv.facts()
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -140,20 +132,19 @@ def test_compiled_reference_map_and_output_match_casadi_on_200_points(built, mod
             z_off = z + rng.normal(0, 1e-2, z.size)  # where Newton still has work
             checks = {
                 "output": (drv.numbers("output", q, prm), fn.output(q, prm)),
-                "output_jacobian": (drv.numbers("outjac", q, prm),
+                "output_jacobian": (drv.numbers("output_jacobian", q, prm),
                                     np.ravel(np.asarray(fn.output_jacobian(q, prm)), order="F")),
-                "rest_output": (drv.numbers("restout", prm), fn.rest_output(prm)),
-                "reference_guess": (drv.numbers("refguess", y, prm), fn.reference_guess(y, prm)),
-                "reference_kkt": (drv.numbers("refkkt", y, z_off, prm), fn.reference_kkt(y, z_off, prm)),
-                "reference_newton": (drv.numbers("refnewton", y, z_off, prm),
+                "rest_output": (drv.numbers("rest_output", prm), fn.rest_output(prm)),
+                "reference_guess": (drv.numbers("reference_guess", y, prm), fn.reference_guess(y, prm)),
+                "reference_kkt": (drv.numbers("reference_kkt", y, z_off, prm), fn.reference_kkt(y, z_off, prm)),
+                "reference_newton": (drv.numbers("reference_newton", y, z_off, prm),
                                      np.concatenate([np.ravel(np.asarray(v))
                                                      for v in fn.reference_newton(y, z_off, prm)])),
             }
-            tokens = drv.request("refsolve", y, prm)
-            assert tokens[0] == "ok", tokens
+            iterations, z_c = drv.reference_solve(y, prm)
             # The C loop and the Python loop take the same iterations to the same point.
-            assert int(tokens[1]) == mdl.reference_solve(y)[1]
-            checks["reference_solve"] = (np.array([float(t) for t in tokens[2:]]), z)
+            assert iterations == mdl.reference_solve(y)[1]
+            checks["reference_solve"] = (z_c, z)
             for name, (c_val, py_val) in checks.items():
                 worst[name] = max(worst.get(name, 0.0), _rel(c_val, np.asarray(py_val, dtype=float)))
     finally:
@@ -175,9 +166,7 @@ def test_compiled_crane_reference_map_is_the_closed_form_ik(built, model):
         for i in range(500):
             mdl = codegen.load_model(model, h0=1.0 if i % 2 else rng.uniform(0.8, 2.0))
             y = CASES[model].sample_y(rng, mdl.params)
-            tokens = drv.request("refsolve", y, mdl.prm)
-            assert tokens[0] == "ok", tokens
-            q = np.array([float(t) for t in tokens[2:2 + mdl.nq]])
+            q = drv.reference_solve(y, mdl.prm)[1][:mdl.nq]
             worst = max(worst, float(np.max(np.abs(q - ik(y, mdl.params)))))
     finally:
         drv.close()
@@ -197,14 +186,14 @@ def test_emitted_controller_facts_equal_the_description(built, model):
         return [float(t) for t in facts[key]]
 
     def words(names):
-        return [n.replace(" ", "_") or "-" for n in names]
+        return list(names)
 
     lim = [m.limit(n) for n in m.inputs]
     measured = m.measured_std
-    assert [int(t) for t in facts["sizes"]] == [m.ny, m.nq + m.ny + m.n_constraints(), len(measured), len(measured)]
+    assert list(facts["sizes"]) == [m.ny, m.nq + m.ny + m.n_constraints(), len(measured), len(measured)]
     assert reals("kin_min") == [l.min for l in lim] and reals("kin_max") == [l.max for l in lim]
     assert reals("kin_speed") == [l.speed for l in lim] and reals("kin_accel") == [l.accel for l in lim]
-    assert facts["measured"] == ["1" if n in measured else "0" for n in m.configs]
+    assert facts["measured"] == [1 if n in measured else 0 for n in m.configs]
     assert reals("meas_std") == [measured.get(n, 0.0) for n in m.configs]
     assert reals("plausible_min") == [m.plausible_bounds(n)[0] for n in m.configs]
     assert reals("plausible_max") == [m.plausible_bounds(n)[1] for n in m.configs]
@@ -214,7 +203,7 @@ def test_emitted_controller_facts_equal_the_description(built, model):
     assert facts["param_units"] == words(["s"] + [m.units.get(n, "") for n in m.params])
     assert facts["config_meanings"] == words(m.meanings.get(n, "") for n in m.configs)
     assert facts["param_meanings"] == words(["time step"] + [m.meanings.get(n, "") for n in m.params])
-    assert facts["description"] == words([m.description])
+    assert facts["description"] == m.description
 
 
 @pytest.mark.parametrize("model", MODELS)

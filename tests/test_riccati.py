@@ -8,19 +8,17 @@ import scipy.linalg
 from optimizer_problems import WEIGHTS_Q, WEIGHTS_R, OptimizerDriver
 
 
-def _rows(built, request):
-    return {row[0]: row[1:] for row in OptimizerDriver(built).run(request)}
+def _core(built):
+    return OptimizerDriver(built).core
 
 
 @pytest.mark.parametrize("rate", [6.0, 10.0, 30.0])
 def test_lqr_gain_matches_scipy_dare(built, rate):
     q_eq = [0.0, 0.0, 0.0, 1.0]
-    nums = np.r_[WEIGHTS_Q, WEIGHTS_R, q_eq]
-    rows = _rows(built, f"dare {1.0 / rate!r} " + " ".join(repr(float(v)) for v in nums))
+    rows = _core(built).dare(1.0 / rate, WEIGHTS_Q, WEIGHTS_R, np.array(q_eq))
     assert "K" in rows, rows
-    K = np.array(rows["K"], float).reshape(2, 8)
-    A = np.array(rows["A"], float).reshape(8, 8)
-    B = np.array(rows["B"], float).reshape(8, 2)
+    K, A, B = rows["K"], rows["A"], rows["B"]
+    assert K.shape == (2, 8) and A.shape == (8, 8) and B.shape == (8, 2)
     # The linearization the C++ used is the one the Python API gives.
     import codegen
     mdl = codegen.load_model("crane", dt=1.0 / rate)
@@ -78,11 +76,8 @@ def test_lq_recursion_matches_a_brute_force_solve(built):
     Rs = np.array([spd(nu) for _ in range(N)])
     Ss = rng.normal(0, 0.3, (N, nx, nu))
     QN = spd(nx)
-    cm = lambda a: np.concatenate([np.ravel(m, order="F") for m in a])
-    nums = np.concatenate([cm(A), cm(B), q.ravel(), r.ravel(), cm(Qs), cm(Ss), cm(Rs), np.ravel(QN, order="F")])
-    rows = _rows(built, f"lq {N} " + " ".join(repr(float(v)) for v in nums))
-    dU = np.array(rows["dU"], float).reshape(N, nu)
-    dX = np.array(rows["dX"], float).reshape(N + 1, nx)
+    dU, dX = _core(built).lq(A, B, q, r, Qs, Ss, Rs, QN)
+    assert dU.shape == (N, nu) and dX.shape == (N + 1, nx)
     dU_ref, dX_ref = _brute_force_lq(A, B, q, r, Qs, Ss, Rs, QN)
     assert np.abs(dU - dU_ref).max() <= 1e-9 * max(1.0, np.abs(dU_ref).max())
     assert np.abs(dX - dX_ref).max() <= 1e-9 * max(1.0, np.abs(dX_ref).max())
@@ -94,8 +89,6 @@ def test_lq_without_a_minimizer_is_reported(built):
     A = np.array([eye] * N)
     B = np.zeros((N, nx, nu))
     Rs = np.array([-np.eye(nu)] * N)  # negative curvature in u: no minimizer
-    cm = lambda a: np.concatenate([np.ravel(m, order="F") for m in a])
-    nums = np.concatenate([cm(A), cm(B), np.zeros((N + 1) * nx), np.zeros(N * nu), cm(np.array([eye] * N)),
-                           cm(np.zeros((N, nx, nu))), cm(Rs), np.ravel(eye)])
-    rows = _rows(built, f"lq {N} " + " ".join(repr(float(v)) for v in nums))
-    assert "error" in rows and rows["error"] == ["not-positive-definite"]
+    with pytest.raises(RuntimeError, match="not positive definite"):
+        _core(built).lq(A, B, np.zeros((N + 1, nx)), np.zeros((N, nu)), np.array([eye] * N), np.zeros((N, nx, nu)),
+                        Rs, eye)

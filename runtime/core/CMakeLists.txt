@@ -10,6 +10,7 @@ add_library(virhc_core STATIC
   reference.cpp
   ekf.cpp
   rhc.cpp
+  solve.cpp
   config.cpp
   config_message.cpp
   control_core.cpp

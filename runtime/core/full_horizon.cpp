@@ -41,24 +41,15 @@ StartReport ControlCore::plan_full_horizon() {
     rep.message = rep.preempted ? "START preempted by ESTOP" : "full horizon: the plan's rollout has no VI solution";
     return rep;
   }
-  rep.status = SolveStatus::Budget;
-  for (int i = 0; i < kFullMaxIterations; ++i) {
-    const IterationReport it = opt_.iterate(i < kFullFirstIterations ? Method::Quasi : Method::Newton);
-    rep.iterations = i + 1;
-    rep.dcost = it.dcost;
-    if (it.status == Status::Preempted) {
-      rep.preempted = true;
-      rep.message = "START preempted by ESTOP";
-      return rep;
-    }
-    if (it.converged) {
-      rep.status = SolveStatus::Converged;
-      break;
-    }
-    if (it.status != Status::Ok) {
-      rep.status = SolveStatus::Fallback;
-      break;
-    }
+  const SolveSchedule schedule{Method::Quasi, kFullFirstIterations, Method::Newton, kFullMaxIterations};
+  const SolveLoopReport loop = run_solve_loop(opt_, schedule);
+  rep.status = loop.status;
+  rep.iterations = loop.iterations;
+  rep.dcost = loop.dcost;
+  if (loop.preempted) {
+    rep.preempted = true;
+    rep.message = "START preempted by ESTOP";
+    return rep;
   }
   rep.cost = opt_.cost();
   plan_n_ = n;

@@ -71,32 +71,18 @@ SolveReport RecedingHorizon::solve(const State& x_start, Real t_start, ClockFn c
   }
   have_solution_ = true;
   rep.cost = opt_->cost();
-  const std::uint64_t deadline = start_us + settings_.budget_us;
-  rep.status = SolveStatus::Budget;
-  for (;;) {
-    if (settings_.max_iterations > 0 && rep.iterations >= settings_.max_iterations) break;
-    const std::uint64_t t0 = clock();
-    if (static_cast<Real>(t0 - start_us) + predictor_.predict() > settings_.budget_us) break;
-    // The paper's first steepest step tames a cold rollout; a shifted solution is already
-    // close, so Newton from the start saves an iteration there.
-    const Method m = (rep.iterations == 0 && !warm) ? settings_.first_method : settings_.method;
-    const IterationReport it = opt_->iterate(m, clock, deadline);
-    predictor_.push(static_cast<Real>(clock() - t0));
-    ++rep.iterations;
+  // The paper's first steepest step tames a cold rollout; a shifted solution is already
+  // close, so Newton from the start saves an iteration there.
+  const SolveSchedule schedule{settings_.first_method, warm ? 0 : 1, settings_.method, settings_.max_iterations};
+  SolveBudget budget{clock, start_us, settings_.budget_us, &predictor_};
+  const SolveLoopReport loop = run_solve_loop(*opt_, schedule, &budget);
+  rep.status = loop.status;
+  rep.iterations = loop.iterations;
+  if (loop.iterations > 0) {
     rep.cost = opt_->cost();
-    rep.dcost = it.dcost;
-    if (it.converged) {
-      rep.status = SolveStatus::Converged;
-      break;
-    }
-    // Out of time, or an ESTOP: the iterate in place is still a valid rollout.
-    rep.preempted = it.status == Status::Preempted;
-    if (it.status == Status::BudgetExhausted || rep.preempted) break;
-    if (it.status != Status::Ok) {  // no progress possible: keep the feasible iterate
-      rep.status = SolveStatus::Fallback;
-      break;
-    }
+    rep.dcost = loop.dcost;
   }
+  rep.preempted = loop.preempted;
   rep.compute_us = static_cast<std::uint32_t>(clock() - solve_start);
   return rep;
 }

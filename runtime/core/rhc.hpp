@@ -15,13 +15,10 @@
 #include <cstdint>
 
 #include "optimizer.hpp"
-#include "protocol_enums.hpp"
 #include "reference.hpp"
+#include "solve.hpp"
 
 namespace virhc {
-
-/** @brief How an optimization ended: TELEMETRY solver_status (generated from the protocol schema). */
-using SolveStatus = proto::SolverStatus;
 
 struct RhcSettings {
   int horizon = 15;
@@ -40,23 +37,6 @@ struct SolveReport {
   Real dcost = 0.0;
   std::uint32_t compute_us = 0;
   bool preempted = false;  ///< an ESTOP cut the solve short
-};
-
-/** @brief Weighted average of the last three iteration times (newest weighs most). */
-class IterationTimePredictor {
- public:
-  void reset(Real initial_us) {
-    for (Real& s : samples_) s = initial_us;
-  }
-  void push(Real us) {
-    samples_[0] = samples_[1];
-    samples_[1] = samples_[2];
-    samples_[2] = us;
-  }
-  Real predict() const { return (2.0 * samples_[0] + 4.0 * samples_[1] + 10.0 * samples_[2]) / 16.0; }
-
- private:
-  Real samples_[3] = {0.0, 0.0, 0.0};
 };
 
 class RecedingHorizon {

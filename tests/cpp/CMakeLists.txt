@@ -16,12 +16,6 @@ target_compile_options(virhc_protocol_text PRIVATE ${VIRHC_CXX_WARNINGS})
 virhc_cpp_test(test_protocol virhc_protocol_text)
 target_compile_options(test_protocol PRIVATE -fno-exceptions -fno-rtti)
 
-# Tools the Python tests drive (parity with the Python reference, Riccati vs SciPy).
-add_executable(optimizer_driver optimizer_driver.cpp)
-target_link_libraries(optimizer_driver PRIVATE virhc_core)
-target_compile_options(optimizer_driver PRIVATE ${VIRHC_CXX_WARNINGS})
-set_target_properties(optimizer_driver PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-
 virhc_cpp_test(test_control_core virhc_core)
 virhc_cpp_test(test_no_heap virhc_core)
 virhc_cpp_test(test_core_safety virhc_core)
