@@ -33,7 +33,7 @@ class ReplyTimes:
         the firmware stops the loop by itself anyway.
         """
         if lossy:
-            command = 0.1 if target_name == "host" else 0.5 * watchdog_s
+            command = 0.1 if target_name in ("host", "inproc") else 0.5 * watchdog_s
         else:
             command = 0.8 * watchdog_s
         return cls(command, command + dt, watchdog_s + 0.2, watchdog_s)

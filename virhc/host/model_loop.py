@@ -297,7 +297,7 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
     link.request(cfg, [c["Ack"]], timeout=settings.reply_timeout_s)
     stream = _ReferenceStream(link, model, points, settings.lookahead_s())
     stream.pump(0.0)
-    started = link.request(c["Start"](), [c["Started"]], timeout=10.0 if target_name == "host" else 600.0)
+    started = link.request(c["Start"](), [c["Started"]], timeout=10.0 if target_name in ("host", "inproc") else 600.0)
     times = ReplyTimes.for_target(target_name, dt, float(cfg.watchdog_s), lossy(link))
     book = LoopBook(link, times)
 

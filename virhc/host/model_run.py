@@ -122,7 +122,24 @@ def ensure_host_firmware(model: MechanicalModel, spec: str, discretization: str 
         return _configure_and_build(model, spec, discretization, build)
 
 
-def _configure_and_build(model: MechanicalModel, spec: str, discretization: str, build: Path) -> Path:
+def ensure_core_module(model: MechanicalModel, spec: str, discretization: str = "vi") -> Path | None:
+    """The build tree holding ``model``'s core module (virhc_core_<name>, the in-process target),
+    configured and built as needed; None: the installed wheel's own (the default model's VI)."""
+    from .core_binding import BUNDLED_MODULES
+
+    if not IS_CHECKOUT and model.name == DEFAULT_MODEL and discretization == "vi" and not is_model_path(spec) \
+            and any(BUNDLED_MODULES.glob(f"virhc_core_{model.name}.*")) and not os.environ.get("VIRHC_BUILD_DIR"):
+        return None
+    build = build_dir(model, discretization=discretization)
+    with _build_lock(build):
+        _configure_and_build(model, spec, discretization, build, target=f"virhc_core_{model.name}")
+    return build
+
+
+def _configure_and_build(model: MechanicalModel, spec: str, discretization: str, build: Path,
+                         target: str | None = None) -> Path:
+    """Configure ``build`` for the model (when new or for other generated C) and build ``target``
+    (default the model's host firmware); returns the firmware's path."""
     gen = generated_dir(model, spec, discretization)
     cache = build / "CMakeCache.txt"
     # (Re)configure when the tree is new, or was configured for other generated C.
@@ -130,8 +147,10 @@ def _configure_and_build(model: MechanicalModel, spec: str, discretization: str,
         generator = ["-G", "Ninja"] if shutil.which("ninja") and not cache.is_file() else []
         _run(["cmake", "-S", str(SOURCE_ROOT), "-B", str(build), *generator, "-DCMAKE_BUILD_TYPE=Release",
               f"-DCMAKE_PREFIX_PATH={_eigen_prefix()}", f"-DVIRHC_MODEL={model.name}",
+              f"-DPython_EXECUTABLE={sys.executable}",  # nanobind for the core module, from this Python
               *([f"-DVIRHC_GENERATED_DIR={gen}"] if gen else [])], f"configuring {build}")
-    _run(["cmake", "--build", str(build), "--target", f"{model.name}_fw"], f"building {model.name}_fw")
+    target = target or f"{model.name}_fw"
+    _run(["cmake", "--build", str(build), "--target", target], f"building {target}")
     return model_firmware_path(model, build)
 
 
@@ -157,6 +176,11 @@ def open_model_target(model: MechanicalModel, spec: str, target: str,
     if target == "host":
         return start_model_firmware(model, ensure_host_firmware(model, spec, discretization), faults=faults,
                                     discretization=discretization)
+    if target == "inproc":  # the firmware's code in this process, through the core's binding
+        from .inproc import start_in_process
+
+        return start_in_process(model.name, faults, build_dir=ensure_core_module(model, spec, discretization),
+                                description=model, discretization=discretization)
     from .link import open_port
 
     if target == "qemu":

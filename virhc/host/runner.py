@@ -219,7 +219,7 @@ def run_closed_loop(settings: RunSettings, target, progress: bool = True, points
     streamer = ReferenceStreamer(link, points, lookahead)
     streamer.pump(0.0)
     # Full-horizon plans are optimized during START: the board may take a while.
-    started = link.request(proto.Start(), [proto.Started], timeout=10.0 if target.name == "host" else 600.0)
+    started = link.request(proto.Start(), [proto.Started], timeout=10.0 if target.name in ("host", "inproc") else 600.0)
 
     plant = CranePlant(SCENARIOS[settings.scenario], _initial_configs(settings, points), seed=settings.seed, h0=H0)
     ref_at = ReferenceAt(settings, streamer)

@@ -2,7 +2,7 @@
 
 Every function takes the :class:`Schema` (and, where sizes or array lengths matter, the
 model dimensions, e.g. ``model_dims(virhc.models.CRANE)``) and returns Markdown ending in
-a newline. ``host/protocol_vectors.render_spec`` puts them between the
+a newline. ``virhc.host.protocol_vectors.render_spec`` puts them between the
 ``<!-- BEGIN GENERATED: key -->`` / ``<!-- END GENERATED: key -->`` markers of
 runtime/protocol.md; the blocks that need the codec (the worked example, the vectors) are
 rendered there. Nothing here reads a file, so the output depends on the schema only.
