@@ -81,3 +81,19 @@ def test_a_crane_loop_run_repeats_from_its_summary(tmp_path):
     assert again.rms_error == first.rms_error
     for col in ("xm", "ym", "cmd_xr", "cmd_r"):
         assert again.trace[col].equals(first.trace[col]), col
+
+
+def test_simulate_in_process_is_the_same_controller_as_the_host_firmware(rhc_run, tmp_path):
+    """target="inproc" (the default) runs the firmware's own code through the core's binding, no
+    binary and no pty: in lockstep it commands what the host firmware commanded."""
+    run = virhc.simulate("crane", "rhc", rate_hz=10.0, horizon=15, duration_s=3.0, out=tmp_path / "inproc")
+    assert run.summary["target"] == "inproc"
+    for col in ("cmd_xr", "cmd_r", "iterations"):
+        assert np.allclose(run.trace[col].dropna(), rhc_run.trace[col].dropna(), rtol=0, atol=1e-12), col
+    assert run.rms_error == pytest.approx(rhc_run.rms_error, rel=1e-9)
+
+
+def test_simulate_in_process_builds_another_models_core(tmp_path):
+    run = virhc.simulate("pendcart", "lqr", duration_s=2.0, out=tmp_path / "pendcart")
+    assert run.summary["model"] == "pendcart" and run.summary["target"] == "inproc"
+    assert run.summary["faults"]["bad_value"] == 0 and run.rms_error < 0.1

@@ -3,7 +3,8 @@
 The wheel is built by scikit-build-core from this checkout (cmake/python_package.cmake says what
 goes in); the venv gets it and its dependencies from the package index, as a user's would. Then,
 from a folder outside the repository and with none of the checkout's VIRHC_* variables:
-``virhc --version``, a closed loop on the wheel's own host firmware, the notebook API, the
+``virhc --version``, a closed loop on the wheel's own host firmware, the notebook API in process
+(the wheel's own core module) against the same on the host firmware, the
 generator's ``--check`` of the wheel's sources, and ``virhc build`` of a model file.
 """
 from __future__ import annotations
@@ -65,7 +66,10 @@ def test_the_notebook_api_outside_the_checkout(installed):
     script = textwrap.dedent("""
         import virhc, virhc.paths
         assert not virhc.paths.IS_CHECKOUT, virhc.paths.PACKAGE
-        run = virhc.simulate(model="crane", controller="lqr", target="host", duration_s=2.0, out="api-run")
+        run = virhc.simulate(model="crane", controller="lqr", target="inproc", duration_s=2.0, out="api-run")
+        assert run.summary["target"] == "inproc"
+        host = virhc.simulate(model="crane", controller="lqr", target="host", duration_s=2.0)
+        assert abs(host.rms_error - run.rms_error) < 1e-9 * run.rms_error
         again = virhc.load_run("api-run")
         assert again.trace.equals(run.trace)
         run.plot("api-run/plot.png")

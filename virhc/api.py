@@ -15,8 +15,9 @@ checked, so a bad value is refused by name before anything starts. The crane's o
 scenarios beyond ``nominal`` and ``realistic`` (``limited``, ``servo``, ``sensing``,
 ``mismatch``) run on the crane's loop, as ``virhc run --scenario limited`` does.
 
-Targets: ``inproc`` (the firmware's code linked into this process through the binding; no
-binary, no pty), ``host`` (the host firmware on a pty), ``qemu`` (the emulated board), or a
+Targets: ``inproc`` (the default: the firmware's code in this process through the core's
+binding, virhc/host/inproc.py; no binary, no pty; in lockstep it commands what the host
+firmware does; one such firmware per process), ``host`` (the host firmware on a pty), ``qemu`` (the emulated board), or a
 pyserial URL / device path (a real board).
 """
 from __future__ import annotations

@@ -53,8 +53,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                         "limited (realistic with servos at 1.5 m/s and 4 m/s^2), or one part of realistic "
                         "(servo, sensing, mismatch); another model than the crane: nominal or realistic")
     p.add_argument("--target", default="host",
-                   help="host (the firmware on a pty), inproc (the firmware in this process; crane), qemu (the "
-                        "emulated board), or a pyserial URL / device path")
+                   help="host (the firmware on a pty), inproc (the firmware's code in this process, through the "
+                        "core's binding; any model), qemu (the emulated board), or a pyserial URL / device path")
     p.add_argument("--board", choices=list(BOARDS), default=DEFAULT_BOARD, action=BoardAction, help=_BOARD_HELP)
     p.add_argument("--seed", type=int, default=0, help="plant noise seed (default 0)")
     p.add_argument("--realtime", action="store_true",
@@ -223,7 +223,7 @@ def parser() -> argparse.ArgumentParser:
                            "saved runs are skipped.")
         _add_model_option(q)
         q.add_argument("--out", default=f"out/{name}", metavar="DIR")
-        q.add_argument("--target", default="host", help="host, qemu, or a pyserial URL")
+        q.add_argument("--target", default="host", help="host, inproc, qemu, or a pyserial URL")
         q.add_argument("--board", choices=list(BOARDS), default=DEFAULT_BOARD, action=BoardAction, help=_BOARD_HELP)
         q.add_argument("--scenario", default="nominal", choices=["nominal", "realistic"],
                        help="the generic plant (virhc/host/model_plant.py): nominal (default) or realistic; the "
