@@ -88,6 +88,41 @@ def _array(items) -> str:
     return "{" + ", ".join(items) + "}"
 
 
+def kinematic_rows_separate(fn: VIFunctions) -> bool:
+    """Whether the linearization's kinematic rows are one small block per kinematic input.
+
+    Row q_kin,i of (A, B) (the next kinematic configuration) and row v_i (its velocity) may
+    be nonzero only in A's columns q_kin,i and v_i and in B's column i: the step's
+    kinematic part is x_kin,i+ = u_i, v_i+ = (u_i - q_kin,i) / dt. The check is on the
+    emitted linearize function's entries (structural zeros are exact zeros), so it holds
+    for every point and parameter value. runtime/core/riccati.cpp skips the other entries
+    of those rows when it is true (the servo wrapper, servo_lag.hpp, keeps the blocks).
+    """
+    d = fn.dims
+    args = [ca.SX.sym(n, fn.linearize.size1_in(i)) for i, n in enumerate(fn.linearize.name_in())]
+    a_mat, b_mat = fn.linearize(*args)
+    nq, nd = d.nd + d.nk, d.nd
+    for i in range(d.nk):
+        cols_a = {nd + i, nq + nd + i}
+        for row in (nd + i, nq + nd + i):
+            if any(not a_mat[row, c].is_zero() for c in range(d.nx) if c not in cols_a):
+                return False
+            if any(not b_mat[row, c].is_zero() for c in range(d.nu) if c != i):
+                return False
+    return True
+
+
+def velocity_columns_zero(fn: VIFunctions) -> bool:
+    """Whether the linearization's columns of the kinematic velocities are zero: no row of
+    the step reads v (it is carried for the cost and the rate bounds). The servo wrapper
+    (servo_lag.hpp) makes them nonzero, so the runtime uses it only without servos."""
+    d = fn.dims
+    args = [ca.SX.sym(n, fn.linearize.size1_in(i)) for i, n in enumerate(fn.linearize.name_in())]
+    a_mat, _ = fn.linearize(*args)
+    first_v = 2 * d.nd + d.nk
+    return all(a_mat[r, c].is_zero() for r in range(d.nx) for c in range(first_v, d.nx))
+
+
 def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "vi") -> str:
     """The ``<name>_dims.h`` text: everything the runtime sizes itself from."""
     d = fn.dims
@@ -122,6 +157,9 @@ def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "
     define("NU", d.nu, "input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces")
     define("NW", d.nw, W_LAYOUT[discretization])
     define("NPRM", d.nprm, "run-time parameters, dt first")
+    define("KINEMATIC_ROWS_SEPARATE", int(kinematic_rows_separate(fn)),
+           "A, B rows q_kin,i and v_i: nonzero only in columns q_kin,i, v_i and u_i")
+    define("VELOCITY_COLUMNS_ZERO", int(velocity_columns_zero(fn)), "A's columns v: zero (no row reads v)")
     lines.append("")
     state = (model.configs + [f"p_{n}" for n in model.dynamic] + [f"v_{n}" for n in model.kinematic])
     for i, n in enumerate(state):

@@ -23,6 +23,8 @@
 #define CARTPOLE_NU 1  /* input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces */
 #define CARTPOLE_NW 2  /* step unknowns [q2_dyn, lambda] */
 #define CARTPOLE_NPRM 7  /* run-time parameters, dt first */
+#define CARTPOLE_KINEMATIC_ROWS_SEPARATE 1  /* A, B rows q_kin,i and v_i: nonzero only in columns q_kin,i, v_i and u_i */
+#define CARTPOLE_VELOCITY_COLUMNS_ZERO 1  /* A's columns v: zero (no row reads v) */
 
 #define CARTPOLE_IX_XC 0
 #define CARTPOLE_IX_THETA 1

@@ -21,6 +21,8 @@
 #define CRANE3D_NU 3  /* input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces */
 #define CRANE3D_NW 4  /* step unknowns [q2_dyn, lambda] */
 #define CRANE3D_NPRM 5  /* run-time parameters, dt first */
+#define CRANE3D_KINEMATIC_ROWS_SEPARATE 1  /* A, B rows q_kin,i and v_i: nonzero only in columns q_kin,i, v_i and u_i */
+#define CRANE3D_VELOCITY_COLUMNS_ZERO 1  /* A's columns v: zero (no row reads v) */
 
 #define CRANE3D_IX_XM 0
 #define CRANE3D_IX_YM 1

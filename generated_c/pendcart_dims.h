@@ -21,6 +21,8 @@
 #define PENDCART_NU 1  /* input u_k = [rho_{k+1}, f_k]: kinematic configurations, then forces */
 #define PENDCART_NW 1  /* step unknowns [q2_dyn, lambda] */
 #define PENDCART_NPRM 5  /* run-time parameters, dt first */
+#define PENDCART_KINEMATIC_ROWS_SEPARATE 1  /* A, B rows q_kin,i and v_i: nonzero only in columns q_kin,i, v_i and u_i */
+#define PENDCART_VELOCITY_COLUMNS_ZERO 1  /* A's columns v: zero (no row reads v) */
 
 #define PENDCART_IX_THETA 0
 #define PENDCART_IX_XC 1

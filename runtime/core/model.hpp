@@ -70,6 +70,12 @@ class ModelVi {
    */
   Status step(const State& x, const Input& u, State* x_next, StepSolution* w, int* iterations = nullptr) const;
 
+  /**
+   * @brief Whether every A from linearize has zero columns for the kinematic velocities:
+   * the model declares it (VIRHC_FACT(VELOCITY_COLUMNS_ZERO)) and no servo is folded in.
+   */
+  bool linearization_velocity_free() const { return VIRHC_FACT(VELOCITY_COLUMNS_ZERO) != 0 && !servo_active(); }
+
   /** @brief A = df/dx, B = df/du at a converged step solution @p w. */
   Status linearize(const State& x, const Input& u, const StepSolution& w, MatA* a, MatB* b) const;
 

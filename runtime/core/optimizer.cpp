@@ -159,16 +159,17 @@ Status Optimizer::linearize_all() {
 
 Status Optimizer::projection_gains() {
   MatA p = MatA::Identity();
-  const MatA q = MatA::Identity();
-  const MatUU r = MatUU::Identity();
+  const State q = State::Ones();
+  const Input r = Input::Ones();
   have_gains_ = false;
+  const bool vfree = vi_->linearization_velocity_free();
   for (int k = n_ - 1; k >= 0; --k) {
     if (preempted(k)) return Status::Preempted;
     int s;
     const Status lin = linearization(k, &s);
     if (lin != Status::Ok) return lin;
     // R = I keeps G = I + B'PB positive definite: this step cannot fail.
-    lqr_step(a_[s], b_[s], q, r, &p, &kp_[k]);
+    lqr_step_model(a_[s], b_[s], q, r, &p, &kp_[k], vfree, k > 0);
   }
   have_gains_ = true;
   return Status::Ok;
@@ -193,8 +194,9 @@ Status Optimizer::adjoint() {
     int s;
     const Status lin = linearization(k, &s);
     if (lin != Status::Ok) return lin;
-    const MatA closed = a_[s] - b_[s] * kp_[k];
-    z_[k] = q_[k] - kp_[k].transpose() * r_[k] + closed.transpose() * z_[k + 1];
+    // (A - B Kp)' z = A'z - Kp'(B'z): no closed-loop matrix formed.
+    const Input bz = model_bt_times(b_[s], z_[k + 1]);
+    z_[k] = q_[k] - kp_[k].transpose() * (r_[k] + bz) + model_at_times(a_[s], z_[k + 1]);
   }
   return Status::Ok;
 }
@@ -210,6 +212,7 @@ Status Optimizer::descent(Method m) {
   MatA qq;
   MatB s;
   MatUU rr;
+  const bool vfree = vi_->linearization_velocity_free();
   for (int k = n_ - 1; k >= 0; --k) {
     if (preempted(k)) return Status::Preempted;
     switch (m) {
@@ -237,7 +240,8 @@ Status Optimizer::descent(Method m) {
     int slot;
     const Status lin = linearization(k, &slot);
     if (lin != Status::Ok) return lin;
-    const Status st = lq_step(a_[slot], b_[slot], q_[k], r_[k], qq, s, rr, &p, &bvec, &k_[k], &c_[k]);
+    const Status st =
+        lq_step_model(a_[slot], b_[slot], q_[k], r_[k], qq, s, rr, &p, &bvec, &k_[k], &c_[k], vfree, k > 0);
     if (st != Status::Ok) return st;
   }
   return Status::Ok;
@@ -252,7 +256,7 @@ Status Optimizer::simulate_direction(Real* dcost_out) {
     const Status lin = linearization(k, &s);
     if (lin != Status::Ok) return lin;
     du_[k] = -k_[k] * dx_[k] - c_[k];
-    dx_[k + 1] = a_[s] * dx_[k] + b_[s] * du_[k];
+    dx_[k + 1] = model_apply(a_[s], b_[s], dx_[k], du_[k]);
     dcost += q_[k].dot(dx_[k]) + r_[k].dot(du_[k]);
   }
   *dcost_out = dcost + q_[n_].dot(dx_[n_]);
@@ -349,15 +353,14 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
 Status Optimizer::tracking_gains(Gain* out) const {
   if (!feasible_) return Status::BadArgument;
   MatA p = weights_.p.asDiagonal();
-  const MatA q = weights_.q.asDiagonal();
-  const MatUU r = weights_.r.asDiagonal();
+  const bool vfree = vi_->linearization_velocity_free();
   for (int k = n_ - 1; k >= 0; --k) {
     if (preempted(k)) return Status::Preempted;
     MatA a;
     MatB b;
     const Status lin = vi_->linearize(x_[k], u_[k], w_[k], &a, &b);
     if (lin != Status::Ok) return lin;
-    const Status st = lqr_step(a, b, q, r, &p, &out[k]);
+    const Status st = lqr_step_model(a, b, weights_.q, weights_.r, &p, &out[k], vfree, k > 0);
     if (st != Status::Ok) return st;
   }
   return Status::Ok;

@@ -32,6 +32,28 @@ Status lqr_step(const MatA& a, const MatB& b, const MatA& q, const MatUU& r, Mat
 Status lq_step(const MatA& a, const MatB& b, const State& qlin, const Input& rlin, const MatA& qq, const MatB& s,
                const MatUU& rr, MatA* p, State* bvec, Gain* k, Input* c);
 
+/**
+ * @brief lqr_step and lq_step for A, B from ModelVi::linearize: when the model declares its
+ * kinematic rows separate (VIRHC_FACT(KINEMATIC_ROWS_SEPARATE), codegen/emit.py: rows
+ * q_kin,i and v_i nonzero only in A's columns q_kin,i, v_i and B's column i), the products
+ * skip the other entries of those rows (exact zeros) and form the symmetric cost-to-go
+ * from its lower triangle: the same results up to the order of the sums. Otherwise they
+ * are lqr_step and lq_step. @p vfree: A's velocity columns are zero as well
+ * (ModelVi::linearization_velocity_free), skipped when the model declares it. lqr_step_model
+ * takes diagonal weights. @p need_p false (the recursion's last stage, whose cost-to-go
+ * nobody reads): only the gain (and c) is formed, P and b may be left as they were.
+ */
+Status lqr_step_model(const MatA& a, const MatB& b, const State& q_diag, const Input& r_diag, MatA* p, Gain* k,
+                      bool vfree, bool need_p = true);
+Status lq_step_model(const MatA& a, const MatB& b, const State& qlin, const Input& rlin, const MatA& qq,
+                     const MatB& s, const MatUU& rr, MatA* p, State* bvec, Gain* k, Input* c, bool vfree,
+                     bool need_p = true);
+
+/** @brief A' y, B' y and A dx + B du for A, B from ModelVi::linearize (the same structure). */
+State model_at_times(const MatA& a, const State& y);
+Input model_bt_times(const MatB& b, const State& y);
+State model_apply(const MatA& a, const MatB& b, const State& dx, const Input& du);
+
 /** @brief dare_gain's default tolerance: 1e-12 in double, 100 ulp in float (rounding stops P there). */
 constexpr Real kDareTolerance = 100 * std::numeric_limits<Real>::epsilon() > 1e-12
                                     ? static_cast<Real>(100 * std::numeric_limits<Real>::epsilon())
