@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 1, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 2, CasADi 3.8.2)
  * from model "cartpole" (hash 590a953080edbe4d).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -9,7 +9,7 @@
 
 #include <math.h>  /* HUGE_VAL: an unlimited bound */
 
-#define CARTPOLE_GENERATOR_VERSION 1  /* emitted interface version */
+#define CARTPOLE_GENERATOR_VERSION 2  /* emitted interface version */
 #define CARTPOLE_MODEL_NAME "cartpole"
 #define CARTPOLE_MODEL_HASH "590a953080edbe4d"  /* hash of the symbolic model */
 #define CARTPOLE_MODEL_HASH_U64 0x590a953080edbe4dULL

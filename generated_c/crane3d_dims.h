@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 1, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 2, CasADi 3.8.2)
  * from model "crane3d" (hash 92b793eb74a5770a).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef CRANE3D_DIMS_H
 #define CRANE3D_DIMS_H
 
-#define CRANE3D_GENERATOR_VERSION 1  /* emitted interface version */
+#define CRANE3D_GENERATOR_VERSION 2  /* emitted interface version */
 #define CRANE3D_MODEL_NAME "crane3d"
 #define CRANE3D_MODEL_HASH "92b793eb74a5770a"  /* hash of the symbolic model */
 #define CRANE3D_MODEL_HASH_U64 0x92b793eb74a5770aULL

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 1, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 2, CasADi 3.8.2)
  * from model "crane" (hash b2638d15f30ee2ba).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef CRANE_DIMS_H
 #define CRANE_DIMS_H
 
-#define CRANE_GENERATOR_VERSION 1  /* emitted interface version */
+#define CRANE_GENERATOR_VERSION 2  /* emitted interface version */
 #define CRANE_MODEL_NAME "crane"
 #define CRANE_MODEL_HASH "b2638d15f30ee2ba"  /* hash of the symbolic model */
 #define CRANE_MODEL_HASH_U64 0xb2638d15f30ee2baULL

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 1, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 2, CasADi 3.8.2)
  * from model "pendcart" (hash f1f6731e57f4ee16).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef PENDCART_DIMS_H
 #define PENDCART_DIMS_H
 
-#define PENDCART_GENERATOR_VERSION 1  /* emitted interface version */
+#define PENDCART_GENERATOR_VERSION 2  /* emitted interface version */
 #define PENDCART_MODEL_NAME "pendcart"
 #define PENDCART_MODEL_HASH "f1f6731e57f4ee16"  /* hash of the symbolic model */
 #define PENDCART_MODEL_HASH_U64 0xf1f6731e57f4ee16ULL

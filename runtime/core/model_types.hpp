@@ -10,7 +10,7 @@
 
 #include "virhc_model.h"
 
-static_assert(VIRHC_GENERATOR_VERSION == 1, "runtime written for generator version 1: regenerate or update");
+static_assert(VIRHC_GENERATOR_VERSION == 2, "runtime written for generator version 2: regenerate or update");
 
 #ifndef VIRHC_ACTUATOR_MODEL
 #define VIRHC_ACTUATOR_MODEL 1

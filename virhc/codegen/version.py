@@ -1,4 +1,4 @@
 """Version of the emitted C interface."""
 
 #: Bumped whenever the emitted interface changes; the C++ runtime static_asserts it.
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
