@@ -304,6 +304,12 @@ def request_from_config(config: Mapping[str, Any], where: str = "") -> RunReques
                                  seed=seed, configure=overrides, plant_params=plant_params or None,
                                  start_offset=start_offset, points=points, realtime=realtime or mouse,
                                  discretization=discretization)
+    # The scenario's plant now, not only when the run starts: what CONFIGURE is resolved to (the
+    # servos and latency the prediction is told, virhc/host/prediction.py) depends on it, and a
+    # sweep records and keys its runs by that resolved configuration.
+    from .model_run import plant_config
+
+    settings.plant = plant_config(model, scenario)
     _check_relations(where, model, settings.configure_message(codec, model))
     return RunRequest(spec, target, scenario, settings, _faults(where, c.get("faults", {})), mouse)
 
