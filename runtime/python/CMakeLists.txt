@@ -31,7 +31,7 @@ endforeach()
 
 set(core_module virhc_core_${VIRHC_MODEL})
 set(core_sources core_module.cpp vi_binding.cpp optimizer_binding.cpp firmware_binding.cpp
-    ${inproc_dir}/hal_inproc.cpp)
+    ${inproc_dir}/hal_inproc.cpp ${CMAKE_SOURCE_DIR}/runtime/hal/posix/monotonic_clock.cpp)
 # core_loop drives the control core against the VI as plant (tests/cpp/closed_loop.hpp): a
 # checkout's tests only; a wheel's build has no tests/.
 set(virhc_py_core_loop OFF)

@@ -45,13 +45,7 @@ void clear() {
 
 namespace virhc::hal {
 
-std::uint64_t now_us() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000u + static_cast<std::uint64_t>(ts.tv_nsec) / 1000u;
-}
-
-void mark_time() {}
+// now_us, mark_time: runtime/hal/posix/monotonic_clock.cpp
 
 std::size_t read(std::uint8_t* buf, std::size_t max) {
   const std::size_t avail = inproc::g_rx.size() - inproc::g_rx_head;

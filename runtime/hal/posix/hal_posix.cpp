@@ -64,13 +64,7 @@ void use_fd(int fd) { g_fd = fd; }
 
 namespace virhc::hal {
 
-std::uint64_t now_us() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000u + static_cast<std::uint64_t>(ts.tv_nsec) / 1000u;
-}
-
-void mark_time() {}
+// now_us, mark_time: monotonic_clock.cpp
 
 std::size_t read(std::uint8_t* buf, std::size_t max) {
   const ssize_t n = ::read(posix::g_fd, buf, max);
