@@ -43,7 +43,6 @@ static_assert(!kSeparate || kNdyn > 0, "the structured products assume at least 
 constexpr int dyn_row(int t) { return t < kNd ? t : kNq + (t - kNd); }
 constexpr int q_row(int i) { return kNd + i; }
 constexpr int v_row(int i) { return kNq + kNd + i; }
-constexpr bool is_v(int j) { return j >= kNq + kNd; }
 // The kinematic input whose rows may be nonzero in column j of A (IsB false) or B (true).
 template <bool IsB>
 constexpr int kin_col(int j) {
