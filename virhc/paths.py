@@ -29,3 +29,13 @@ WORK_ROOT = _CHECKOUT if IS_CHECKOUT else Path(os.environ.get("VIRHC_HOME", Path
 
 #: The crane's host firmware as the wheel ships it (absent in a checkout: `make build` makes it).
 BUNDLED_BIN = PACKAGE / "_bin"
+
+
+def bundled(pattern: str, folder: Path, own_build: bool) -> Path | None:
+    """The wheel's own copy of a built file (``pattern`` in ``folder``: BUNDLED_BIN, or the core
+    modules' folder), when an installed package has nothing of the user's: never in a checkout,
+    nor when VIRHC_BUILD_DIR names a build or ``own_build`` (one under WORK_ROOT exists)."""
+    if IS_CHECKOUT or own_build or os.environ.get("VIRHC_BUILD_DIR"):
+        return None
+    found = sorted(folder.glob(pattern))
+    return found[0] if found else None

@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from ..paths import IS_CHECKOUT, PACKAGE, WORK_ROOT
+from ..paths import PACKAGE, WORK_ROOT, bundled
 
 DEFAULT_MODEL = "crane"
 BUNDLED_MODULES = PACKAGE / "_core"
@@ -42,9 +42,9 @@ def default_build_dir(model: str = DEFAULT_MODEL) -> Path:
 def _module_dir(build: Path, name: str, explicit: bool) -> Path:
     """Where ``name`` is: ``<build>/python/``, or the wheel's own copy when nothing was built."""
     built = build / "python"
-    if explicit or IS_CHECKOUT or "VIRHC_BUILD_DIR" in os.environ or any(built.glob(f"{name}.*")):
+    if explicit or bundled(f"{name}.*", BUNDLED_MODULES, any(built.glob(f"{name}.*"))) is None:
         return built
-    return BUNDLED_MODULES if any(BUNDLED_MODULES.glob(f"{name}.*")) else built
+    return BUNDLED_MODULES
 
 
 def load_module(name: str, build: Path, target_hint: str, explicit: bool = True) -> ModuleType:

@@ -33,7 +33,7 @@ from .link import FaultInjection, Link, ProcessWatch
 from .model_loop import (ModelLoopResult, ModelLoopSettings, hello, model_codec, model_firmware_path,
                          nominal_plant, run_model_loop, start_model_firmware, summary)
 from .model_plant import ModelPlantConfig, true_params
-from ..paths import BUNDLED_BIN, IS_CHECKOUT, SOURCE_ROOT, WORK_ROOT
+from ..paths import BUNDLED_BIN, SOURCE_ROOT, WORK_ROOT, bundled
 from .targets import Target
 
 SCENARIOS = ("nominal", "realistic")
@@ -113,11 +113,11 @@ def ensure_host_firmware(model: MechanicalModel, spec: str, discretization: str 
     needed (``VIRHC_FIRMWARE`` overrides the default model's VI, as for ``make build``'s crane_fw)."""
     if model.name == DEFAULT_MODEL and discretization == "vi" and os.environ.get("VIRHC_FIRMWARE"):
         return Path(os.environ["VIRHC_FIRMWARE"])
-    bundled = BUNDLED_BIN / f"{model.name}_fw"
-    if not IS_CHECKOUT and discretization == "vi" and not is_model_path(spec) and bundled.is_file() \
-            and not os.environ.get("VIRHC_BUILD_DIR"):
-        return bundled  # the wheel's own build of a shipped model
     build = build_dir(model, discretization=discretization)
+    if discretization == "vi" and not is_model_path(spec):  # a shipped model: the wheel may have it
+        wheels = bundled(f"{model.name}_fw", BUNDLED_BIN, model_firmware_path(model, build).is_file())
+        if wheels is not None:
+            return wheels
     with _build_lock(build):
         return _configure_and_build(model, spec, discretization, build)
 
@@ -127,10 +127,11 @@ def ensure_core_module(model: MechanicalModel, spec: str, discretization: str = 
     configured and built as needed; None: the installed wheel's own (the default model's VI)."""
     from .core_binding import BUNDLED_MODULES
 
-    if not IS_CHECKOUT and model.name == DEFAULT_MODEL and discretization == "vi" and not is_model_path(spec) \
-            and any(BUNDLED_MODULES.glob(f"virhc_core_{model.name}.*")) and not os.environ.get("VIRHC_BUILD_DIR"):
-        return None
     build = build_dir(model, discretization=discretization)
+    name = f"virhc_core_{model.name}.*"
+    own = any((build / "python").glob(name))
+    if discretization == "vi" and not is_model_path(spec) and bundled(name, BUNDLED_MODULES, own) is not None:
+        return None
     with _build_lock(build):
         _configure_and_build(model, spec, discretization, build, target=f"virhc_core_{model.name}")
     return build

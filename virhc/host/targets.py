@@ -15,7 +15,7 @@ from . import protocol as proto
 from .link import FaultInjection, Link, LinkError, ProcessWatch, open_port
 from .processes import stop_process
 
-from ..paths import BUNDLED_BIN, WORK_ROOT
+from ..paths import BUNDLED_BIN, WORK_ROOT, bundled
 
 
 def firmware_path() -> Path:
@@ -23,11 +23,8 @@ def firmware_path() -> Path:
     env = os.environ.get("VIRHC_FIRMWARE")
     if env:
         return Path(env)
-    build = os.environ.get("VIRHC_BUILD_DIR")
-    built = Path(build or WORK_ROOT / "build") / "bin" / "crane_fw"
-    if build is None and not built.is_file() and (BUNDLED_BIN / "crane_fw").is_file():
-        return BUNDLED_BIN / "crane_fw"  # an installed wheel's, until a build of the user's own exists
-    return built
+    built = Path(os.environ.get("VIRHC_BUILD_DIR", WORK_ROOT / "build")) / "bin" / "crane_fw"
+    return bundled("crane_fw", BUNDLED_BIN, built.is_file()) or built
 
 
 # Per board: the variable naming the crane's ELF, the one naming its build tree, the default tree.
