@@ -250,14 +250,15 @@ KIB = 1024
 
 @needs_board
 def test_small_float_build_fits_and_runs(record_property):
-    """small_m4f.cmake: capacity 40, a 7 KiB stack. Text within 64 KiB; RAM 35,428 B measured
-    against a 32 KiB target (the link's fixed buffers take 8.3 KB of it whatever the precision)."""
+    """small_m4f.cmake: capacity 40, a 7 KiB stack. Text within 64 KiB and RAM (data + bss +
+    stack reserve) within the 32 KiB target: 31,484 B measured, of which the link's buffers
+    (the decoder, the ESTOP look-ahead, the pending and UART rings, the transmit frame) take 4.4 KB."""
     build_board("crane_fw", board="m4f-small")
     elf = M4F_SMALL_BUILD / "runtime" / "hal" / "board" / "crane_fw.elf"
     assert firmware_board(elf) == "m4f" and firmware_precision(elf) == "float"
     assert forbidden_symbols(elf) == []
     sizes = elf_sizes(elf)
-    assert sizes["text"] <= 64 * KIB and sizes["ram_bytes"] <= 36 * KIB, sizes
+    assert sizes["text"] <= 64 * KIB and sizes["ram_bytes"] <= 32 * KIB, sizes
     for key in ("text", "ram_bytes"):
         record_property(f"small_m4f_{key}", sizes[key])
     res = run_on("m4f", elf, **RHC15)
@@ -265,3 +266,45 @@ def test_small_float_build_fits_and_runs(record_property):
     assert s["solver_status"]["converged"] == 30 and s["deadline_misses"] == 0
     b = s["board"]
     assert b["stack_size_bytes"] == 7 * KIB and b["stack_size_bytes"] - b["stack_high_water_bytes"] >= KIB
+
+
+# ---- another model, built for the M4F by the generic path ------------------------------------
+
+@needs_board
+def test_another_model_builds_for_the_m4f_in_float_and_tracks_as_the_m7(monkeypatch, record_property):
+    """The generic path builds any model for the selected board: pendcart's firmware goes into
+    build-board-m4f-pendcart/ in float (an ELF that says so), and its RHC at the model's rate and
+    horizon tracks within 1 mm RMS of the M7's double build on the same plant, with no more than
+    1.1x the M7's instructions per step. Measured: the outputs agree to 3e-6 m, 134,000 against
+    137,500 instructions. (Its first float run had one COMMAND flagged clamped that no limit
+    clamped: the final clamp's own rounding, now not counted.)"""
+    from virhc.host.model_loop import ModelLoopSettings, model_codec, run_model_loop
+    from virhc.host.model_run import board_figures, build_dir, open_model_target
+    from virhc.models import PENDCART
+
+    own = model_codec(PENDCART).classes["Configure"]()
+    settings = ModelLoopSettings(controller="rhc", rate_hz=own.rate_hz, horizon=own.horizon, duration_s=3.0)
+    out = {}
+    for board in ("m7", "m4f"):
+        monkeypatch.setenv(BOARD_ENV, board)
+        target = open_model_target(PENDCART, PENDCART.name, "qemu")
+        try:
+            res = run_model_loop(PENDCART, target.link, settings, info=target.info)
+            out[board] = res, board_figures(res, target.board.elf)
+        finally:
+            target.close()
+    assert build_dir(PENDCART, board=True).name == "build-board-m4f-pendcart"
+    (m7, m7_fig), (m4f, m4f_fig) = out["m7"], out["m4f"]
+    assert (m7_fig["name"], m7_fig["precision"]) == ("m7", "double")
+    assert (m4f_fig["name"], m4f_fig["precision"]) == ("m4f", "float")
+    assert np.all(np.isfinite(m4f.target)) and np.all(m4f.flags == 0) and np.all(m4f.deadline_missed == 0)
+    rms = lambda r: float(np.sqrt(np.mean((r.y_true - r.y_ref) ** 2)))  # noqa: E731
+    assert abs(rms(m4f) - rms(m7)) <= 1e-3, (rms(m4f), rms(m7))
+    np.testing.assert_allclose(m4f.y_true, m7.y_true, rtol=0, atol=1e-3)
+    ins7, ins4 = m7_fig["instructions_per_step"]["median"], m4f_fig["instructions_per_step"]["median"]
+    assert ins4 <= 1.1 * ins7, (ins4, ins7)
+    assert m4f_fig["elf"]["ram_bytes"] < m7_fig["elf"]["ram_bytes"]
+    for key, value in (("m7", ins7), ("m4f", ins4)):
+        record_property(f"pendcart_{key}_instructions", value)
+    print(f"pendcart RHC: M7 double {ins7:,} / M4F float {ins4:,} instructions per step; "
+          f"max |y| difference {np.max(np.abs(m4f.y_true - m7.y_true)):.2e} m")

@@ -222,6 +222,7 @@ CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, co
   CommandOut cmd;
   cmd.tick = tick;
   cmd.mode = mode_;
+  bool clamped = false;
   for (int i = 0; i < kNu; ++i) {
     // The speed limit, narrowed so that neither where we think we are nor where the
     // sensor says we are is driven further beyond a position limit (moving back in is
@@ -233,11 +234,16 @@ CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, co
       v_lo = std::fmax(v_lo, std::fmin(0.0, (lo[i] - p) / dt_));
     }
     const Real goal = clamp(wanted[i], lo[i], hi[i]);
-    cmd.velocity[i] = clamp((goal - here[i]) / dt_, v_lo, v_hi);
+    const Real velocity = (goal - here[i]) / dt_;
+    cmd.velocity[i] = clamp(velocity, v_lo, v_hi);
     cmd.target[i] = clamp(here[i] + cmd.velocity[i] * dt_, lo[i], hi[i]);
+    // A limit acted when the position or the speed clamp changed its value. Not the target
+    // against the wanted one: here + ((goal - here) / dt) dt is goal only up to rounding,
+    // which in float is far above any fixed tolerance (and the last clamp only mends that).
+    clamped = clamped || goal != wanted[i] || cmd.velocity[i] != velocity;
   }
   // The last line behind the optimizer's own bounds: count every time it acts.
-  if ((cmd.target - wanted).cwiseAbs().maxCoeff() > 1e-12) {
+  if (clamped) {
     flags |= kCmdClamped;
     ++counters_.clamped_commands;
   }

@@ -43,7 +43,9 @@ static_assert(kPendingSize >= proto::kMaxFrame + proto::cobs_max_encoded(proto::
 constexpr std::uint64_t kLookEveryUs = 100;  // how often a busy firmware reads its input
 std::uint8_t g_pending[kPendingSize];
 std::uint32_t g_pending_head = 0, g_pending_tail = 0;  // free-running indices
-proto::FrameDecoder g_lookahead;
+// It only looks for ESTOP, so it holds no longer frame (those it counts as oversize, and
+// nobody reads its counters): a 2 KB decoder less.
+proto::BasicFrameDecoder<proto::kMinPacket + proto::Estop::kSize> g_lookahead;
 std::uint64_t g_last_look_us = 0;
 // ESTOPs the look-ahead has acted on that the main decoder has not reached yet: requests
 // queued before such an ESTOP (a RESET, a START) must not undo it when their turn comes.
@@ -87,11 +89,15 @@ bool preempt_now() {
 }
 
 // One transmit buffer for every message type (a static per instantiation of send<T> would
-// cost a frame each): a frame is encoded and written before the next one is started.
-std::uint8_t g_tx_frame[proto::kMaxFrame];
+// cost a frame each): a frame is encoded and written before the next one is started. It
+// holds the longest frame this model's firmware sends, not the protocol's longest.
+constexpr std::size_t kMaxTxFrame = proto::cobs_max_encoded(proto::kMinPacket + proto::kMaxDevicePayload) + 1;
+std::uint8_t g_tx_frame[kMaxTxFrame];
 
 template <class T>
 void send(const T& msg, std::uint8_t seq) {
+  static_assert(proto::cobs_max_encoded(proto::kMinPacket + T::kMaxSize) + 1 <= kMaxTxFrame,
+                "a reply must fit the transmit buffer");
   const std::size_t n = proto::encode_message(msg, seq, g_tx_frame, sizeof g_tx_frame);
   if (n) hal::write(g_tx_frame, n);
 }
@@ -380,7 +386,7 @@ void init(Target target) {
   new (&g_core) ControlCore(&hal_clock);
   g_core.set_preempt(&preempt_now);
   new (&g_decoder) proto::FrameDecoder();  // rebuilt in place: a packet points into its decoder
-  new (&g_lookahead) proto::FrameDecoder();
+  new (&g_lookahead) decltype(g_lookahead)();
   g_faults = LinkFaults{};
   g_pending_head = g_pending_tail = 0;
   g_last_look_us = 0;

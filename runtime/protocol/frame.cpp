@@ -34,17 +34,17 @@ std::size_t encode_frame(MsgType type, std::uint8_t seq, const std::uint8_t* pay
   return encode_frame_version(kVersion, type, seq, payload, len, out, out_cap);
 }
 
-bool FrameDecoder::push(std::uint8_t byte) {
+bool FrameDecoderBase::push(std::uint8_t byte, std::uint8_t* frame, std::size_t max_packet) {
   if (byte != 0) {
     if (discarding_) return false;
-    if (frame_len_ == kMaxEncoded) {
+    if (frame_len_ == cobs_max_encoded(max_packet)) {
       // No valid frame is this long: count it once, then resynchronise on the next 0x00.
       ++counters_.oversize_frames;
       discarding_ = true;
       frame_len_ = 0;
       return false;
     }
-    frame_[frame_len_++] = byte;
+    frame[frame_len_++] = byte;
     return false;
   }
   if (discarding_) {
@@ -52,14 +52,15 @@ bool FrameDecoder::push(std::uint8_t byte) {
     return false;
   }
   if (frame_len_ == 0) return false;  // lone delimiters are allowed to resynchronise
-  return end_of_frame();
+  return end_of_frame(frame, max_packet);
 }
 
-bool FrameDecoder::end_of_frame() {
+bool FrameDecoderBase::end_of_frame(std::uint8_t* frame, std::size_t max_packet) {
   const std::size_t encoded_len = frame_len_;
   frame_len_ = 0;
   std::size_t n = 0;
-  if (!cobs_decode(frame_, encoded_len, decoded_, sizeof decoded_, &n)) {
+  // In place: the packet overwrites its own encoding, which is never shorter.
+  if (!cobs_decode(frame, encoded_len, frame, encoded_len, &n)) {
     ++counters_.cobs_errors;
     return false;
   }
@@ -67,22 +68,22 @@ bool FrameDecoder::end_of_frame() {
     ++counters_.short_frames;
     return false;
   }
-  if (n > kMaxPacket) {
+  if (n > max_packet) {
     ++counters_.oversize_frames;
     return false;
   }
   const std::size_t body = n - kCrcSize;
   const std::uint16_t wire_crc =
-      static_cast<std::uint16_t>(decoded_[body] | (static_cast<std::uint16_t>(decoded_[body + 1]) << 8));
-  if (crc16(decoded_, body) != wire_crc) {
+      static_cast<std::uint16_t>(frame[body] | (static_cast<std::uint16_t>(frame[body + 1]) << 8));
+  if (crc16(frame, body) != wire_crc) {
     ++counters_.crc_errors;
     return false;
   }
   ++counters_.frames_ok;
-  packet_.version = decoded_[0];
-  packet_.type = static_cast<MsgType>(decoded_[1]);
-  packet_.seq = decoded_[2];
-  packet_.payload = decoded_ + kHeaderSize;
+  packet_.version = frame[0];
+  packet_.type = static_cast<MsgType>(frame[1]);
+  packet_.seq = frame[2];
+  packet_.payload = frame + kHeaderSize;
   packet_.len = body - kHeaderSize;
   return true;
 }

@@ -28,7 +28,7 @@ struct Packet {
   std::uint8_t version;        ///< not checked by the decoder: the caller replies bad_version
   MsgType type;                ///< any byte value; the caller replies unknown_type
   std::uint8_t seq;            ///< echoed by the reply
-  const std::uint8_t* payload; ///< len bytes, valid until the next 0x00 is pushed
+  const std::uint8_t* payload; ///< len bytes, valid until the decoder is given its next byte
   std::size_t len;             ///< payload length, 0..kMaxPayload
 };
 
@@ -61,32 +61,53 @@ std::size_t encode_frame_version(std::uint8_t version, MsgType type, std::uint8_
 
 /**
  * Streaming frame decoder: feed it every received byte; it returns each CRC-good packet
- * once, and counts everything else. Fixed buffers only (2 x kMaxEncoded bytes), no heap.
+ * once, and counts everything else. The logic, over the frame buffer BasicFrameDecoder
+ * owns: one buffer, decoded in place (COBS never writes ahead of what it reads).
  */
-class FrameDecoder {
+class FrameDecoderBase {
  public:
-  /**
-   * @brief Consume one byte from the line.
-   * @return true when this byte (a 0x00) completed a CRC-good packet, then available
-   * from packet() until the next 0x00 is pushed.
-   */
-  bool push(std::uint8_t byte);
-
   /** @brief The last packet for which push() returned true. */
   const Packet& packet() const { return packet_; }
 
   /** @brief Counters since construction. */
   const LinkCounters& counters() const { return counters_; }
 
- private:
-  bool end_of_frame();
+ protected:
+  /** @brief push() into @p frame, which holds cobs_max_encoded(@p max_packet) bytes. */
+  bool push(std::uint8_t byte, std::uint8_t* frame, std::size_t max_packet);
 
-  std::uint8_t frame_[kMaxEncoded] = {};   // COBS bytes since the last delimiter
-  std::uint8_t decoded_[kMaxEncoded] = {}; // decoded packet; a frame never decodes longer
-  std::size_t frame_len_ = 0;
-  bool discarding_ = false;                // oversize: drop bytes until the next 0x00
-  Packet packet_ = {kVersion, MsgType::Hello, 0, decoded_, 0};
+ private:
+  bool end_of_frame(std::uint8_t* frame, std::size_t max_packet);
+
+  std::size_t frame_len_ = 0;  // COBS bytes since the last delimiter
+  bool discarding_ = false;    // oversize: drop bytes until the next 0x00
+  Packet packet_ = {};
   LinkCounters counters_ = {0, 0, 0, 0, 0};
 };
+
+/**
+ * A decoder for packets of at most @p MaxPacket bytes, longer ones counted as oversize.
+ * Fixed buffer only (cobs_max_encoded(MaxPacket) bytes, all zero at start: .bss), no heap.
+ * A smaller MaxPacket than kMaxPacket is for a reader that only looks for short packets
+ * (the firmware's ESTOP look-ahead): its counters then differ from the protocol's.
+ */
+template <std::size_t MaxPacket>
+class BasicFrameDecoder : public FrameDecoderBase {
+  static_assert(MaxPacket >= kMinPacket && MaxPacket <= kMaxPacket, "a packet is 5..kMaxPacket bytes");
+
+ public:
+  /**
+   * @brief Consume one byte from the line.
+   * @return true when this byte (a 0x00) completed a CRC-good packet, then available
+   * from packet() until the next byte is pushed.
+   */
+  bool push(std::uint8_t byte) { return FrameDecoderBase::push(byte, frame_, MaxPacket); }
+
+ private:
+  std::uint8_t frame_[cobs_max_encoded(MaxPacket)] = {};
+};
+
+/** The protocol's decoder: every packet of up to kMaxPacket bytes. */
+using FrameDecoder = BasicFrameDecoder<kMaxPacket>;
 
 }  // namespace virhc::proto

@@ -592,6 +592,29 @@ TEST(decoded_packet_over_kmaxpacket_is_oversize) {
   CHECK(fed.packets == 0 && dec.counters().oversize_frames == 1 && error_total(dec.counters()) == 1);
 }
 
+TEST(short_decoder_returns_only_short_packets_and_keeps_in_step) {
+  // The firmware's ESTOP look-ahead: an ESTOP behind a CONFIGURE (longer than it holds),
+  // behind oversize junk and a 6-byte packet, is still found; the others are oversize to it.
+  BasicFrameDecoder<kMinPacket + Estop::kSize> ahead;
+  static_assert(sizeof ahead < 128, "the look-ahead holds one short frame, not a protocol frame");
+  std::uint8_t stream[3 * kMaxFrame];
+  std::size_t n = 0;
+  const Vector* v = find_vector("configure");
+  if (!v) return;
+  std::memcpy(stream + n, v->frame, v->len);
+  n += v->len;
+  const std::uint8_t one = 0x7F;
+  n += encode_frame(MsgType::Reset, 3, &one, 1, stream + n, sizeof stream - n);  // 6 bytes: too long
+  n += encode_frame(MsgType::Estop, 9, nullptr, 0, stream + n, sizeof stream - n);
+  int found = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!ahead.push(stream[i])) continue;
+    ++found;
+    CHECK(ahead.packet().type == MsgType::Estop && ahead.packet().seq == 9 && ahead.packet().len == 0);
+  }
+  CHECK(found == 1 && ahead.counters().frames_ok == 1 && ahead.counters().oversize_frames == 2);
+}
+
 TEST(encode_frame_needs_room) {
   const std::uint8_t payload[2] = {0x04, 0x04};
   std::uint8_t out[kMaxFrame];

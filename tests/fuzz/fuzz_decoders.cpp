@@ -203,10 +203,20 @@ void check_cobs(const std::uint8_t* data, std::size_t size) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   FrameDecoder dec;
+  // The firmware's ESTOP look-ahead: returns exactly the packets of dec no longer than its own.
+  BasicFrameDecoder<kMinPacket + Estop::kSize> lookahead;
   ModelDecoder model;
   for (std::size_t i = 0; i < size; ++i) {
     const LinkCounters before = dec.counters();
     const bool got = dec.push(data[i]);
+    const bool seen_ahead = lookahead.push(data[i]);
+    FUZZ_CHECK(seen_ahead == (got && dec.packet().len <= Estop::kSize),
+               "byte %zu: the look-ahead decoder returned %d, the full one %d", i, seen_ahead, got);
+    FUZZ_CHECK(!seen_ahead || (lookahead.packet().len == dec.packet().len &&
+                               lookahead.packet().type == dec.packet().type &&
+                               lookahead.packet().seq == dec.packet().seq &&
+                               lookahead.packet().version == dec.packet().version),
+               "byte %zu: the look-ahead decoder's packet differs", i);
     const LinkCounters after = dec.counters();
     const Outcome want = model.push(data[i]);
     FUZZ_CHECK(total(after) - total(before) <= 1, "byte %zu incremented %u counters", i, total(after) - total(before));

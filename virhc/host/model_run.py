@@ -99,13 +99,24 @@ def generated_dir(model: MechanicalModel, spec: str, discretization: str = "vi")
 
 
 def build_dir(model: MechanicalModel, board: bool = False, discretization: str = "vi") -> Path:
-    """``build-<name>[-<discretization>]`` (``build-board-...``); the default model's VI is
-    ``make build``'s build/."""
+    """``build-<name>[-<discretization>]``; for the board selected (host.qemu.get_board)
+    ``build-board-...`` (the M7) or ``build-board-m4f-...``. The default model's VI is ``make
+    build``'s build/ and ``make board``'s build-board/ or ``make board-m4f``'s build-board-m4f/."""
+    from .targets import board_build_dir
+
     if model.name == DEFAULT_MODEL and discretization == "vi":
-        return Path(os.environ.get("VIRHC_BOARD_BUILD_DIR" if board else "VIRHC_BUILD_DIR",
-                                   WORK_ROOT / ("build-board" if board else "build")))
+        return board_build_dir() if board else Path(os.environ.get("VIRHC_BUILD_DIR", WORK_ROOT / "build"))
     name = f"{model.name}{_suffix(discretization)}"
-    return WORK_ROOT / (f"build-board-{name}" if board else f"build-{name}")
+    return board_build_dir().parent / f"{board_build_dir().name}-{name}" if board else WORK_ROOT / f"build-{name}"
+
+
+def _board_configuration() -> dict[str, str]:
+    """What tools/build-board.sh configures a tree of the selected board with: the M4F
+    computes in float, its FPU's own type (as ``make board-m4f``)."""
+    from .qemu import get_board
+
+    board = get_board().name
+    return {"VIRHC_BOARD": board, **({"VIRHC_REAL": "float"} if board == "m4f" else {})}
 
 
 def ensure_host_firmware(model: MechanicalModel, spec: str, discretization: str = "vi") -> Path:
@@ -161,7 +172,7 @@ def ensure_board_firmware(model: MechanicalModel, spec: str, discretization: str
     build = build_dir(model, board=True, discretization=discretization)
     with _build_lock(build):
         gen = generated_dir(model, spec, discretization)
-        env = dict(os.environ, BOARD_BUILD=str(build), VIRHC_MODEL=model.name)
+        env = dict(os.environ, BOARD_BUILD=str(build), VIRHC_MODEL=model.name, **_board_configuration())
         if gen:
             env["VIRHC_GENERATED_DIR"] = str(gen)
         _run([str(SOURCE_ROOT / "tools" / "build-board.sh"), f"{model.name}_fw"], f"building the board's {model.name}_fw",
@@ -208,10 +219,11 @@ def open_model_target(model: MechanicalModel, spec: str, target: str,
 def board_figures(res: ModelLoopResult, elf: Path) -> dict:
     """Instructions per optimizing step (the board clock counts instructions) and the ELF's size."""
     from .board_figures import elf_sizes
-    from .qemu import instructions_from_us
+    from .qemu import firmware_board, firmware_precision, instructions_from_us
 
     steps = sorted(instructions_from_us(int(us)) for us, it in zip(res.compute_us, res.iterations) if it > 0)
-    return {"instructions_per_step": {"median": steps[len(steps) // 2] if steps else None,
+    return {"name": firmware_board(elf), "precision": firmware_precision(elf),
+            "instructions_per_step": {"median": steps[len(steps) // 2] if steps else None,
                                       "max": steps[-1] if steps else None},
             "elf": elf_sizes(elf)}
 

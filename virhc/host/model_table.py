@@ -3,8 +3,9 @@
 For each model: IK (the reference map, open loop; for a force input the reference force, 0),
 LQR and RHC at the model's own rate and horizon (its tuning; 10 Hz and 15 steps unless it says
 otherwise) on the host firmware over the model's built-in reference, nominal generic plant;
-RHC also on the emulated board for its instruction counts (``--no-board`` skips it). Prints the markdown table the
-README carries, writes ``models.json`` and ``models.png`` (each model's tracking under RHC).
+RHC also on each emulated board (``--boards``: the Cortex-M7 in double, the Cortex-M4F in float)
+for its instruction counts and footprint (``--no-board`` skips them). Prints the markdown table
+the README carries, writes ``models.json`` and ``models.png`` (each model's tracking under RHC).
 """
 from __future__ import annotations
 
@@ -17,53 +18,67 @@ from virhc.models import MODELS
 
 from .model_loop import ModelLoopSettings, model_codec
 from .model_run import run_model
+from .qemu import BOARDS, select_board
 
 CONTROLLERS = ("ik", "lqr", "rhc")
 DURATION_S = 12.0  # a period of crane3d's figure eight, longer than the others' periods
 
 
-def _runs(models, board: bool):
+def _runs(models, boards):
     for name in models:
         for controller in CONTROLLERS:
-            yield name, controller, "host"
-        if board:
-            yield name, "rhc", "qemu"
+            yield name, controller, "host", None
+        for board in boards:
+            yield name, "rhc", "qemu", board
 
 
-def measure(out: Path, models=None, board: bool = True, progress: bool = True) -> list[dict]:
+def _key(summary: dict) -> tuple:
+    board = summary.get("board", {}).get("name") if summary["target"] == "qemu" else None
+    return summary["model"], summary["controller"], summary["target"], board
+
+
+def measure(out: Path, models=None, boards=tuple(BOARDS), progress: bool = True) -> list[dict]:
     """Run the table's cases; one summary dict per run (as ``run --model`` writes)."""
     models = list(models or MODELS)
-    runs = list(_runs(models, board))
+    runs = list(_runs(models, boards))
     rows = []
-    for name, controller, target in tqdm(runs, desc="models", disable=not progress):
+    for name, controller, target, board in tqdm(runs, desc="models", disable=not progress):
         own = model_codec(MODELS[name]).classes["Configure"]()  # the model's own rate and horizon
         settings = ModelLoopSettings(controller=controller, rate_hz=own.rate_hz, horizon=own.horizon,
                                      duration_s=DURATION_S)
-        res = run_model(name, target, out / f"{name}_{controller}_{target}", settings, "nominal", progress=False)
+        if board is not None:
+            select_board(board)
+        where = f"{target}-{board}" if board else target
+        res = run_model(name, target, out / f"{name}_{controller}_{where}", settings, "nominal", progress=False)
         rows.append(res["summary"])
     return rows
 
 
 def markdown(rows: list[dict]) -> str:
-    by = {(r["model"], r["controller"], r["target"]): r for r in rows}
+    by = {_key(r): r for r in rows}
     models = list(dict.fromkeys(r["model"] for r in rows))
-    lines = ["| model | nq / nx / nu / ny | rate, N | RMS IK | RMS LQR | RMS RHC | RHC iterations (median / max) "
-             "| RHC solve, host (median / max) | RHC board instructions (median / max) | board flash / RAM |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    boards = list(dict.fromkeys(k[3] for k in by if k[3] is not None))
+    precision = {k[3]: r["board"]["precision"] for k, r in by.items() if k[3] is not None}
+    head = ["model", "nq / nx / nu / ny", "rate, N", "RMS IK", "RMS LQR", "RMS RHC", "RHC iterations (median / max)",
+            "RHC solve, host (median / max)"]
+    for b in boards:
+        head += [f"RHC {b.upper()} ({precision[b]}) instructions (median / max)", f"{b.upper()} flash / RAM"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name in models:
         m = MODELS[name]
-        rhc = by[(name, "rhc", "host")]
+        rhc = by[(name, "rhc", "host", None)]
         cells = [name, f"{m.nq} / {m.nx} / {m.nu} / {m.ny}", f"{rhc['rate_hz']:g} Hz, {rhc['horizon']}"]
-        cells += [f"{by[(name, c, 'host')]['rms_error']:.4f}" for c in CONTROLLERS]
+        cells += [f"{by[(name, c, 'host', None)]['rms_error']:.4f}" for c in CONTROLLERS]
         cells.append(f"{rhc['iterations_median']:g} / {rhc['iterations_max']}")
         cells.append(f"{rhc['compute_us_median']:g} / {rhc['compute_us_max']} us")
-        board = by.get((name, "rhc", "qemu"), {}).get("board")
-        if board:
-            ins, elf = board["instructions_per_step"], board["elf"] or {}
-            cells.append(f"{ins['median']:,} / {ins['max']:,}")
-            cells.append(f"{elf.get('flash_bytes', 0):,} / {elf.get('ram_bytes', 0):,} B")
-        else:
-            cells += ["-", "-"]
+        for b in boards:
+            board = by.get((name, "rhc", "qemu", b), {}).get("board")
+            if board:
+                ins, elf = board["instructions_per_step"], board["elf"] or {}
+                cells.append(f"{ins['median']:,} / {ins['max']:,}")
+                cells.append(f"{elf.get('flash_bytes', 0):,} / {elf.get('ram_bytes', 0):,} B")
+            else:
+                cells += ["-", "-"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -101,7 +116,7 @@ def plot(out: Path, rows: list[dict]) -> Path:
 def cmd_models(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    rows = measure(out, args.models, board=not args.no_board, progress=not args.no_progress)
+    rows = measure(out, args.models, boards=() if args.no_board else args.boards, progress=not args.no_progress)
     (out / "models.json").write_text(json.dumps(rows, indent=2) + "\n")
     table = markdown(rows)
     (out / "models.md").write_text(table + "\n")
@@ -113,5 +128,7 @@ def cmd_models(args) -> int:
 def add_arguments(p) -> None:
     p.add_argument("--out", default="out/models", metavar="DIR", help="output directory (default out/models)")
     p.add_argument("--models", nargs="+", metavar="NAME", help=f"only these (default all: {', '.join(MODELS)})")
+    p.add_argument("--boards", nargs="+", choices=list(BOARDS), default=list(BOARDS), metavar="BOARD",
+                   help=f"the emulated boards RHC runs on (default all: {', '.join(BOARDS)}; the M4F in float)")
     p.add_argument("--no-board", action="store_true", help="skip the emulated board runs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

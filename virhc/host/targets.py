@@ -34,6 +34,15 @@ _BOARD_ELF_ENV = {
 }
 
 
+def board_build_dir(board: str | None = None) -> Path:
+    """The crane's board build tree for ``board`` (None: the selected one): VIRHC_BOARD_BUILD_DIR
+    or build-board/ (m7), VIRHC_BOARD_M4F_BUILD_DIR or build-board-m4f/ (m4f)."""
+    from .qemu import get_board
+
+    _, build_env, default = _BOARD_ELF_ENV[get_board(board).name]
+    return Path(os.environ.get(build_env, WORK_ROOT / default))
+
+
 def board_elf_path(board: str | None = None) -> Path:
     """The crane's board firmware ELF for ``board`` (None: the selected one, host.qemu.get_board).
 
@@ -43,12 +52,10 @@ def board_elf_path(board: str | None = None) -> Path:
     """
     from .qemu import get_board
 
-    elf_env, build_env, default = _BOARD_ELF_ENV[get_board(board).name]
-    env = os.environ.get(elf_env)
+    env = os.environ.get(_BOARD_ELF_ENV[get_board(board).name][0])
     if env:
         return Path(env)
-    build = Path(os.environ.get(build_env, WORK_ROOT / default))
-    return build / "runtime" / "hal" / "board" / "crane_fw.elf"
+    return board_build_dir(board) / "runtime" / "hal" / "board" / "crane_fw.elf"
 
 
 @dataclass

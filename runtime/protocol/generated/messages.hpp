@@ -4,6 +4,7 @@
 
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 
@@ -295,6 +296,11 @@ struct Error {
   char message[kMessageLen + 1];  ///< short fixed text naming what was wrong, NUL-padded ASCII (NUL-terminated)
 };
 static_assert(Error::kSize <= kMaxPayload, "ERROR must fit a packet for this model");
+
+/** The longest payload a device sends, for this model: a transmit buffer of
+ * kMaxFrame bytes is mostly unused on a device (the 1024-byte limit is CONFIGURE's
+ * room to grow with the model), so the firmware's is sized by this. */
+constexpr std::size_t kMaxDevicePayload = std::max({Ack::kMaxSize, Info::kMaxSize, Started::kMaxSize, Command::kMaxSize, Telemetry::kMaxSize, Faults::kMaxSize, Log::kMaxSize, Error::kMaxSize});
 
 /** Why validate() refused a message: the field (its wire index) and a short text. */
 struct Refusal {

@@ -178,7 +178,7 @@ def _struct(m: Message) -> list[str]:
 
 def emit_header(schema: Schema) -> str:
     out = [_banner("The message catalog: structs, codecs, validators."), "#pragma once", "",
-           "#include <cstddef>", "#include <cstdint>", "",
+           "#include <algorithm>", "#include <cstddef>", "#include <cstdint>", "",
            "#include \"frame.hpp\"", "#include \"protocol_enums.hpp\"",
            "#include \"virhc_model.h\"  // the build's model (CMake VIRHC_MODEL)", "",
            "namespace virhc::proto {", "",
@@ -188,6 +188,11 @@ def emit_header(schema: Schema) -> str:
     out.append("")
     for m in schema.messages:
         out += _struct(m)
+    device_sizes = ", ".join(f"{m.cls}::kMaxSize" for m in schema.messages if not m.to_device)
+    out += ["/** The longest payload a device sends, for this model: a transmit buffer of",
+            " * kMaxFrame bytes is mostly unused on a device (the 1024-byte limit is CONFIGURE's",
+            " * room to grow with the model), so the firmware's is sized by this. */",
+            f"constexpr std::size_t kMaxDevicePayload = std::max({{{device_sizes}}});", ""]
     out += ["/** Why validate() refused a message: the field (its wire index) and a short text. */",
             "struct Refusal {", "  std::uint8_t field = kNoField;", "  const char* message = \"\";", "};", "",
             "/**",
