@@ -2,7 +2,9 @@
 IPOPT peer, and acados when .venv-acados exists (skipped with the reason when it does not).
 
 Bounds are loose, from measurements (3 s of nominal at 10 Hz, true state; docs/peers.md):
-IPOPT 1.71 cm RMS / 6.58 cm max, acados SQP 1.69 / 6.23, SQP-RTI 2.37 / 7.66.
+IPOPT 1.71 cm RMS / 6.58 cm max, acados SQP 1.69 / 6.23, SQP-RTI 2.37 / 7.66. On `limited`
+(3 s at 10 Hz, told the servos and bounds): IPOPT 7.39 / 16.58, acados SQP-RTI 7.35 / 16.56,
+where without them every peer diverged (67 to 93 cm RMS over 10 s).
 """
 from __future__ import annotations
 
@@ -14,8 +16,9 @@ import pytest
 
 from virhc.host.peers import acados_env
 from virhc.host.peers import continuous_crane as cc
+from virhc.host.peers import peer_actuation
 from virhc.host.peers.bench_peers import report_lines
-from virhc.host.peers.peer_loop import peer_settings, run_peer
+from virhc.host.peers.peer_loop import peer_settings, run_peer, violations
 from virhc.host.peers.peer_protocol import PeerError, PeerProcess, decode, encode
 from virhc.host.plant import SCENARIOS, CranePlant
 
@@ -40,6 +43,28 @@ def test_continuous_model_is_the_nominal_plant():
         assert np.allclose(np.asarray(y(xs)).ravel(), plant.payload(), atol=1e-8)
         th, om = plant.angle()
         assert math.isclose(xs[2], th, abs_tol=1e-8)
+
+
+def test_servo_model_is_the_servo_plant():
+    # With the servos' velocities as states, the model is the plant with 30 ms servos
+    # (the `servo` scenario: nominal parameters) while the servos stay within their
+    # acceleration (|vc - v| <= 20 m/s^2 x 30 ms = 0.6 m/s per command here).
+    import casadi as ca
+
+    from virhc.models import CRANE
+
+    prm, dt, tau = dict(CRANE.params), 0.1, (0.03, 0.03)
+    x, u = ca.SX.sym("x", cc.NX_SERVO), ca.SX.sym("u", cc.NU)
+    step = ca.integrator("F", "cvodes", {"x": x, "p": u, "ode": cc.rhs_servo(ca, x, u, prm, tau)}, 0.0, dt,
+                         {"abstol": 1e-12, "reltol": 1e-12})
+    y = ca.Function("y", [x], [cc.payload(ca, x, prm)])
+    plant = CranePlant(SCENARIOS["servo"], [0.0, 0.0, 0.0, 1.0])
+    xs = np.array([*cc.from_plant(0.0, 0.0, 0.0, 0.0, 1.0, 0.0), 0.0, 0.0])
+    for cmd in ([0.5, 0.0], [0.2, 0.3], [-0.3, -0.2], [0.0, 0.1], [0.4, 0.0]):
+        plant.advance(cmd, dt)
+        xs = np.asarray(step(x0=xs, p=cmd)["xf"]).ravel()
+        assert np.allclose(np.asarray(y(xs)).ravel(), plant.payload(), atol=1e-8)
+        assert np.allclose(xs[4:], plant.velocities()[2:], atol=1e-9)
 
 
 def test_protocol_round_trips_exactly():
@@ -95,9 +120,62 @@ def test_acados_peers_track_nominal():
         assert 0 < s["solve_us"]["median"] <= s["step_us"]["median"], (nlp, s)
 
 
+def test_peers_are_told_what_the_firmware_prediction_is():
+    # nominal: nothing (the peers as before the servo model existed); limited: servos, the
+    # servos' speed, and |vc - v| <= accel_max tau = 4 m/s^2 x 30 ms.
+    nominal = peer_actuation.of(peer_settings(10.0, "nominal"))
+    assert not nominal.servo and nominal.accel_bound is None
+    assert nominal.as_message() == {"limits": list(peer_settings(10.0, "nominal").limits), "servo_tau": None,
+                                    "accel_bound": None}
+    limited = peer_actuation.of(peer_settings(30.0, "limited"))
+    assert limited.servo_tau == (0.03, 0.03) and limited.limits[4:] == (1.5, 1.5)
+    assert limited.accel_bound == pytest.approx((0.12, 0.12))
+    realistic = peer_actuation.of(peer_settings(10.0, "realistic"))
+    assert realistic.servo and realistic.accel_bound is None  # the firmware does not plan within 20 m/s^2
+    with pytest.raises(ValueError, match="both axes or on none"):
+        peer_actuation.PeerActuation((0.03, 0.0), nominal.limits, (0.0, 0.0), False, 0.0, 0.1)
+
+
+def test_violations_count_each_limit():
+    settings = peer_settings(10.0, "limited")  # speed 1.5 m/s, accel 4 m/s^2 with tau 30 ms: |vc - v| <= 0.12
+    x = np.zeros((4, 8))
+    x[:, 2:4] = [0.0, 1.0]
+    x[:, 6:8] = [1.0, 0.0]  # the servos' velocities now
+    x[3, 2] = 0.95  # near the robot's end of the rail
+    vc = np.array([[1.1, 0.1], [1.6, 0.0], [0.8, -0.2], [1.05, 0.0]])
+    v = violations(settings, x, vc)
+    # tick 1: speed (1.6) and accel (0.6); tick 2: accel on both; tick 3: position (0.95 + 0.105 > 1)
+    assert (v["speed"], v["position"], v["accel"], v["total"]) == (1, 1, 3, 5), v
+    nominal = violations(peer_settings(10.0, "nominal"), x, vc)  # 3 m/s, no acceleration limit
+    assert (nominal["speed"], nominal["accel"]) == (0, 0), nominal
+
+
+@pytest.mark.parametrize("name", ["acados-rti", "ipopt"])
+def test_peer_on_limited_stays_bounded_within_the_limits(name):
+    # Told the servos and the firmware's bounds, a peer tracks `limited` and its commands keep
+    # them; without them every peer diverged there (docs/peers.md).
+    if name.startswith("acados") and not acados_env.available():
+        pytest.skip(acados_env.how_to_create())
+    from virhc.host.peers.bench_peers import make_peer
+
+    settings = peer_settings(10.0, "limited", duration_s=3.0)
+    peer = make_peer(name, settings)
+    try:
+        res = run_peer(peer, settings, "true")
+    finally:
+        peer.close()
+    s = res["summary"]
+    assert s["ended_early"] is None and s["rms_error_m"] < 0.12 and s["max_error_m"] < 0.30, s
+    assert s["violations"]["total"] == 0 and s["failed_solves"] == 0, s
+    vc, v = res["velocity"], res["x_true"][:-1, 6:8]  # the commands, and the servos' velocity at each tick
+    assert np.max(np.abs(vc)) <= 1.5 + 1e-6 and np.max(np.abs(vc - v)) <= 4.0 * 0.03 + 1e-6
+    target = res["q_true"][:-1, 2:] + settings.dt * vc
+    assert np.all(target >= np.array([-1.0, 0.3]) - 1e-6) and np.all(target <= np.array([1.0, 1.5]) + 1e-6)
+
+
 def test_report_says_how_to_get_acados_when_it_is_missing():
     row = {"controller": "ipopt", "rate_hz": 10.0, "scenario": "nominal", "state": "true", "rms_error_m": 0.01,
-           "max_error_m": 0.06, "violations": {"speed": 0, "position": 0, "beyond_servo_speed": 0},
+           "max_error_m": 0.06, "violations": {"speed": 0, "position": 0, "accel": 0, "beyond_servo_speed": 0},
            "iterations": {"median": 5, "max": 8}, "failed_solves": 0, "solve_us_median": 3000.0,
            "solve_us_max": 7000.0, "step_us_median": 8000.0, "step_us_max": 9000.0}
     text = "\n".join(report_lines({"rows": [row], "note": acados_env.how_to_create(), "acados": None,

@@ -5,6 +5,7 @@ import numpy as np
 
 from . import acados_env
 from . import continuous_crane as cc
+from . import peer_actuation
 from .peer_protocol import PeerProcess
 
 BUILD_ROOT = acados_env.ROOT / "build-acados"  # generated code; build-*/ is never committed
@@ -13,7 +14,7 @@ LABELS = {"rti": "acados SQP-RTI (one Gauss-Newton SQP iteration per tick)",
 
 
 class AcadosPeer:
-    state_kind = "continuous"  # takes [xr, r, th, vt] (continuous_crane.py)
+    state_kind = "continuous"  # takes [xr, r, th, vt, v_xr, v_r] (continuous_crane.py; servos' v used with servos)
 
     def __init__(self, settings, nlp: str = "sqp", integrator: str = "ERK", tol: float = 1e-6,
                  max_iter: int = 100, globalization: str = "MERIT_BACKTRACKING", build_root=BUILD_ROOT):
@@ -26,15 +27,22 @@ class AcadosPeer:
         globalization = globalization if nlp == "sqp" else "FIXED_STEP"
         self.n, self.dt = settings.horizon, settings.dt
         self.params = settings.model_params
+        self.actuation = act = peer_actuation.of(settings)
+        if act.accel_bound is not None and not act.servo:
+            raise ValueError("the acados peer bounds the acceleration through its servo states only: "
+                             f"accel_max {act.accel_max} with input_bounds needs servo_tau > 0, got {act.servo_tau}")
+        self.nx = cc.NX_SERVO if act.servo else cc.NX
+        # RK4 / Gauss steps of at most 50 ms: 2 per period at 10 Hz, 1 at 30 Hz; with servos at
+        # most tau / 2 as well (RK4 meets exp(-h / tau) to 4e-4 per step there, 2 % at h = tau).
+        h_max = min(0.05, 0.5 * min(act.servo_tau)) if act.servo else 0.05
+        steps = max(1, int(np.ceil(self.dt / h_max - 1e-9)))
         argv, env = acados_env.peer_command()
         self.proc = PeerProcess(argv, env=env)
-        # RK4 / Gauss steps of at most 50 ms: 2 per period at 10 Hz, 1 at 30 Hz.
-        steps = max(1, int(np.ceil(self.dt / 0.05 - 1e-9)))
         try:
             self.info = self.proc.request({
                 "op": "configure", "rate_hz": settings.rate_hz, "horizon": self.n,
                 "q_diag": list(settings.q_diag), "r_diag": list(settings.r_diag), "p_diag": list(settings.p_diag),
-                "limits": list(settings.limits), "params": self.params, "nlp": nlp, "integrator": integrator,
+                **act.as_message(), "params": self.params, "nlp": nlp, "integrator": integrator,
                 "tol": tol, "max_iter": max_iter, "steps_per_period": steps, "globalization": globalization,
                 "build_root": str(build_root)})
         except Exception:
@@ -44,7 +52,7 @@ class AcadosPeer:
     def step(self, x0, q_window) -> dict:
         n = self.n
         yref = [cc.stage_reference(q_window[i].tolist(), q_window[i + 1].tolist()) for i in range(n)]
-        reply = self.proc.request({"op": "step", "x": [float(v) for v in x0], "yref": yref,
+        reply = self.proc.request({"op": "step", "x": [float(v) for v in np.asarray(x0)[: self.nx]], "yref": yref,
                                    "yref_e": q_window[n].tolist()})
         reply["u"] = np.asarray(reply["u"], float)
         return reply

@@ -15,6 +15,14 @@ configured speed limits as input bounds and the position limits as state bounds 
 tick (real-time iteration), ``nlp: "sqp"`` iterates to convergence. Each tick warm-starts
 from the previous solution shifted by one stage.
 
+With ``servo_tau`` (the firmware's CONFIGURE field, see peer_actuation.py) the model has the
+first-order velocity servos as two more states (continuous_crane.rhs_servo), its input is the
+commanded velocity, and the bounds are the firmware's (runtime/core/input_barrier.hpp) as hard
+linear constraints ``lg <= C x + D u <= ug`` on every stage 0..N-1: the commanded configuration
+``(xr, r) + dt vc`` within the position limits and, with ``accel_bound``, ``|vc - v|`` within it
+(the servo's initial acceleration ``(vc - v) / tau`` within accel_max); the speed limits stay
+input bounds. Without servos the OCP is the one above, unchanged.
+
 Generated code and the solver library go to ``build_root/<name>/``, named by a hash of every
 setting that enters the code, and are reused when present (a second run does not rebuild).
 """
@@ -36,7 +44,7 @@ import peer_protocol  # noqa: E402
 
 # Keys of the configure message that change the generated code (the rest are per run).
 CODE_KEYS = ("rate_hz", "horizon", "q_diag", "r_diag", "p_diag", "limits", "params", "nlp", "integrator",
-             "max_iter", "tol", "steps_per_period", "globalization")
+             "max_iter", "tol", "steps_per_period", "globalization", "servo_tau", "accel_bound")
 
 
 def solver_name(config: dict) -> str:
@@ -53,13 +61,15 @@ def build_ocp(config: dict, name: str, export_dir: Path):
     dt, n = 1.0 / config["rate_hz"], int(config["horizon"])
     xr_min, xr_max, r_min, r_max, vx_max, vr_max = config["limits"]
 
-    x, u, xdot = ca.SX.sym("x", cc.NX), ca.SX.sym("u", cc.NU), ca.SX.sym("xdot", cc.NX)
-    f = cc.rhs(ca, x, u, prm)
+    servo = config.get("servo_tau")
+    nx = cc.NX_SERVO if servo else cc.NX
+    x, u, xdot = ca.SX.sym("x", nx), ca.SX.sym("u", cc.NU), ca.SX.sym("xdot", nx)
+    f = cc.rhs_servo(ca, x, u, prm, servo) if servo else cc.rhs(ca, x, u, prm)
     model = AcadosModel()
     model.name, model.x, model.u, model.xdot = name, x, u, xdot
     model.f_expl_expr = f
     model.f_impl_expr = xdot - f
-    model.cost_y_expr = cc.cost_y(ca, x, u, prm, dt)
+    model.cost_y_expr = cc.cost_y_servo(ca, x, u, prm, dt) if servo else cc.cost_y(ca, x, u, prm, dt)
     model.cost_y_expr_e = cc.cost_y_e(ca, x, prm)
 
     ocp = AcadosOcp()
@@ -71,10 +81,13 @@ def build_ocp(config: dict, name: str, export_dir: Path):
     ocp.cost.yref, ocp.cost.yref_e = np.zeros(cc.NY), np.zeros(cc.NY_E)
 
     c = ocp.constraints
-    c.x0 = np.array([0.0, 1.0, 0.0, 0.0])
+    c.x0 = np.r_[0.0, 1.0, 0.0, 0.0, np.zeros(nx - cc.NX)]
     c.idxbu, c.lbu, c.ubu = np.array([0, 1]), np.array([-vx_max, -vr_max]), np.array([vx_max, vr_max])
-    c.idxbx, c.lbx, c.ubx = np.array([0, 1]), np.array([xr_min, r_min]), np.array([xr_max, r_max])
-    c.idxbx_e, c.lbx_e, c.ubx_e = np.array([0, 1]), np.array([xr_min, r_min]), np.array([xr_max, r_max])
+    if servo:
+        _servo_bounds(c, np, nx, dt, config["limits"], config.get("accel_bound"))
+    else:  # ideal servos: the next state's (xr, r) is the commanded configuration
+        c.idxbx, c.lbx, c.ubx = np.array([0, 1]), np.array([xr_min, r_min]), np.array([xr_max, r_max])
+        c.idxbx_e, c.lbx_e, c.ubx_e = np.array([0, 1]), np.array([xr_min, r_min]), np.array([xr_max, r_max])
 
     o = ocp.solver_options
     o.tf = n * dt
@@ -92,6 +105,28 @@ def build_ocp(config: dict, name: str, export_dir: Path):
     o.print_level = 0
     ocp.code_export_directory = str(export_dir / "c_generated_code")
     return ocp
+
+
+def _servo_bounds(c, np, nx: int, dt: float, limits, accel_bound) -> None:
+    """The firmware's bounds with servos, as rows of ``lg <= C x + D u <= ug`` (stages 0..N-1):
+    position of the commanded configuration ``(xr, r) + dt vc`` and, with ``accel_bound``,
+    ``-b <= vc - v <= b`` per input (v: the servo's velocity, x[4:6])."""
+    xr_min, xr_max, r_min, r_max = limits[:4]
+    rows = []  # (C row, D row, lower, upper)
+
+    def row(x_index, x_coef, u_index, u_coef, lower, upper):
+        cx, du = np.zeros(nx), np.zeros(cc.NU)
+        cx[x_index], du[u_index] = x_coef, u_coef
+        rows.append((cx, du, lower, upper))
+
+    row(0, 1.0, 0, dt, xr_min, xr_max)
+    row(1, 1.0, 1, dt, r_min, r_max)
+    for i, b in enumerate(accel_bound or ()):
+        if not b > 0:
+            raise ValueError(f"accel_bound[{i}] must be > 0 (m/s), got {b!r}")
+        row(cc.NX + i, -1.0, i, 1.0, -b, b)
+    c.C, c.D = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
+    c.lg, c.ug = np.array([r[2] for r in rows]), np.array([r[3] for r in rows])
 
 
 class AcadosCrane:
@@ -129,7 +164,7 @@ class AcadosCrane:
             for i in range(n + 1):
                 s.set(i, "x", x0)
             for i in range(n):
-                s.set(i, "u", np.zeros(cc.NU))
+                s.set(i, "u", x0[cc.NX:] if x0.size > cc.NX else np.zeros(cc.NU))  # servos: hold their velocity
             self.started = True
         s.set(0, "lbx", x0)
         s.set(0, "ubx", x0)

@@ -16,12 +16,20 @@ so this model is exactly the `nominal` plant (ideal servos, nominal mass and dam
     vt' = -g sin th - (c/m) vt - om (v_xr sin th + v_r)
 
 (tangential Newton ``a_t = -g sin th - (c/m) v_t``, and ``d(v.e_t)/dt = a_t - om v_radial``).
+
+With velocity servos (the firmware's prediction with CONFIGURE ``servo_tau``,
+runtime/core/servo_lag.hpp) the velocities are states: ``x = [xr, r, th, vt, v_xr, v_r]``,
+input the *commanded* velocities ``vc``, and each servo is ``v' = (vc - v) / tau``. The four
+equations above hold as they are with the servos' (now continuous) velocities: ``xr''``
+cancels from ``vt'`` (``vt' = xr'' cos th - xr' om sin th + r' om + r om'`` and the plant's
+tangential equation ``r om' = -g sin th - (c/m) vt - xr'' cos th - 2 r' om``).
 """
 from __future__ import annotations
 
 import math
 
 NX, NU = 4, 2
+NX_SERVO = NX + NU  # with servos: the servos' velocities appended
 NY, NY_E = 10, 4  # stage / terminal cost outputs (see cost_y)
 
 
@@ -37,6 +45,13 @@ def rhs(ca, x, u, prm):
     om = omega(ca, x, u)
     v_radial = u[0] * s + u[1]
     return ca.vertcat(u[0], u[1], om, -prm["g"] * s - prm["c"] / prm["m"] * vt - om * v_radial)
+
+
+def rhs_servo(ca, x, vc, prm, tau):
+    """x' of the model with first-order velocity servos (time constants ``tau``, each > 0):
+    ``x = [xr, r, th, vt, v_xr, v_r]``, ``vc`` the commanded velocities."""
+    v = x[NX:NX_SERVO]
+    return ca.vertcat(rhs(ca, x[:NX], v, prm), (vc[0] - v[0]) / tau[0], (vc[1] - v[1]) / tau[1])
 
 
 def payload(ca, x, prm):
@@ -62,6 +77,16 @@ def cost_y(ca, x, u, prm, dt):
     pv = payload_velocity(ca, x, u)
     return ca.vertcat(payload(ca, x, prm), x[0], x[1], prm["m"] * pv[0], prm["m"] * pv[1],
                       u[0], u[1], x[0] + dt * u[0], x[1] + dt * u[1])
+
+
+def cost_y_servo(ca, x, vc, prm, dt):
+    """cost_y of the servo model, in the same order. The VI's state holds the servos' velocities
+    at the tick (servo_lag.hpp), here the state's ``v``; its input ``u_k`` is the configuration
+    commanded for the next tick, ``(xr, r) + dt vc``, as the firmware sends ``vc = (u - q) / dt``."""
+    v = x[NX:NX_SERVO]
+    pv = payload_velocity(ca, x, v)
+    return ca.vertcat(payload(ca, x, prm), x[0], x[1], prm["m"] * pv[0], prm["m"] * pv[1],
+                      v[0], v[1], x[0] + dt * vc[0], x[1] + dt * vc[1])
 
 
 def cost_y_e(ca, x, prm):

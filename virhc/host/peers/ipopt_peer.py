@@ -9,6 +9,11 @@ configuration). Each tick warm-starts from the previous solution shifted by one 
 rollout the baseline builds its primal guess from), as the firmware's RHC does.
 
 The command sent to the plant is the firmware's: ``(u_0 - q_kin) / dt``, i.e. ``X[v, 1]``.
+
+Where the firmware's prediction has servos or an acceleration bound (``realistic``, ``limited``:
+peer_actuation.py) the NLP is ipopt_servo_window.py's instead: the VI wrapped with the servos
+as the firmware wraps it, the speed and acceleration bounds as constraint rows. ``nominal``
+keeps the baseline's NLP above, unchanged.
 """
 from __future__ import annotations
 
@@ -20,6 +25,7 @@ from virhc import codegen
 
 from ..ipopt_baseline import IpoptWindowSolver
 from ..reference_optimizer import rollout
+from . import peer_actuation
 
 INF = 1e20  # IPOPT's "no bound"
 
@@ -33,8 +39,18 @@ class IpoptPeer:
         self.settings = settings
         self.dt, self.n = settings.dt, settings.horizon
         self.model = codegen.load_model("crane", dt=self.dt, **settings.model_params)
-        self.window = IpoptWindowSolver(self.model, self.n, settings.q_diag, settings.r_diag, settings.p_diag, tol)
-        self.lbx, self.ubx = self._bounds(settings.limits)
+        act = peer_actuation.of(settings)
+        if act.servo or act.accel_bound is not None:
+            from .ipopt_servo_window import ServoWindowSolver
+
+            self.window = ServoWindowSolver(self.model, self.n, settings.q_diag, settings.r_diag, settings.p_diag,
+                                            act.servo_tau, act.limits, act.accel_bound, tol)
+            self.model = self.window.lagged  # the warm start rolls out the servo-wrapped VI
+            self.lbx, self.ubx, self.lbg, self.ubg = self.window.lbx, self.window.ubx, self.window.lbg, self.window.ubg
+        else:
+            self.window = IpoptWindowSolver(self.model, self.n, settings.q_diag, settings.r_diag, settings.p_diag, tol)
+            self.lbx, self.ubx = self._bounds(act.limits)
+            self.lbg = self.ubg = 0
         self.previous = None  # the last window's inputs, for the warm start
         self.previous_z = None  # and its whole primal solution
 
@@ -79,7 +95,7 @@ class IpoptPeer:
         z0 = self._primal_guess(x0, guess, uref)
         p = np.concatenate([x0, xref.ravel(), uref.ravel()])
         ts = time.perf_counter()
-        sol = self.window.solver(x0=z0, p=p, lbg=0, ubg=0, lbx=self.lbx, ubx=self.ubx)
+        sol = self.window.solver(x0=z0, p=p, lbg=self.lbg, ubg=self.ubg, lbx=self.lbx, ubx=self.ubx)
         solve_us = (time.perf_counter() - ts) * 1e6
         stats = self.window.solver.stats()
         z = np.asarray(sol["x"]).ravel()

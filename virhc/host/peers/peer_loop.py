@@ -3,7 +3,8 @@ firmware's reference (virhc/host/reference.py) and tick timing, in lockstep, wit
 
 Per tick k: measure, give the peer its state (state_sources.py) and the reference
 configurations at t_k .. t_{k+N+1}, apply its velocity command for one period. The command
-is not clamped: a peer's violations are what it commands (see ``violations``).
+is not clamped: a peer's violations are what it commands (see ``violations``). What a peer is
+told of the servos and bounds is the firmware's prediction (peer_actuation.py).
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from ..metrics import normed_cost, stats, tracking_errors
 from ..plant import SCENARIOS, CranePlant
 from ..reference import Superellipse
 from ..settings import RunSettings
-from . import state_sources
+from . import peer_actuation, state_sources
 
 H0 = CRANE.params["h0"]
 TOL = 1e-6  # m, m/s: rounding, not a violation
@@ -30,18 +31,32 @@ def peer_settings(rate_hz: float, scenario: str, horizon: int = 15, duration_s: 
                        scenario=scenario, seed=seed)
 
 
-def violations(settings: RunSettings, q_kin: np.ndarray, velocity: np.ndarray, servo_speed: float) -> dict:
-    """Command components beyond the configured limits: speed (|v| over v_max), position
-    (where an ideal servo takes the axis in one period, q + dt v, outside [min, max]); and
-    beyond the plant's servo speed (what a `realistic` servo saturates)."""
-    xr_min, xr_max, r_min, r_max, vx_max, vr_max = settings.limits
+def violations(settings: RunSettings, x_kin: np.ndarray, velocity: np.ndarray) -> dict:
+    """Command components beyond a limit, as commanded (the peers' commands are not clamped).
+
+    ``x_kin`` (ticks, 8): the true VI state ``[q, p, v]`` at each command's tick (kinematic
+    configurations ``q[2:4]``, servo velocities ``v``); ``velocity`` the commands ``vc``.
+    speed: ``|vc|`` over the speed limit the controller is told (the configured one, at most the
+    servo's: peer_actuation.py); position: the commanded configuration ``q + dt vc`` outside its
+    range; accel: beyond the plant servo's acceleration, where it has one (``realistic``
+    20 m/s^2, ``limited`` 4 m/s^2): ``|vc - v| > accel_max tau``, where the servo's initial
+    acceleration ``(vc - v) / tau`` saturates (``accel_max dt`` for a lag-free servo), which on
+    ``limited`` is the bound the controllers are told; beyond_servo_speed: over the plant's
+    servo speed (kept for the record: at most the speed count, the speed limit is the servo's)."""
+    cfg = SCENARIOS[settings.scenario]
+    xr_min, xr_max, r_min, r_max, vx_max, vr_max = peer_actuation.of(settings).limits
     ok = np.all(np.isfinite(velocity), axis=1)
-    v, q = velocity[ok], q_kin[ok]
-    speed = int(np.sum(np.abs(v) > np.array([vx_max, vr_max]) + TOL))
-    target = q + settings.dt * v
+    vc, q, v = velocity[ok], x_kin[ok, 2:4], x_kin[ok, 6:8]
+    speed = int(np.sum(np.abs(vc) > np.array([vx_max, vr_max]) + TOL))
+    target = q + settings.dt * vc
     position = int(np.sum(target < np.array([xr_min, r_min]) - TOL) + np.sum(target > np.array([xr_max, r_max]) + TOL))
-    servo = int(np.sum(np.abs(v) > servo_speed + TOL)) if math.isfinite(servo_speed) else 0
-    return {"speed": speed, "position": position, "total": speed + position, "beyond_servo_speed": servo}
+    accel = 0
+    if math.isfinite(cfg.accel_max):
+        jump = cfg.accel_max * (cfg.servo_tau if cfg.servo_tau > 0 else settings.dt)
+        accel = int(np.sum(np.abs(vc - v) > jump + TOL))
+    servo = int(np.sum(np.abs(vc) > cfg.speed_max + TOL)) if math.isfinite(cfg.speed_max) else 0
+    return {"speed": speed, "position": position, "accel": accel, "total": speed + position + accel,
+            "beyond_servo_speed": servo}
 
 
 def run_peer(peer, settings: RunSettings, state: str = "true", progress: bool = False) -> dict:
@@ -51,7 +66,7 @@ def run_peer(peer, settings: RunSettings, state: str = "true", progress: bool = 
     q_ref = ref.configs(np.arange(steps + n + 2) * dt)  # every tick's window, once
     cfg = SCENARIOS[settings.scenario]
     plant = CranePlant(cfg, q_ref[0], seed=settings.seed, h0=H0)
-    source = state_sources.make(state, dt)
+    source = state_sources.make(state, dt, peer_actuation.of(settings).latency_s)
     q_true = np.full((steps + 1, 4), np.nan)
     x_true = np.full((steps + 1, 8), np.nan)
     vel = np.full((steps, 2), np.nan)
@@ -92,7 +107,7 @@ def run_peer(peer, settings: RunSettings, state: str = "true", progress: bool = 
         "horizon": n, "scenario": settings.scenario, "state": state, "steps": steps, "seed": settings.seed,
         "rms_error_m": float(np.sqrt(np.mean(err ** 2))), "max_error_m": float(err.max()),
         "normed_cost": normed_cost(settings, x_true, u_cmd, q_ref[: last + 1]),
-        "violations": violations(settings, q_true[:-1, 2:], vel, cfg.speed_max),
+        "violations": violations(settings, x_true[:-1], vel),
         "solve_us": stats(solve_us), "step_us": stats(step_us),
         "iterations": {"median": float(np.median(iters)), "max": int(iters.max())},
         "failed_solves": int(np.sum(status != 0)),
@@ -100,5 +115,5 @@ def run_peer(peer, settings: RunSettings, state: str = "true", progress: bool = 
         "plant": {"slack_events": plant.slack_events, "min_tension_n": plant.min_tension},
         "ended_early": ended,
     }
-    return {"summary": summary, "t": np.arange(last + 1) * dt, "q_true": q_true, "q_ref": q_ref[: last + 1],
-            "error": err, "velocity": vel}
+    return {"summary": summary, "t": np.arange(last + 1) * dt, "q_true": q_true, "x_true": x_true,
+            "q_ref": q_ref[: last + 1], "error": err, "velocity": vel}
