@@ -54,7 +54,7 @@ class Problem:
     guess: np.ndarray
     q: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())
     r: np.ndarray = field(default_factory=lambda: WEIGHTS_R.copy())
-    p: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())
+    p: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())  # the diagonal, or the whole matrix
     bounds: Bounds | None = None
     servo_tau: tuple | None = None  # the inputs act through velocity servos (virhc.codegen.servo_lag)
 
@@ -71,7 +71,8 @@ class Problem:
         return mdl if self.servo_tau is None else ServoLagModel(mdl, self.servo_tau)
 
     def cost(self) -> QuadraticCost:
-        return QuadraticCost(np.diag(self.q), np.diag(self.r), np.diag(self.p), self.xref, self.uref)
+        p = np.diag(self.p) if np.ndim(self.p) == 1 else np.asarray(self.p, float)
+        return QuadraticCost(np.diag(self.q), np.diag(self.r), p, self.xref, self.uref)
 
     def barrier(self) -> InputBarrier | None:
         if self.bounds is None:
@@ -121,6 +122,22 @@ def bounded_problems() -> dict[str, Problem]:
     pb.guess[0, 0] += 0.3  # 3 m/s in the first step: twice the bound
     cases["infeasible warm start 10 Hz"] = pb
     return cases
+
+
+def lqr_cost_to_go(pb: Problem) -> np.ndarray:
+    """The LQR's cost-to-go about rest where ``pb``'s reference starts (SciPy's DARE of its
+    weights): the terminal matrix of CONFIGURE terminal_lqr."""
+    import scipy.linalg
+
+    mdl = codegen.load_model("crane", dt=pb.dt)
+    q_eq = pb.xref[0, :4]
+    A, B = mdl.linearize(mdl.rest_state(q_eq), q_eq[2:])
+    return scipy.linalg.solve_discrete_are(A, B, np.diag(pb.q), np.diag(pb.r))
+
+
+def with_lqr_terminal(pb: Problem) -> Problem:
+    pb.p = lqr_cost_to_go(pb)
+    return pb
 
 
 class OptimizerDriver:

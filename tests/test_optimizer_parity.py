@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from virhc.host.reference_optimizer import METHODS, ProjectionOptimizer, rollout
-from optimizer_problems import Bounds, OptimizerDriver, bounded_problems, full_horizon, reference_window
+from optimizer_problems import (Bounds, OptimizerDriver, bounded_problems, full_horizon, reference_window,
+                                with_lqr_terminal)
 
 
 def _python(pb, tol, schedule, max_iterations=50):
@@ -42,6 +43,11 @@ CASES = [
     # The limited plant's servos: 1.5 m/s, 4 m/s^2 on the servos' own velocity change.
     ("servo 30 ms, speed and acceleration bounds: 30 Hz at t=0", lambda: servo_window(30, 0, 15, bounds=Bounds(
         speed=(1.5, 1.5), accel=(4.0, 4.0))), 1e-6, (0, 1, 2)),
+    # CONFIGURE terminal_lqr: a full terminal matrix, the LQR's cost-to-go (alone, and as limited sends it).
+    ("terminal LQR cost-to-go: window 10 Hz N=15 at t=2 s", lambda: with_lqr_terminal(reference_window(10, 20, 15)),
+     1e-6, (0, 1, 2)),
+    ("terminal LQR, servo 30 ms, speed and acceleration bounds: 30 Hz at t=0", lambda: with_lqr_terminal(
+        servo_window(30, 0, 15, bounds=Bounds(speed=(1.5, 1.5), accel=(4.0, 4.0)))), 1e-6, (0, 1, 2)),
 ]
 
 

@@ -36,8 +36,15 @@ def test_the_host_tells_the_firmware_its_scenario_s_actuators():
     real = RunSettings(scenario="realistic", rate_hz=30.0).configure_message()
     assert real.servo_tau == (0.03, 0.03) and real.latency_s == pytest.approx(1 / 30)
     assert real.limits[4:] == (1.5, 1.5) and not real.flags & proto.CFG_INPUT_BOUNDS
+    assert not (nominal.flags | real.flags) & proto.CFG_TERMINAL_LQR
     limited = RunSettings(scenario="limited").configure_message()
     assert limited.accel_max == (4.0, 4.0) and limited.flags & proto.CFG_INPUT_BOUNDS
+    assert limited.flags & proto.CFG_TERMINAL_LQR
+    # Each flag can be said otherwise, alone.
+    off = RunSettings(scenario="limited", terminal_lqr=False).configure_message()
+    assert off.flags & proto.CFG_INPUT_BOUNDS and not off.flags & proto.CFG_TERMINAL_LQR
+    on = RunSettings(scenario="nominal", terminal_lqr=True).configure_message()
+    assert on.flags & proto.CFG_TERMINAL_LQR and not on.flags & proto.CFG_INPUT_BOUNDS
     # A latency longer than the period is sent as one period (the estimator's reach) ...
     assert known_actuation([(0.03, 20.0, 1.5)] * 2, 0.1, LIMITS, 30.0)["latency_s"] == pytest.approx(1 / 30)
     # ... and asked for explicitly, refused by name before anything starts.
@@ -72,6 +79,20 @@ def test_planning_within_the_servos_acceleration_keeps_limited_stable(firmware, 
     assert ideal["rms_error_m"] > 0.2
     assert known["rms_error_m"] < 0.06
     assert known["faults"]["clamped_commands"] == 0 and known["faults"]["solver_failures"] == 0
+
+
+def test_the_lqr_terminal_cost_keeps_a_short_window_stable_on_limited(firmware, tmp_path):
+    """`limited` at 30 Hz, N = 15 (0.5 s), 6 s: with the terminal weights p_diag the swing runs
+    away (70.7 cm RMS measured, 23 clamped commands); with CONFIGURE terminal_lqr (the LQR's
+    cost-to-go as the terminal cost, the scenario's default) 4.26 cm (3.33 cm over 10 s), every
+    window converged, the clamp never acting."""
+    short = dict(scenario="limited", rate_hz=30.0, duration_s=6.0)
+    diagonal = _run(tmp_path, terminal_lqr=False, **short)
+    lqr = _run(tmp_path, **short)
+    assert diagonal["rms_error_m"] > 0.2
+    assert lqr["rms_error_m"] < 0.05
+    assert lqr["faults"]["clamped_commands"] == 0 and lqr["faults"]["solver_failures"] == 0
+    assert lqr["solver_status"]["converged"] == lqr["steps"]
 
 
 def test_any_model_predicts_with_its_realistic_plant_s_servos(built):

@@ -31,6 +31,7 @@ struct ControllerConfig {
   bool cold_start = false;
   bool streamed_reference = false;
   bool input_bounds = false;  ///< RHC plans within the limits and accel_max (input_barrier.hpp)
+  bool terminal_lqr = false;  ///< RHC's terminal cost is the LQR's cost-to-go instead of diag(p)
   int horizon = 15;
   int max_iterations = 0;       ///< 0 = no cap
   Real rate_hz = 10.0;

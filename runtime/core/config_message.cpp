@@ -25,6 +25,7 @@ ControllerConfig from_message(const proto::Configure& m) {
   c.cold_start = (m.flags & proto::kCfgColdStart) != 0;
   c.streamed_reference = (m.flags & proto::kCfgStreamedReference) != 0;
   c.input_bounds = (m.flags & proto::kCfgInputBounds) != 0;
+  c.terminal_lqr = (m.flags & proto::kCfgTerminalLqr) != 0;
   c.horizon = m.horizon;
   c.max_iterations = m.max_iterations;
   c.rate_hz = m.rate_hz;
@@ -56,7 +57,8 @@ proto::Configure to_message(const ControllerConfig& c) {
   m.controller = static_cast<std::uint8_t>(c.controller);
   m.flags = static_cast<std::uint8_t>((c.cold_start ? proto::kCfgColdStart : 0) |
                                       (c.streamed_reference ? proto::kCfgStreamedReference : 0) |
-                                      (c.input_bounds ? proto::kCfgInputBounds : 0));
+                                      (c.input_bounds ? proto::kCfgInputBounds : 0) |
+                                      (c.terminal_lqr ? proto::kCfgTerminalLqr : 0));
   // Integers the wire cannot carry saturate to a value validation refuses.
   m.horizon = static_cast<std::uint16_t>(c.horizon < 0 ? 0 : (c.horizon > 0xffff ? 0xffff : c.horizon));
   m.max_iterations = static_cast<std::uint16_t>(c.max_iterations < 0 ? 0 : (c.max_iterations > 0xffff ? 0xffff : c.max_iterations));

@@ -51,19 +51,20 @@ bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   return true;
 }
 
-Status ControlCore::compute_lqr_gain() {
+Status ControlCore::compute_lqr_gain(MatA* cost_to_go) {
   // About rest where the reference starts.
   const Config q_eq = ref_.configs(0.0);
   State x_eq, x_next;
   StepSolution w;
   MatA a, p;
   MatB b;
+  if (cost_to_go == nullptr) cost_to_go = &p;
   const Input u_eq = rest_input(q_eq);
   Status st = vi_.rest_state(q_eq, &x_eq);
   if (st == Status::Ok) st = vi_.step(x_eq, u_eq, &x_next, &w);
   if (st == Status::Ok) st = vi_.linearize(x_eq, u_eq, w, &a, &b);
   if (st == Status::Ok) {
-    st = dare_gain(a, b, MatA(cfg_.weights.q.asDiagonal()), MatUU(cfg_.weights.r.asDiagonal()), &lqr_gain_, &p,
+    st = dare_gain(a, b, MatA(cfg_.weights.q.asDiagonal()), MatUU(cfg_.weights.r.asDiagonal()), &lqr_gain_, cost_to_go,
                    20000, kDareTolerance, opt_.preempt());
   }
   return st;
@@ -152,6 +153,20 @@ StartReport ControlCore::start_rhc(const State& x0) {
   if (rhc_.configure(s, cfg_.weights, dt_) != Status::Ok) {
     rep.field = field_id(ConfigureField::Horizon);
     return rep;
+  }
+  opt_.clear_terminal_matrix();
+  if (cfg_.terminal_lqr) {
+    // The LQR's cost-to-go: what the final state of the window still costs under the
+    // controller that would take over from there (unbounded, about the reference's start).
+    MatA p;
+    const Status st = compute_lqr_gain(&p);
+    if (st != Status::Ok) {
+      rep.preempted = st == Status::Preempted;
+      rep.field = field_id(ConfigureField::Flags);
+      rep.message = "terminal_lqr: no DARE solution for these weights";
+      return rep;
+    }
+    opt_.set_terminal_matrix(p);
   }
   // Solve the first window now, from rest where the reference starts, so that the
   // first command is optimized too (the paper sent the reference input instead).

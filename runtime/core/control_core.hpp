@@ -143,7 +143,8 @@ class ControlCore {
   /** @brief Update the estimate from this measurement; returns whether it was usable. */
   bool estimate(bool valid, const Config& q, bool time_ok);
   void leave_run(Mode mode, StopReason why);
-  Status compute_lqr_gain();
+  /** @brief The LQR gain about rest where the reference starts (and its cost-to-go, if asked). */
+  Status compute_lqr_gain(MatA* cost_to_go = nullptr);
   // The full-horizon controllers (full_horizon.cpp, built only when kFullHorizonBuilt).
   StartReport plan_full_horizon();
   Input plan_input(std::uint32_t tick, const State& xhat) const;

@@ -68,7 +68,7 @@ Status Optimizer::set_horizon(int n) {
 Real Optimizer::total_cost() const {
   Real j = 0.0;
   for (int k = 0; k < n_; ++k) j += stage_cost(k, x_[k], u_[k]);
-  return j + terminal_cost(weights_, x_[n_] - xref_[n_]);
+  return j + terminal(x_[n_] - xref_[n_]);
 }
 
 Real Optimizer::bound_violation() const {
@@ -184,7 +184,7 @@ void Optimizer::cost_gradients() {
       stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x_[k], u_[k], gradient);
     }
   }
-  q_[n_] = weights_.p.cwiseProduct(x_[n_] - xref_[n_]);
+  q_[n_] = terminal_gradient(x_[n_] - xref_[n_]);
 }
 
 Status Optimizer::adjoint() {
@@ -206,7 +206,7 @@ Status Optimizer::descent(Method m) {
   if (m == Method::Steepest) {
     p.setIdentity();
   } else {
-    p = weights_.p.asDiagonal();
+    p = terminal_hessian();
   }
   State bvec = q_[n_];
   MatA qq;
@@ -275,7 +275,7 @@ Status Optimizer::project_trial(Real lam, Real* cost) {
     if (st != Status::Ok) return st;
     j += stage_cost(k, xt_[k], ut_[k]);
   }
-  *cost = j + terminal_cost(weights_, xt_[n_] - xref_[n_]);
+  *cost = j + terminal(xt_[n_] - xref_[n_]);
   return Status::Ok;
 }
 
@@ -352,7 +352,7 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
 
 Status Optimizer::tracking_gains(Gain* out) const {
   if (!feasible_) return Status::BadArgument;
-  MatA p = weights_.p.asDiagonal();
+  MatA p = terminal_hessian();
   const bool vfree = vi_->linearization_velocity_free();
   for (int k = n_ - 1; k >= 0; --k) {
     if (preempted(k)) return Status::Preempted;

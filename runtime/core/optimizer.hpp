@@ -91,6 +91,17 @@ class Optimizer {
     eps_ = s.eps_start;
   }
   const BarrierSettings& barrier() const { return barrier_; }
+  /**
+   * @brief Terminal cost 1/2 e'Pe with a full, symmetric P (the LQR's cost-to-go at the
+   * reference: a short horizon then sees what its final state will still cost) instead of
+   * diag(weights.p); clear_terminal_matrix() goes back to the diagonal.
+   */
+  void set_terminal_matrix(const MatA& p) {
+    terminal_ = p;
+    full_terminal_ = true;
+  }
+  void clear_terminal_matrix() { full_terminal_ = false; }
+  bool full_terminal() const { return full_terminal_; }
   const InputBounds& bounds() const { return bounds_; }
   /** @brief The barrier weight the current cost is computed with (0 when the barriers are off). */
   Real barrier_eps() const { return barrier_.enabled ? eps_ : 0.0; }
@@ -152,6 +163,14 @@ class Optimizer {
     if (!barrier_.enabled) return;
     stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x_[k], u_[k], {nullptr, nullptr, qq, s, rr, false});
   }
+  /** @brief The terminal cost, its gradient and its Hessian at x_N - xref_N = @p e. */
+  Real terminal(const State& e) const {
+    return full_terminal_ ? 0.5 * e.dot(terminal_ * e) : terminal_cost(weights_, e);
+  }
+  State terminal_gradient(const State& e) const {
+    return full_terminal_ ? State(terminal_ * e) : State(weights_.p.cwiseProduct(e));
+  }
+  MatA terminal_hessian() const { return full_terminal_ ? terminal_ : MatA(weights_.p.asDiagonal()); }
   /** @brief Continuation: eps times eps_factor, not below eps_final; false if already there. */
   bool lower_barrier();
   bool preempted(int k) const { return preempt_due(preempt_, k); }
@@ -174,6 +193,8 @@ class Optimizer {
   InputBounds bounds_;
   BarrierSettings barrier_;
   Real eps_ = 0.0;
+  MatA terminal_ = MatA::Zero();
+  bool full_terminal_ = false;
   bool feasible_ = false;
   bool have_gains_ = false;
   Real cost_ = 0.0;

@@ -125,7 +125,18 @@ nb::dict optimize(double dt, const In& x0a, const In& qa, const In& ra, const In
   CostWeights w;
   w.q = take_eigen<State>(qa, "q");
   w.r = take_eigen<Input>(ra, "r");
-  w.p = take_eigen<State>(pa, "p");
+  // p: the terminal weight's diagonal (nx numbers) or the whole matrix (nx x nx, row-major).
+  const bool full_p = pa.size() == static_cast<std::size_t>(kNx * kNx);
+  if (full_p) {
+    MatA pm;
+    for (int i = 0; i < kNx; ++i)
+      for (int j = 0; j < kNx; ++j) pm(i, j) = pa.data()[i * kNx + j];
+    opt.set_terminal_matrix(pm);
+    w.p = pm.diagonal();
+  } else {
+    opt.clear_terminal_matrix();
+    w.p = take_eigen<State>(pa, "p");
+  }
   if (opt.set_horizon(n) != Status::Ok) {
     out["done"] = "bad-horizon";
     return out;
@@ -361,7 +372,8 @@ void bind_optimizer(nb::module_& m) {
         nb::arg("bounds") = nb::none(), nb::arg("servo_tau") = nb::none(),
         "optimize(dt, x0, q, r, p, xref, uref, guess, tol, first_method, first_iterations, method, max_iterations, "
         "bounds=None, servo_tau=None) -> {start, iterations: [{iteration, method, cost, dcost, trials, converged, "
-        "status, barrier_lowered, eps}], status, X, U, violation, done}. Methods: 0 steepest, 1 quasi, 2 newton; "
+        "status, barrier_lowered, eps}], status, X, U, violation, done}. p: the terminal weight's diagonal, or "
+        "the whole nx x nx matrix; methods: 0 steepest, 1 quasi, 2 newton; "
         "bounds: a dict of umin, umax, speed, accel, eps_start, eps_final, eps_factor, delta_per_eps, margin");
   m.def("dare", &dare, nb::arg("dt"), nb::arg("q"), nb::arg("r"), nb::arg("q_eq"),
         "dare(dt, q, r, q_eq) -> {K, P, A, B} of the LQR at rest at q_eq, or {error}");

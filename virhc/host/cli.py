@@ -85,6 +85,10 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="RHC plans within the speed and acceleration limits (relaxed log barriers; "
                         "docs/constraints.md) instead of leaving them to the final clamp; default: as the "
                         "scenario asks (on for limited)")
+    p.add_argument("--terminal-lqr", action=argparse.BooleanOptionalAction, default=None,
+                   help="RHC's terminal cost is the LQR's cost-to-go about the reference's start (the DARE of "
+                        "the weights) instead of the terminal weights, so that a short horizon weighs the swing "
+                        "it leaves behind; default: as the scenario asks (on for limited)")
     p.add_argument("--corrupt-prob", type=_probability, default=0.0, metavar="P",
                    help="inject: flip one bit in this share of the MEASUREMENT frames sent (the firmware drops "
                         "them: a lost tick, the plant keeps the previous command)")
@@ -108,7 +112,7 @@ def _settings(args):
                        max_iterations=args.max_iterations, budget_us=args.budget_us, tolerance=args.tolerance,
                        realtime=args.realtime or args.reference == "mouse", reference=args.reference,
                        params=dict(args.param), servo_tau=args.servo_tau, latency_s=args.latency,
-                       input_bounds=args.input_bounds)
+                       input_bounds=args.input_bounds, terminal_lqr=args.terminal_lqr)
 
 
 def cmd_run(args) -> int:

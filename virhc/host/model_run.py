@@ -389,11 +389,13 @@ def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
         overrides["servo_tau"] = (args.servo_tau,) * model.nk + (0.0,) * (model.nu - model.nk)
     if args.latency is not None:
         overrides["latency_s"] = args.latency
-    if args.cold_start or args.input_bounds is not None:
+    if args.cold_start or args.input_bounds is not None or args.terminal_lqr is not None:
         from . import protocol as proto
+        from .settings import with_flags
 
-        overrides["flags"] = (defaults.flags | (proto.CFG_COLD_START if args.cold_start else 0)
-                              | (proto.CFG_INPUT_BOUNDS if args.input_bounds else 0))
+        overrides["flags"] = with_flags(defaults.flags, {proto.CFG_COLD_START: args.cold_start or None,
+                                                         proto.CFG_INPUT_BOUNDS: args.input_bounds,
+                                                         proto.CFG_TERMINAL_LQR: args.terminal_lqr})
     rate = defaults.rate_hz if args.rate is None else args.rate
     horizon = defaults.horizon if args.horizon is None else args.horizon
     points = None

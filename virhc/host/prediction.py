@@ -48,7 +48,10 @@ def known_actuation_of(plant, nk: int, limits: Sequence[float], rate_hz: float) 
 def configure_flags_of(plant) -> int:
     """The CONFIGURE flag bits the plant's setup asks for: input_bounds where the servos'
     acceleration limit matters (``plan_within_limits``; only the optimizer can respect it:
-    the final clamp knows positions and speeds, not how fast a servo can change its velocity)."""
+    the final clamp knows positions and speeds, not how fast a servo can change its velocity),
+    and with it terminal_lqr: under that bound a short window cannot undo in its last steps a
+    swing it leaves behind, so its end is weighed by what the swing still costs (the LQR's
+    cost-to-go; without it 15 steps at 30 Hz let the load run away on ``limited``)."""
     from . import protocol as proto
 
-    return proto.CFG_INPUT_BOUNDS if plant.plan_within_limits else 0
+    return proto.CFG_INPUT_BOUNDS | proto.CFG_TERMINAL_LQR if plant.plan_within_limits else 0

@@ -32,6 +32,13 @@ PROC_STD = _DEFAULT.proc_std
 PARAM_NAMES = tuple(CRANE.params)
 
 
+def with_flags(flags: int, wanted: dict[int, bool | None]) -> int:
+    """``flags`` with each bit of ``wanted`` set (True) or cleared (False); None leaves it."""
+    for bit, on in wanted.items():
+        if on is not None:
+            flags = (flags | bit) if on else (flags & ~bit)
+    return flags
+
 @dataclass
 class RunSettings:
     controller: str = proto.Controller(_DEFAULT.controller).name.lower().replace("_", "-")
@@ -60,6 +67,7 @@ class RunSettings:
     servo_tau: float | None = None
     latency_s: float | None = None
     input_bounds: bool | None = None  # RHC plans within the limits; None: as the scenario asks (limited)
+    terminal_lqr: bool | None = None  # RHC's terminal cost is the LQR's cost-to-go; None: as the scenario asks
     extra: dict = field(default_factory=dict)
 
     def validate(self, horizon_capacity: int | None = None) -> None:
@@ -140,13 +148,12 @@ class RunSettings:
         return known
 
     def prediction_flags(self) -> int:
-        """CONFIGURE flags the scenario asks for: input_bounds with servos of limited acceleration,
-        unless ``input_bounds`` says otherwise."""
+        """CONFIGURE flags the scenario asks for (input_bounds and terminal_lqr with servos of
+        limited acceleration), each unless ``input_bounds`` / ``terminal_lqr`` says otherwise."""
         from .prediction import configure_flags_of
 
-        if self.input_bounds is not None:
-            return proto.CFG_INPUT_BOUNDS if self.input_bounds else 0
-        return configure_flags_of(self._plant())
+        return with_flags(configure_flags_of(self._plant()), {proto.CFG_INPUT_BOUNDS: self.input_bounds,
+                                                              proto.CFG_TERMINAL_LQR: self.terminal_lqr})
 
     def configure_message(self) -> proto.Configure:
         flags = (proto.CFG_COLD_START if self.cold_start else 0) | (

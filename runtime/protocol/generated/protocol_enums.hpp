@@ -10,7 +10,7 @@
 namespace virhc::proto {
 
 /** Protocol version carried in the first byte of every packet. */
-constexpr std::uint8_t kVersion = 6;
+constexpr std::uint8_t kVersion = 7;
 /** Largest packet before COBS: header, payload and CRC. */
 constexpr std::size_t kMaxPacket = 1024;
 /** Bytes of header (version, type, seq) in front of the payload. */
@@ -261,8 +261,9 @@ constexpr const char* to_string(Target v) {
 constexpr std::uint8_t kCfgColdStart = 0x01;  ///< RHC initial guess by rolling out the reference inputs instead of shifting the previous solution
 constexpr std::uint8_t kCfgStreamedReference = 0x02;  ///< follow REFERENCE_POINT messages instead of the model's built-in reference
 constexpr std::uint8_t kCfgInputBounds = 0x04;  ///< RHC plans within `limits` and `accel_max` (relaxed log barriers in the optimizer, docs/constraints.md) instead of leaving them to the final clamp
+constexpr std::uint8_t kCfgTerminalLqr = 0x08;  ///< RHC's terminal cost is the LQR's cost-to-go about rest where the reference starts (the DARE of `q_diag`, `r_diag`) instead of `p_diag`: a short horizon then sees what its final swing still costs
 /** Every bit ConfigureFlags defines; the others are reserved and must be 0. */
-constexpr std::uint8_t kConfigureFlagsMask = 0x07;
+constexpr std::uint8_t kConfigureFlagsMask = 0x0F;
 
 /** MEASUREMENT `flags`. */
 constexpr std::uint8_t kMeasValid = 0x01;  ///< the sample is valid; 0 = missing this tick: the EKF predicts only, `q` is ignored

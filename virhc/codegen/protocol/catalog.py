@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from .schema import MODEL_DEFAULT, Constant, EnumDef, Field, Member, Message, Range, Schema
 
-VERSION = 6
+VERSION = 7
 NO_FIELD = 255  # ERROR.field when no field is to blame
 MAX_PACKET = 1024  # bytes of header + payload + CRC; the longest CONFIGURE of any model must fit
 # Its worst-case COBS size (before the 0x00 delimiter): one code byte per started 254-byte run,
@@ -100,6 +100,9 @@ ENUMS = (
         _m("streamed_reference", 0x02, "follow REFERENCE_POINT messages instead of the model's built-in reference"),
         _m("input_bounds", 0x04, "RHC plans within `limits` and `accel_max` (relaxed log barriers in the "
                                  "optimizer, docs/constraints.md) instead of leaving them to the final clamp"),
+        _m("terminal_lqr", 0x08, "RHC's terminal cost is the LQR's cost-to-go about rest where the reference "
+                                 "starts (the DARE of `q_diag`, `r_diag`) instead of `p_diag`: a short "
+                                 "horizon then sees what its final swing still costs"),
     ), flags=True, prefix="cfg"),
     EnumDef("MeasurementFlags", "MEASUREMENT `flags`", (
         _m("valid", 0x01, "the sample is valid; 0 = missing this tick: the EKF predicts only, `q` is ignored"),
