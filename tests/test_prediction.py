@@ -8,6 +8,7 @@ prediction (servo_tau 0, latency 0, the model's 3 / 2 m/s limits, no bounds).
 """
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from virhc.host import protocol as proto
@@ -73,18 +74,27 @@ def test_servo_and_latency_make_30_hz_the_best_rate_on_the_realistic_plant(firmw
 
 def test_planning_within_the_servos_acceleration_keeps_limited_stable(firmware, tmp_path):
     """`limited` (4 m/s^2 servos) at 10 Hz: 68 cm (diverging) with the ideal prediction and the
-    servos' speed, 4.29 cm with the servos, the latency and the bounds; the clamp never acts."""
+    servos' speed, 4.79 cm with the servos, the latency and the bounds (RHC plans within 77 % of
+    accel_max). Every command keeps |vc - v| <= accel_max tau against the firmware's own estimate
+    of the servo velocity v (the final clamp holds that; it acted on 2 of 100 commands, measured;
+    planned at the full bound it acted on 36)."""
     ideal = _run(tmp_path, scenario="limited", rate_hz=10.0, **dict(IDEAL, limits=LIMITS[:4] + (1.5, 1.5)))
-    known = _run(tmp_path, scenario="limited", rate_hz=10.0)
+    res, _ = run_one(RunSettings(controller="rhc", horizon=15, scenario="limited", rate_hz=10.0), "host", tmp_path,
+                     progress=False)
+    known = res["summary"]
     assert ideal["rms_error_m"] > 0.2
     assert known["rms_error_m"] < 0.06
-    assert known["faults"]["clamped_commands"] == 0 and known["faults"]["solver_failures"] == 0
+    assert known["faults"]["clamped_commands"] <= 3 and known["faults"]["solver_failures"] == 0
+    tr, n = res["trace"], res["trace"].n
+    jump = 4.0 * 0.03  # accel_max tau
+    step = np.abs(tr.cmd_velocity[:n] - tr.estimate[:n, 6:8])[tr.cmd_ok[:n] & tr.tel_ok[:n]]
+    assert len(step) > 90 and step.max() <= jump * (1 + 1e-9), step.max()
 
 
 def test_the_lqr_terminal_cost_keeps_a_short_window_stable_on_limited(firmware, tmp_path):
     """`limited` at 30 Hz, N = 15 (0.5 s), 6 s: with the terminal weights p_diag the swing runs
-    away (70.7 cm RMS measured, 23 clamped commands); with CONFIGURE terminal_lqr (the LQR's
-    cost-to-go as the terminal cost, the scenario's default) 4.26 cm (3.33 cm over 10 s), every
+    away (64.6 cm RMS measured, 21 clamped commands); with CONFIGURE terminal_lqr (the LQR's
+    cost-to-go as the terminal cost, the scenario's default) 4.79 cm (3.77 cm over 10 s), every
     window converged, the clamp never acting."""
     short = dict(scenario="limited", rate_hz=30.0, duration_s=6.0)
     diagonal = _run(tmp_path, terminal_lqr=False, **short)

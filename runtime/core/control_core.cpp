@@ -11,6 +11,16 @@ namespace {
 constexpr int kMaxCatchUpTicks = 32;
 
 Real clamp(Real v, Real lo, Real hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+// RHC plans within this share of accel_max; the final clamp holds all of it. A window is
+// solved one tick ahead, from the prediction, and its first command leaves after the
+// measurement's update, which moves the servos' estimated velocity by up to a third of
+// what accel_max allows in a step (measured on limited): planned at the full bound, that
+// first command would meet the clamp in a third of the ticks.
+#ifndef VIRHC_ACCEL_PLAN_SHARE
+#define VIRHC_ACCEL_PLAN_SHARE 0.77
+#endif
+constexpr Real kAccelPlanShare = VIRHC_ACCEL_PLAN_SHARE;
 }  // namespace
 
 bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
@@ -91,7 +101,7 @@ StartReport ControlCore::start() {
   bounds.max = cfg_.limits.max;
   bounds.speed = cfg_.limits.speed;
   for (int i = 0; i < kNu; ++i) {
-    if (cfg_.accel_max[i] > 0.0) bounds.accel[i] = cfg_.accel_max[i];
+    if (cfg_.accel_max[i] > 0.0) bounds.accel[i] = kAccelPlanShare * cfg_.accel_max[i];
   }
   bounds.accel_gain = vi_.accel_gain();
   BarrierSettings barrier = barrier_;
@@ -228,7 +238,7 @@ CommandOut ControlCore::hold_command(std::uint32_t tick, const Input& at, std::u
 }
 
 CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, const Input& here, const Input* measured,
-                                     std::uint8_t flags) {
+                                     std::uint8_t flags, const Input* moving) {
   if (!wanted.allFinite()) return hold_command(tick, here, static_cast<std::uint8_t>(flags | kCmdSafe));
   const Limits& l = cfg_.limits;
   const Input& lo = l.min;
@@ -247,6 +257,17 @@ CommandOut ControlCore::make_command(std::uint32_t tick, const Input& wanted, co
     for (Real p : at) {
       v_hi = std::fmin(v_hi, std::fmax(0.0, (hi[i] - p) / dt_));
       v_lo = std::fmax(v_lo, std::fmin(0.0, (lo[i] - p) / dt_));
+    }
+    // accel_max: the velocity may change by accel_max tau from the servo's (estimated) one,
+    // or accel_max dt from the last step's for an ideal actuator (input_barrier.hpp's bound).
+    // The position limits come first: the window is moved into [v_lo, v_hi], not emptied.
+    if (moving != nullptr && i < kNk && cfg_.input_bounds && cfg_.accel_max[i] > 0.0) {
+      const Real tau = cfg_.servo_tau[i];
+      const Real jump = cfg_.accel_max[i] * (tau > 0.0 ? tau : dt_);
+      const Real from = (*moving)[i];
+      const Real jump_lo = clamp(from - jump, v_lo, v_hi), jump_hi = clamp(from + jump, v_lo, v_hi);
+      v_lo = jump_lo;
+      v_hi = jump_hi;
     }
     const Real goal = clamp(wanted[i], lo[i], hi[i]);
     const Real velocity = (goal - here[i]) / dt_;
@@ -373,8 +394,10 @@ CommandOut ControlCore::on_measurement(std::uint32_t tick, Real time, bool valid
   xhat_ = ekf_.x();
 
   const Input here = actuators(xhat_.head<kNq>());
-  const CommandOut cmd =
-      make_command(tick, controller_input(tick, time_, xhat_), here, measured_ok ? &measured : nullptr, 0);
+  Input moving = Input::Zero();
+  moving.head<kNk>() = xhat_.segment<kNk>(kKinematicVelocityIndex);
+  const CommandOut cmd = make_command(tick, controller_input(tick, time_, xhat_), here,
+                                      measured_ok ? &measured : nullptr, 0, &moving);
   if (cmd.flags & kCmdSafe) ++counters_.solver_failures;
   last_velocity_ = cmd.velocity;
 

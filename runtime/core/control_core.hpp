@@ -126,9 +126,12 @@ class ControlCore {
 
  private:
   Input controller_input(std::uint32_t tick, Real time, const State& xhat);
-  /** @brief The command for @p wanted from @p here, kept within every limit (see the file comment). */
+  /**
+   * @brief The command for @p wanted from @p here, kept within every limit (see the file
+   * comment); with the actuators' estimated velocities @p moving, also within accel_max.
+   */
   CommandOut make_command(std::uint32_t tick, const Input& wanted, const Input& here, const Input* measured,
-                          std::uint8_t flags);
+                          std::uint8_t flags, const Input* moving = nullptr);
   /** @brief Zero velocity, holding @p at (clamped to the limits). */
   CommandOut hold_command(std::uint32_t tick, const Input& at, std::uint8_t flags);
   bool plausible(const Config& q) const;
