@@ -526,7 +526,7 @@ def test_catalog_matches_the_brief() -> None:
     sizes = {cls.__name__: p.payload_size(cls) for cls in p.MESSAGE_CLASSES}
     assert sizes == {"Hello": 0, "Configure": 442, "Start": 0, "Stop": 0, "Estop": 0,
                      "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
-                     "Ack": 2, "Info": 157, "Started": 24, "Command": 38, "Telemetry": 101,
+                     "Ack": 2, "Info": 157, "Started": 24, "Command": 38, "Telemetry": 109,
                      "Faults": 96, "Log": 121, "Error": 52}
     assert [f.name for f in dataclasses.fields(p.Faults)][:5] == LINK_COUNTERS
     assert list(p.ConfigureField.__members__) == [
@@ -534,16 +534,19 @@ def test_catalog_matches_the_brief() -> None:
 
 
 # --- protocol version 5: what the schema says a receiver accepts ---------------------------
-def test_version_6_header_info_and_configure() -> None:
-    assert p.VERSION == 6
-    assert p.encode_packet(p.Hello(), 1)[0] == 6
+def test_version_7_header_info_configure_and_telemetry() -> None:
+    assert p.VERSION == 7
+    assert p.encode_packet(p.Hello(), 1)[0] == 7
+    # v7: RHC's terminal cost may be the LQR's cost-to-go; TELEMETRY reports the filter's NIS.
+    assert p.CFG_TERMINAL_LQR == 0x08
+    assert [s.name for s in p.Telemetry.LAYOUT][6:8] == ["measurement_status", "nis"]
     # v6: the prediction's actuators and latency, the planning bound, last in CONFIGURE.
     assert [s.name for s in p.Configure.LAYOUT][-3:] == ["servo_tau", "latency_s", "accel_max"]
     assert p.CFG_INPUT_BOUNDS == 0x04
     assert [s.name for s in p.Info.LAYOUT][-9:] == ["reference_capacity", "target", "workspace_m",
                                                      "plausible_margin_m", "param_names", "input_min",
                                                      "input_max", "input_speed_max", "discretization"]
-    assert p.Info().protocol_version == 6 and p.Info().discretization == "vi"
+    assert p.Info().protocol_version == 7 and p.Info().discretization == "vi"
     assert [s.name for s in p.Faults.LAYOUT][-1] == "clamped_commands"
     assert len(p.encode_payload(p.Info())) == 101 + 3 * 8 * p.DIMS["nu"] + 8
     assert [s.name for s in p.Info.LAYOUT][4:9] == ["nq", "nx", "nu", "ny", "nr"]

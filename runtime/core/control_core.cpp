@@ -422,6 +422,7 @@ TelemetryOut ControlCore::finish_tick() {
   tel.tick = tick_;
   tel.estimate = xhat_;
   tel.measurement = meas_result_;
+  tel.nis = meas_result_ == MeasurementResult::Fused ? ekf_.last_nis() : NAN;
   tel.budget_us = budget_us_;
   if (mode_ != Mode::Run || cfg_.controller != ControllerKind::Rhc) return tel;
   if (!have_estimate_) {

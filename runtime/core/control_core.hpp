@@ -54,6 +54,7 @@ struct TelemetryOut {
   State estimate = State::Zero();
   SolveReport solve;
   MeasurementResult measurement = MeasurementResult::Fused;
+  Real nis = NAN;  ///< Ekf::last_nis() of this tick's measurement (NaN: none fused by the filter's update)
   std::uint32_t budget_us = 0;
 };
 

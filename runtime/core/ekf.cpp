@@ -9,6 +9,7 @@ using MatQQ = Eigen::Matrix<Real, kNq, kNq>;
 using MatAQ = Eigen::Matrix<Real, Ekf::kNa, kNq>;
 
 void Ekf::reset(const State& x0) {
+  nis_ = NAN;
   xa_.head<kNx>() = x0;
   far_in_a_row_ = 0;
   State var = noise_.proc_std.cwiseAbs2();
@@ -59,6 +60,7 @@ bool Ekf::near_prediction(const Config& z) const {
 }
 
 MeasurementResult Ekf::update(const Config& z, bool valid) {
+  nis_ = NAN;
   if (!valid) return MeasurementResult::Missing;
   if (!in_workspace(z)) return MeasurementResult::Rejected;
   if (!near_prediction(z)) {
@@ -90,7 +92,9 @@ MeasurementResult Ekf::update(const Config& z, bool valid) {
     const Config row = pht.row(i).transpose();
     gain.row(i) = llt.solve(row).transpose();
   }
-  xa_ += gain * (z - expected_measurement());
+  const Config innovation = z - expected_measurement();
+  nis_ = llt.matrixL().solve(innovation).squaredNorm();
+  xa_ += gain * innovation;
   const MatAug next = p_ - gain * pht.transpose();
   p_ = 0.5 * (next + next.transpose());
   return MeasurementResult::Fused;

@@ -21,6 +21,8 @@
  */
 #pragma once
 
+#include <cmath>
+
 #include "model.hpp"
 #include "protocol_enums.hpp"
 
@@ -78,6 +80,11 @@ class Ekf {
   MeasurementResult update(const Config& z, bool valid);
 
   State x() const { return xa_.head<kNx>(); }
+  /**
+   * @brief e'S^-1 e of the last update() that fused (e = z - expected, S = H P H' + R), NaN
+   * after any other outcome: chi-square with nq degrees of freedom for a consistent filter.
+   */
+  Real last_nis() const { return nis_; }
   /** @brief The state's covariance (the top-left block of the augmented one). */
   MatA covariance() const { return p_.topLeftCorner<kNx, kNx>(); }
 
@@ -91,6 +98,7 @@ class Ekf {
   EkfNoise noise_;
   EkfGates gates_;
   Real s_ = 0.0;
+  Real nis_ = NAN;
   Augmented xa_ = Augmented::Zero();
   MatAug p_ = MatAug::Identity();
 };

@@ -288,6 +288,7 @@ void on_measurement(const proto::Packet& p, const proto::Measurement& m, std::ui
   tel.dcost = t.solve.dcost;
   tel.solver_status = static_cast<std::uint8_t>(t.solve.status);
   tel.measurement_status = static_cast<std::uint8_t>(t.measurement);
+  tel.nis = t.nis;
   tel.compute_us = t.solve.compute_us;
   tel.budget_us = t.budget_us;
   const std::uint64_t elapsed = hal::now_us() - received_us;

@@ -31,6 +31,7 @@ from virhc.codegen.model import MechanicalModel
 from virhc.codegen.protocol import model_defaults, model_dims
 
 from . import protocol as proto
+from .consistency import nis_summary
 from .link import FaultInjection, Link, LinkError
 from .loop_book import LoopBook, ReplyTimes, lockstep_exchange, lossy, realtime_exchange
 from .model_plant import ModelPlant, ModelPlantConfig, true_params
@@ -185,6 +186,7 @@ class ModelLoopResult:
     measurement_status: np.ndarray
     iterations: np.ndarray
     cost: np.ndarray
+    nis: np.ndarray  # TELEMETRY nis (NaN: none fused, or no TELEMETRY)
     compute_us: np.ndarray
     tick_us: np.ndarray
     deadline_missed: np.ndarray
@@ -311,7 +313,7 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
             ("mode", "flags", "solver_status", "measurement_status", "iterations", "compute_us", "tick_us",
              "deadline_missed")}
     ints["measurement_status"][:] = -1  # no TELEMETRY
-    cost = np.full(steps, np.nan)
+    cost, nis = np.full(steps, np.nan), np.full(steps, np.nan)
     # What is in force before the first COMMAND: rest where the reference starts (no push).
     in_force_v, in_force_target = np.zeros(nu), np.concatenate([q0[[model.configs.index(n) for n in model.kinematic]],
                                                                 np.zeros(model.nf)])
@@ -351,7 +353,7 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
                 for name in ("solver_status", "measurement_status", "iterations", "compute_us", "tick_us",
                              "deadline_missed"):
                     ints[name][k] = getattr(tel, name)
-                cost[k] = tel.cost
+                cost[k], nis[k] = tel.cost, tel.nis
                 estimate[k] = tel.estimate
             # Kinematic inputs follow their velocity; force inputs are held at their target. A
             # lost tick leaves the previous command in force.
@@ -371,7 +373,7 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
     faults = link.request(c["GetFaults"](), [c["Faults"]], timeout=settings.reply_timeout_s)
     return ModelLoopResult(info=info, configure=cfg, started=started, faults=faults, t=t, q_true=q_true,
                            y_true=y_true, y_ref=y_ref, measured=measured, velocity=velocity, target=target,
-                           cost=cost, answered=answered, x_true=x_true, estimate=estimate, lost_ticks=book.lost,
+                           cost=cost, nis=nis, answered=answered, x_true=x_true, estimate=estimate, lost_ticks=book.lost,
                            late_commands=book.late,
                            stray_errors=book.stray_errors, **ints)
 
@@ -389,4 +391,5 @@ def summary(result: ModelLoopResult, t_from: float = 0.0) -> dict:
             "compute_us_max": int(result.compute_us[ok].max()) if ok.any() else None,
             "compute_us_mean": float(np.mean(result.compute_us[ok])) if ok.any() else None,
             "compute_us_std": float(np.std(result.compute_us[ok])) if ok.any() else None,
+            "nis": nis_summary(result.nis, result.info.nq),
             "faults": dataclasses.asdict(result.faults)}

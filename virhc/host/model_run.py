@@ -29,6 +29,7 @@ from pathlib import Path
 from virhc.codegen.model import MechanicalModel
 from virhc.models import get_model, is_model_path
 
+from .consistency import describe
 from .link import FaultInjection, Link, ProcessWatch
 from .model_loop import (ModelLoopResult, ModelLoopSettings, hello, model_codec, model_firmware_path,
                          nominal_plant, run_model_loop, start_model_firmware, summary)
@@ -361,6 +362,7 @@ def format_model_summary(s: dict, paths) -> str:
              f"{s['iterations_max']}   compute median {s['compute_us_median']} us max {s['compute_us_max']} us",
              f"  link         {s['mode']}; lost ticks {s['lost_ticks']}, late commands {s['late_commands']}, "
              f"deadline misses (firmware) {s['deadline_misses_firmware']}",
+             *([f"  estimator    NIS {describe(s['nis'])}"] if s.get("nis") else []),
              f"  wrote        {'  '.join(str(p) for p in paths)}"]
     if "board" in s:
         ins, elf = s["board"]["instructions_per_step"], s["board"]["elf"] or {}

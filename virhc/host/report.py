@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .consistency import describe
 from .plots import tracking_plot
 from .settings import CONTROLLER_LABELS
 
@@ -15,7 +16,7 @@ TRACE_COLUMNS = (["t", "ref_xm", "ref_ym", "ref_xr", "ref_r", "xm", "ym", "xr", 
                  + [f"est_{n}" for n in ("xm", "ym", "xr", "r", "p_xm", "p_ym", "v_xr", "v_r")]
                  + ["cmd_v_xr", "cmd_v_r", "cmd_xr", "cmd_r", "cmd_flags", "cmd_late", "solver_status",
                     "iterations", "cost", "dcost", "compute_us", "tick_us", "deadline_missed",
-                    "measurement_status"])
+                    "measurement_status", "nis"])
 
 
 def trace_row(trace, k: int, q_ref_k) -> list:
@@ -31,7 +32,7 @@ def trace_row(trace, k: int, q_ref_k) -> list:
         row += [int(not trace.cmd_ok[k])]
         row += ([int(trace.solver_status[k]), int(trace.iterations[k]), float(trace.cost[k]), float(trace.dcost[k]),
                  int(trace.compute_us[k]), int(trace.tick_us[k]), int(trace.deadline_missed[k]),
-                 int(trace.measurement_status[k])] if tel else [""] * 8)
+                 int(trace.measurement_status[k]), float(trace.nis[k])] if tel else [""] * 9)
     return row
 
 
@@ -103,6 +104,8 @@ def format_summary(s: dict, paths: dict | None = None) -> str:
         f"rejected {f['rejected_measurements']} missing {f['missing_measurements']}   vi failures "
         f"{f['vi_failures']}   solver failures {f['solver_failures']}   watchdog {f['watchdog_trips']}",
     ]
+    if s.get("nis"):
+        lines.append(f"  estimator    NIS {describe(s['nis'])}")
     hl = s.get("host_link", {})
     injected = hl.get("injected")
     if injected or hl.get("lost_ticks") or hl.get("late_commands"):

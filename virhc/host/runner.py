@@ -27,6 +27,7 @@ import numpy as np
 from virhc.models import CRANE
 
 from . import protocol as proto
+from .consistency import nis_summary
 from .loop_book import LoopBook, ReplyTimes, lockstep_exchange, lossy, realtime_exchange
 from .metrics import normed_cost, reference_configs, stats, tracking_errors
 from .plant import SCENARIOS, CranePlant
@@ -82,6 +83,7 @@ class Trace:
         self.cost, self.dcost = arr(n), arr(n)
         self.solver_status = arr(n, dtype=np.uint8, fill=0)
         self.measurement_status = arr(n, dtype=np.uint8, fill=0)
+        self.nis = arr(n)
         self.compute_us, self.tick_us, self.budget_us = (arr(n, dtype=np.uint32, fill=0) for _ in range(3))
         self.deadline_missed = arr(n, dtype=np.uint8, fill=0)
         self.commands = _Records(self, self._command)
@@ -119,6 +121,7 @@ class Trace:
             self.estimate[k] = tel.estimate
             self.iterations[k], self.cost[k], self.dcost[k] = tel.iterations, tel.cost, tel.dcost
             self.solver_status[k], self.measurement_status[k] = tel.solver_status, tel.measurement_status
+            self.nis[k] = tel.nis
             self.compute_us[k], self.tick_us[k], self.budget_us[k] = tel.compute_us, tel.tick_us, tel.budget_us
             self.deadline_missed[k] = tel.deadline_missed
         self.n = k + 1
@@ -135,7 +138,7 @@ class Trace:
         return proto.Telemetry(tick=k, estimate=tuple(self.estimate[k].tolist()), iterations=int(self.iterations[k]),
                                cost=float(self.cost[k]), dcost=float(self.dcost[k]),
                                solver_status=int(self.solver_status[k]),
-                               measurement_status=int(self.measurement_status[k]),
+                               measurement_status=int(self.measurement_status[k]), nis=float(self.nis[k]),
                                compute_us=int(self.compute_us[k]), tick_us=int(self.tick_us[k]),
                                budget_us=int(self.budget_us[k]), deadline_missed=int(self.deadline_missed[k]))
 
@@ -318,6 +321,7 @@ def _results(settings, target, started, trace: Trace, plant, faults, book: LoopB
         "iterations": {k: v for k, v in stats(trace.iterations[:n][tel_ok]).items() if k in ("median", "max", "mean")},
         "solver_status": statuses,
         "measurements": {m.name.lower(): int(np.sum(meas == m)) for m in proto.MeasurementStatus},
+        "nis": nis_summary(trace.nis[:n][tel_ok], 4),
         "start": {"status": started.status, "iterations": started.iterations, "cost": started.cost,
                   "dcost": started.dcost, "compute_us": started.compute_us},
         "faults": {f.name: getattr(faults, f.name) for f in dataclasses.fields(faults)},

@@ -226,6 +226,8 @@ void to_text(const Telemetry& m, char* out, std::size_t cap) {
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.solver_status));
   t.add(" measurement_status=");
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.measurement_status));
+  t.add(" nis=");
+  t.add("%.17g", m.nis);
   t.add(" compute_us=");
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.compute_us));
   t.add(" tick_us=");

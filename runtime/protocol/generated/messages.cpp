@@ -302,6 +302,7 @@ std::size_t encode(const Telemetry& m, std::uint8_t* payload) {
   w.f64(m.dcost);
   w.u8(m.solver_status);
   w.u8(m.measurement_status);
+  w.f64(m.nis);
   w.u32(m.compute_us);
   w.u32(m.tick_us);
   w.u32(m.budget_us);
@@ -319,6 +320,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Telemetry* out) {
   out->dcost = r.f64();
   out->solver_status = r.u8();
   out->measurement_status = r.u8();
+  out->nis = r.f64();
   out->compute_us = r.u32();
   out->tick_us = r.u32();
   out->budget_us = r.u32();

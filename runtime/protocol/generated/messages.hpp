@@ -216,8 +216,8 @@ static_assert(Command::kSize <= kMaxPayload, "COMMAND must fit a packet for this
 /** TELEMETRY (device -> host): what the controller did this tick (after the COMMAND). */
 struct Telemetry {
   static constexpr MsgType kType = MsgType::Telemetry;
-  static constexpr std::size_t kFieldCount = 11;  ///< fields in wire order
-  static constexpr std::size_t kSize = 4 + 8 * kNx + 2 + 8 + 8 + 1 + 1 + 4 + 4 + 4 + 1;
+  static constexpr std::size_t kFieldCount = 12;  ///< fields in wire order
+  static constexpr std::size_t kSize = 4 + 8 * kNx + 2 + 8 + 8 + 1 + 1 + 8 + 4 + 4 + 4 + 1;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint32_t tick;  ///< tick of the MEASUREMENT this reports on [periods]
@@ -227,6 +227,7 @@ struct Telemetry {
   double dcost;  ///< last cost change [cost]
   std::uint8_t solver_status;  ///< how the optimization ended
   std::uint8_t measurement_status;  ///< what the EKF did with the measurement
+  double nis;  ///< normalized innovation squared of the measurement fused this tick, e'S^-1 e (e the innovation, S its covariance under the filter's noise model): chi-square with nq degrees of freedom when that model is right; NaN when none was fused (docs/estimator.md)
   std::uint32_t compute_us;  ///< optimizer time this tick [us]
   std::uint32_t tick_us;  ///< whole handling time of this measurement [us]
   std::uint32_t budget_us;  ///< budget that applied [us]

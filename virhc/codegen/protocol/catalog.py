@@ -279,6 +279,9 @@ MESSAGES = (
         Field("dcost", "f64", "last cost change", unit="cost"),
         Field("solver_status", "u8", "how the optimization ended", enum="SolverStatus"),
         Field("measurement_status", "u8", "what the EKF did with the measurement", enum="MeasurementStatus"),
+        Field("nis", "f64", "normalized innovation squared of the measurement fused this tick, e'S^-1 e (e the "
+              "innovation, S its covariance under the filter's noise model): chi-square with nq degrees of freedom "
+              "when that model is right; NaN when none was fused (docs/estimator.md)", unit="-"),
         Field("compute_us", "u32", "optimizer time this tick", unit="us"),
         Field("tick_us", "u32", "whole handling time of this measurement", unit="us"),
         Field("budget_us", "u32", "budget that applied", unit="us"),
