@@ -1,6 +1,6 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 2, CasADi 3.8.2)
- * from model "cartpole" (hash 590a953080edbe4d).
+ * Written by virhc codegen (generator version 3, CasADi 3.8.2)
+ * from model "cartpole" (hash c0b456740138d73a).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
 
@@ -9,10 +9,10 @@
 
 #include <math.h>  /* HUGE_VAL: an unlimited bound */
 
-#define CARTPOLE_GENERATOR_VERSION 2  /* emitted interface version */
+#define CARTPOLE_GENERATOR_VERSION 3  /* emitted interface version */
 #define CARTPOLE_MODEL_NAME "cartpole"
-#define CARTPOLE_MODEL_HASH "590a953080edbe4d"  /* hash of the symbolic model */
-#define CARTPOLE_MODEL_HASH_U64 0x590a953080edbe4dULL
+#define CARTPOLE_MODEL_HASH "c0b456740138d73a"  /* hash of the symbolic model */
+#define CARTPOLE_MODEL_HASH_U64 0xc0b456740138d73aULL
 
 #define CARTPOLE_NQ 2  /* configurations, dynamic first */
 #define CARTPOLE_ND 2  /* dynamic configurations */
@@ -77,5 +77,12 @@
 #define CARTPOLE_REF_PARAM_MAX {1.0, 3600.0}
 #define CARTPOLE_REFERENCE_TOL 1e-12  /* 2-norm of the reference map's KKT residual */
 #define CARTPOLE_REFERENCE_MAX_ITER 30
+
+/* Path constraints c(q, u, prm) <= 0 (virhc/codegen/path_constraints.py): the runtime compiles their code only when there are some. */
+#define CARTPOLE_PATH_CONSTRAINTS 2  /* c(q, u, prm) <= 0 per stage of a plan */
+#define CARTPOLE_IPC_RAIL_MAX 0
+#define CARTPOLE_IPC_RAIL_MIN 1
+#define CARTPOLE_PATH_CONSTRAINT_NAMES {"rail_max", "rail_min"}
+#define CARTPOLE_PATH_CONSTRAINT_SCALES {1.8, 1.8}  /* the barrier's slack is -c / scale */
 
 #endif /* CARTPOLE_DIMS_H */

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 2, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 3, CasADi 3.8.2)
  * from model "crane3d" (hash 92b793eb74a5770a).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef CRANE3D_DIMS_H
 #define CRANE3D_DIMS_H
 
-#define CRANE3D_GENERATOR_VERSION 2  /* emitted interface version */
+#define CRANE3D_GENERATOR_VERSION 3  /* emitted interface version */
 #define CRANE3D_MODEL_NAME "crane3d"
 #define CRANE3D_MODEL_HASH "92b793eb74a5770a"  /* hash of the symbolic model */
 #define CRANE3D_MODEL_HASH_U64 0x92b793eb74a5770aULL
@@ -88,5 +88,8 @@
 #define CRANE3D_REF_PARAM_MAX {5.0, 5.0, 2.0, 3600.0, 5.0}
 #define CRANE3D_REFERENCE_TOL 1e-12  /* 2-norm of the reference map's KKT residual */
 #define CRANE3D_REFERENCE_MAX_ITER 30
+
+/* Path constraints c(q, u, prm) <= 0 (virhc/codegen/path_constraints.py): the runtime compiles their code only when there are some. */
+#define CRANE3D_PATH_CONSTRAINTS 0  /* c(q, u, prm) <= 0 per stage of a plan */
 
 #endif /* CRANE3D_DIMS_H */

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 2, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 3, CasADi 3.8.2)
  * from model "crane3d" (hash 92b793eb74a5770a).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 2, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 3, CasADi 3.8.2)
  * from model "crane" (hash b2638d15f30ee2ba).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef CRANE_DIMS_H
 #define CRANE_DIMS_H
 
-#define CRANE_GENERATOR_VERSION 2  /* emitted interface version */
+#define CRANE_GENERATOR_VERSION 3  /* emitted interface version */
 #define CRANE_MODEL_NAME "crane"
 #define CRANE_MODEL_HASH "b2638d15f30ee2ba"  /* hash of the symbolic model */
 #define CRANE_MODEL_HASH_U64 0xb2638d15f30ee2baULL
@@ -82,5 +82,8 @@
 #define CRANE_REF_PARAM_MAX {5.0, 5.0, 100.0, 3600.0, 5.0}
 #define CRANE_REFERENCE_TOL 1e-12  /* 2-norm of the reference map's KKT residual */
 #define CRANE_REFERENCE_MAX_ITER 30
+
+/* Path constraints c(q, u, prm) <= 0 (virhc/codegen/path_constraints.py): the runtime compiles their code only when there are some. */
+#define CRANE_PATH_CONSTRAINTS 0  /* c(q, u, prm) <= 0 per stage of a plan */
 
 #endif /* CRANE_DIMS_H */

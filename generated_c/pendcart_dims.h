@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 2, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 3, CasADi 3.8.2)
  * from model "pendcart" (hash f1f6731e57f4ee16).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef PENDCART_DIMS_H
 #define PENDCART_DIMS_H
 
-#define PENDCART_GENERATOR_VERSION 2  /* emitted interface version */
+#define PENDCART_GENERATOR_VERSION 3  /* emitted interface version */
 #define PENDCART_MODEL_NAME "pendcart"
 #define PENDCART_MODEL_HASH "f1f6731e57f4ee16"  /* hash of the symbolic model */
 #define PENDCART_MODEL_HASH_U64 0xf1f6731e57f4ee16ULL
@@ -73,5 +73,8 @@
 #define PENDCART_REF_PARAM_MAX {1.0, 3600.0}
 #define PENDCART_REFERENCE_TOL 1e-12  /* 2-norm of the reference map's KKT residual */
 #define PENDCART_REFERENCE_MAX_ITER 30
+
+/* Path constraints c(q, u, prm) <= 0 (virhc/codegen/path_constraints.py): the runtime compiles their code only when there are some. */
+#define PENDCART_PATH_CONSTRAINTS 0  /* c(q, u, prm) <= 0 per stage of a plan */
 
 #endif /* PENDCART_DIMS_H */

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 2, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 3, CasADi 3.8.2)
  * from model "pendcart" (hash f1f6731e57f4ee16).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */

@@ -226,7 +226,7 @@ def test_dims_header_controller_macros_match_python(model):
     for name in ("GENERATOR_VERSION", "MODEL_NAME", "MODEL_HASH", "MODEL_HASH_U64", "NQ", "ND", "NK", "NC",
                  "NX", "NU", "NW", "NPRM", "DEFAULT_PRM", "NEWTON_TOL", "NEWTON_MAX_ITER"):
         assert macro(name)
-    assert int(macro("GENERATOR_VERSION")) == 2
+    assert int(macro("GENERATOR_VERSION")) == codegen.GENERATOR_VERSION
 
 
 def _function_blocks(text: str) -> dict[str, str]:

@@ -7,6 +7,7 @@ add_library(virhc_core STATIC
   servo_lag.cpp
   riccati.cpp
   optimizer.cpp
+  path_barrier.cpp
   reference.cpp
   ekf.cpp
   rhc.cpp
@@ -47,7 +48,7 @@ if(NOT VIRHC_ACTUATOR_MODEL)
   target_compile_definitions(virhc_core PUBLIC VIRHC_ACTUATOR_MODEL=0)
 endif()
 option(VIRHC_INPUT_BARRIERS
-       "RHC keeps the kinematic inputs within their limits by log barriers (OFF: the final clamp alone)" OFF)
+       "RHC keeps the inputs' limits and path constraints by log barriers (OFF: the final clamp alone)" OFF)
 if(VIRHC_INPUT_BARRIERS)
   target_compile_definitions(virhc_core PUBLIC VIRHC_INPUT_BARRIERS=1)
 endif()

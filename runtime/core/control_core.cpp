@@ -82,8 +82,9 @@ StartReport ControlCore::start() {
   rhc_next_valid_ = false;
   time_ = 0.0;
   stop_reason_ = StopReason::None;
-  // RHC optimizes within the configured limits when CONFIGURE asks (flags input_bounds) or the build
-  // turns the barriers on by default (input_barrier.hpp);
+  // RHC optimizes within the configured limits (a force input: its range) and the model's path
+  // constraints when CONFIGURE asks (flags input_bounds) or the build turns the barriers on by
+  // default (input_barrier.hpp, path_barrier.hpp);
   // the other controllers, the full-horizon plan included, stay unconstrained.
   InputBounds bounds;
   bounds.min = cfg_.limits.min;

@@ -1,6 +1,6 @@
 /**
  * @file input_barrier.hpp
- * @brief Box bounds on the kinematic inputs as relaxed log barriers in the running cost.
+ * @brief Box bounds on the inputs as relaxed log barriers in the running cost.
  *
  * Hauser and Saccon's barrier method for the projection operator Newton method: each
  * bound c(x, u) <= 0 adds eps * beta_delta(z) to the running cost, with z >= 0 the bound's
@@ -14,9 +14,15 @@
  *   position      min_i <= u_i <= max_i                 scale (max_i - min_i) / 2
  *   speed         |(u_i - q_i) / dt| <= speed_i          scale speed_i
  *   acceleration  g_i |(u_i - q_i) / dt - v_i| / dt <= accel_i   scale accel_i (optional)
- * where g_i is 1 for an ideal actuator (the second difference) and dt / tau for a velocity
- * servo (servo_lag.hpp, v_i then the servo's velocity): the servo's acceleration starts at
- * (vc - v) / tau, so the bound keeps it in the range where the first-order model is exact.
+ * and per force input j (a force or torque held over the step) its range alone:
+ *   position      min_j <= u_j <= max_j                 scale (max_j - min_j) / 2
+ * A force's rate bound |u_j,k - u_j,k-1| / dt <= speed_j is not affine in (x_k, u_k): the
+ * previous force is not in the state (the VI's state has configurations, momenta and kinematic
+ * velocities only), so it is not a barrier; the firmware's clamp is the only rate limit there.
+ * In the kinematic inputs' acceleration bound, g_i is 1 for an ideal actuator (the second
+ * difference) and dt / tau for a velocity servo (servo_lag.hpp, v_i then the servo's
+ * velocity): the servo's acceleration starts at (vc - v) / tau, so the bound keeps it in the
+ * range where the first-order model is exact.
  * So a barrier's Hessian eps beta'' g g' has a u_i/u_i entry (R), q_i and v_i entries
  * (Q) and q_i/u_i, v_i/u_i couplings (the LQ's S): the Riccati recursion carries all of
  * them as it is; no augmented state is needed.
@@ -39,11 +45,14 @@
 
 namespace virhc {
 
-/** @brief Bounds of the kinematic inputs (force inputs are not bounded here); a bound <= 0 or not finite is absent. */
+/**
+ * @brief Bounds of the inputs; a bound <= 0 or not finite is absent. A force input has only
+ * min and max (its speed, accel entries are not used: see the file comment).
+ */
 struct InputBounds {
-  Input min = Input::Constant(-INFINITY);  ///< position [input units]
+  Input min = Input::Constant(-INFINITY);  ///< position (a force input: force) [input units]
   Input max = Input::Constant(INFINITY);
-  Input speed = Input::Zero();  ///< |(u_k - q_k) / dt| [input units/s]
+  Input speed = Input::Zero();  ///< |(u_k - q_k) / dt| of a kinematic input [input units/s]
   Input accel = Input::Constant(VIRHC_BARRIER_ACCEL_MAX);  ///< |second difference| / dt^2 [input units/s^2]
   Input accel_gain = Input::Ones();  ///< g of the acceleration bound (1, or dt / tau for a servo)
 };
@@ -66,6 +75,8 @@ struct BarrierSettings {
   Real eps_factor = 0.1;
   Real delta_per_eps = 1.0;
   Real margin = 0.02;
+  /** The model's path constraints (path_barrier.hpp) too, when enabled (none: no effect). */
+  bool path_constraints = true;
 };
 
 /** @brief beta_delta(z) and its first two derivatives. */

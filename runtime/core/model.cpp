@@ -20,6 +20,11 @@ constexpr Real kReferenceTol = at_least_rounding(VIRHC_FACT(REFERENCE_TOL));
 static_assert(VIRHC_FN(newton_SZ_W) == 0 && VIRHC_FN(linearize_SZ_W) == 0 && VIRHC_FN(hessian_z_SZ_W) == 0 &&
                   VIRHC_FN(reference_newton_SZ_W) == 0 && VIRHC_FN(builtin_reference_SZ_W) == 0,
               "generated code unexpectedly needs a work array");
+#if VIRHC_NPC > 0
+static_assert(VIRHC_FN(path_constraint_SZ_W) == 0 && VIRHC_FN(path_jacobian_SZ_W) == 0 &&
+                  VIRHC_FN(path_hessian_w_SZ_W) == 0,
+              "generated path-constraint code unexpectedly needs a work array");
+#endif
 
 
 // One sum instead of a test per entry: NaN and inf propagate through it (a finite sum
@@ -78,6 +83,40 @@ Status ModelVi::hessian_z(const State& x, const Input& u_cmd, const StepSolution
   if (servo_active()) servo_.chain_hessians(hxx, hxu, huu);
   return all_finite(hxx->data(), kNx * kNx) ? Status::Ok : Status::ViNonFinite;
 }
+
+#if VIRHC_NPC > 0
+Status ModelVi::path_constraint(const State& x, const Input& u, PathValues* c) const {
+  const Real* arg[3] = {x.data(), u.data(), prm_.data()};
+  Real* res[1] = {c->data()};
+  if (VIRHC_FN(path_constraint)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(c->data(), kNpc) ? Status::Ok : Status::ViNonFinite;
+}
+
+Status ModelVi::path_jacobian(const State& x, const Input& u, PathJx* cx, PathJu* cu) const {
+  const Real* arg[3] = {x.data(), u.data(), prm_.data()};
+  Real* res[2] = {cx->data(), cu->data()};  // column-major both (kNpcStorage == kNpc rows)
+  if (VIRHC_FN(path_jacobian)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(cx->data(), kNpc * kNx) && all_finite(cu->data(), kNpc * kNu) ? Status::Ok
+                                                                                  : Status::ViNonFinite;
+}
+
+Status ModelVi::path_hessian_w(const State& x, const Input& u, const PathValues& wc, MatA* hxx, MatB* hxu,
+                               MatUU* huu) const {
+  const Real* arg[4] = {x.data(), u.data(), wc.data(), prm_.data()};
+  Real* res[3] = {hxx->data(), hxu->data(), huu->data()};
+  if (VIRHC_FN(path_hessian_w)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  const bool finite = all_finite(hxx->data(), kNx * kNx) && all_finite(hxu->data(), kNx * kNu) &&
+                      all_finite(huu->data(), kNu * kNu);
+  return finite ? Status::Ok : Status::ViNonFinite;
+}
+#else
+// No path constraints: no generated functions to call (and none linked in).
+Status ModelVi::path_constraint(const State&, const Input&, PathValues*) const { return Status::BadArgument; }
+Status ModelVi::path_jacobian(const State&, const Input&, PathJx*, PathJu*) const { return Status::BadArgument; }
+Status ModelVi::path_hessian_w(const State&, const Input&, const PathValues&, MatA*, MatB*, MatUU*) const {
+  return Status::BadArgument;
+}
+#endif
 
 Status ModelVi::state_through(const Config& q_prev, const Config& q, State* x) const {
   // The state function's outputs p2 = D2 Ld(q1, q2), v2 = (u - rho1)/dt depend only on

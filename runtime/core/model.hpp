@@ -30,6 +30,8 @@ struct ModelFacts {
   static Config measurement_std();
   static Config filter_meas_std();  ///< the estimator's default noise (CONFIGURE meas_std default)
   static State filter_proc_std();   ///< (CONFIGURE proc_std default)
+  /** @brief Each path constraint's scale (the barrier's slack is -c / scale); unused entries 1. */
+  static PathValues path_scales();
 };
 
 /** @brief The input that stands still at configuration @p q: its kinematic part, no force. */
@@ -82,6 +84,17 @@ class ModelVi {
   /** @brief Second derivatives of z^T f(x, u) at a converged @p w. */
   Status hessian_z(const State& x, const Input& u, const StepSolution& w, const State& z, MatA* hxx,
                    MatB* hxu, MatUU* huu) const;
+
+  /**
+   * @brief The path constraints c(x, u) <= 0 (the model's c(q, u, prm) at the head of x), their
+   * Jacobians and the Hessian of wc' c; the commanded input u, not what a servo reaches.
+   * Only a model with path constraints (kNpc > 0) has them; for others they return
+   * BadArgument and the generated code has no such functions.
+   */
+  Status path_constraint(const State& x, const Input& u, PathValues* c) const;
+  Status path_jacobian(const State& x, const Input& u, PathJx* cx, PathJu* cu) const;
+  Status path_hessian_w(const State& x, const Input& u, const PathValues& wc, MatA* hxx, MatB* hxu,
+                        MatUU* huu) const;
 
   /**
    * @brief The state a trajectory through @p q_prev and then @p q has at @p q:

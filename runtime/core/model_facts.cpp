@@ -47,5 +47,13 @@ Config ModelFacts::plausible_max() { return from_array<Config>(kPlausibleMax); }
 Config ModelFacts::measurement_std() { return from_array<Config>(kMeasurementStd); }
 Config ModelFacts::filter_meas_std() { return from_array<Config>(kFilterMeasStd); }
 State ModelFacts::filter_proc_std() { return from_array<State>(kFilterProcStd); }
+#if VIRHC_NPC > 0
+PathValues ModelFacts::path_scales() {
+  static constexpr double kPathScales[] = VIRHC_FACT(PATH_CONSTRAINT_SCALES);
+  return from_array<PathValues>(kPathScales);
+}
+#else
+PathValues ModelFacts::path_scales() { return PathValues::Ones(); }
+#endif
 
 }  // namespace virhc

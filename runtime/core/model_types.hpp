@@ -10,7 +10,7 @@
 
 #include "virhc_model.h"
 
-static_assert(VIRHC_GENERATOR_VERSION == 2, "runtime written for generator version 2: regenerate or update");
+static_assert(VIRHC_GENERATOR_VERSION == 3, "runtime written for generator version 3: regenerate or update");
 
 #ifndef VIRHC_ACTUATOR_MODEL
 #define VIRHC_ACTUATOR_MODEL 1
@@ -46,6 +46,12 @@ constexpr int kNk = VIRHC_NK;
 constexpr int kNf = kNu - kNk;
 static_assert(kNq == kNd + kNk && kNf >= 0, "the kinematic configurations are the tail of q and the first inputs");
 
+/** Path constraints c(q, u, prm) <= 0 of the model (0: none; the path code compiles away). */
+constexpr int kNpc = VIRHC_NPC;
+static_assert(kNpc >= 0, "path constraint count");
+/** At least one entry: Eigen's fixed sizes need no zero-size special case where kNpc is 0. */
+constexpr int kNpcStorage = kNpc > 0 ? kNpc : 1;
+
 using State = Eigen::Matrix<Real, kNx, 1>;
 using Input = Eigen::Matrix<Real, kNu, 1>;
 using Config = Eigen::Matrix<Real, kNq, 1>;
@@ -58,6 +64,10 @@ using Gain = Eigen::Matrix<Real, kNu, kNx>;
 using Params = Eigen::Matrix<Real, kNprm, 1>;
 /** The model's physical parameters: Params without dt (what CONFIGURE params carries). */
 using ModelParams = Eigen::Matrix<Real, kNprm - 1, 1>;
+/** Path constraint values, and their Jacobians by the state and the input. */
+using PathValues = Eigen::Matrix<Real, kNpcStorage, 1>;
+using PathJx = Eigen::Matrix<Real, kNpcStorage, kNx>;
+using PathJu = Eigen::Matrix<Real, kNpcStorage, kNu>;
 /** Parameters of the model's built-in reference (what CONFIGURE reference carries). */
 using ReferenceParams = Eigen::Matrix<Real, kNr, 1>;
 /** Unknowns of the reference map: [q, output multipliers, constraint multipliers]. */

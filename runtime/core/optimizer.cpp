@@ -3,6 +3,7 @@
 #include <cmath>
 #include <utility>
 
+#include "path_barrier.hpp"
 #include "riccati.hpp"
 
 namespace virhc {
@@ -54,6 +55,19 @@ Real stage_barrier(const InputBounds& b, const BarrierSettings& s, Real eps, Rea
       bound(1.0 + a, i, c, -c, -cv);
     }
   }
+  // Force inputs: their range alone (input_barrier.hpp: a force's rate is not affine in (x, u)).
+  for (int i = kNk; i < kNu; ++i) {
+    if (!(std::isfinite(b.min[i]) && std::isfinite(b.max[i]) && b.max[i] > b.min[i])) continue;
+    const Real h = 0.5 * (b.max[i] - b.min[i]);
+    for (const Real sign : {-1.0, 1.0}) {  // max - u >= 0, then u - min >= 0
+      const Real z = sign < 0 ? (b.max[i] - u[i]) / h : (u[i] - b.min[i]) / h;
+      const Real cu = sign / h;
+      const BarrierTerm t = out.value ? relaxed_log(z - s.margin, delta) : relaxed_log_slope(z - s.margin, delta);
+      if (out.gu) (*out.gu)[i] += eps * t.d1 * cu;
+      if (out.huu) (*out.huu)(i, i) += eps * t.d2 * cu * cu;
+      f += eps * t.f;
+    }
+  }
   return f;
 }
 
@@ -76,6 +90,16 @@ Real Optimizer::bound_violation() const {
   Real worst = -INFINITY;
   const Real dt = vi_->dt();
   for (int k = 0; k < n_; ++k) {
+    for (int i = kNk; i < kNu; ++i) {
+      const InputBounds& b = bounds_;
+      if (std::isfinite(b.min[i]) && std::isfinite(b.max[i]) && b.max[i] > b.min[i]) {
+        const Real out = std::fmax(u_[k][i] - b.max[i], b.min[i] - u_[k][i]);
+        worst = std::fmax(worst, out / (0.5 * (b.max[i] - b.min[i])));
+      }
+    }
+    if constexpr (kNpc > 0) {
+      if (barrier_.path_constraints) worst = std::fmax(worst, path_violation(*vi_, x_[k], u_[k]));
+    }
     for (int i = 0; i < kNk; ++i) {
       const Real uq = u_[k][i] - x_[k][kKinematicConfigIndex + i];
       const InputBounds& b = bounds_;
@@ -182,6 +206,9 @@ void Optimizer::cost_gradients() {
     if (barrier_.enabled) {
       const BarrierDerivatives gradient{&q_[k], &r_[k], nullptr, nullptr, nullptr, false};
       stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x_[k], u_[k], gradient);
+      if constexpr (kNpc > 0) {
+        if (barrier_.path_constraints) stage_path_barrier(*vi_, barrier_, eps_, x_[k], u_[k], gradient);
+      }
     }
   }
   q_[n_] = weights_.p.cwiseProduct(x_[n_] - xref_[n_]);
@@ -225,7 +252,8 @@ Status Optimizer::descent(Method m) {
         qq = weights_.q.asDiagonal();
         s.setZero();
         rr = weights_.r.asDiagonal();
-        add_barrier_hessian(k, &qq, &s, &rr);  // exact and positive semidefinite: the model stays convex
+        // Exact, and positive semidefinite for the box bounds and affine path constraints.
+        add_barrier_hessian(k, &qq, &s, &rr);
         break;
       case Method::Newton: {
         // The VI's curvature contracted with the adjoint of the projected cost.

@@ -11,9 +11,10 @@
  * so stopping after any iteration leaves valid controls. The Python twin is
  * virhc/host/reference_optimizer.py; tests hold the two to 1e-8.
  *
- * Optional box bounds on the kinematic inputs (input_barrier.hpp, off by default): relaxed
- * log barriers in the running cost with exact gradient and Hessian, eps lowered each time
- * the iteration converges until eps_final (docs/constraints.md).
+ * Optional box bounds on the inputs (input_barrier.hpp, off by default) and the model's path
+ * constraints c(x, u) <= 0 (path_barrier.hpp, with them): relaxed log barriers in the running
+ * cost with exact gradient and Hessian, eps lowered each time the iteration converges until
+ * eps_final (docs/constraints.md).
  */
 #pragma once
 
@@ -23,6 +24,7 @@
 #include "cost.hpp"
 #include "input_barrier.hpp"
 #include "model.hpp"
+#include "path_barrier.hpp"
 #include "preempt.hpp"
 
 #ifndef VIRHC_MAX_HORIZON
@@ -145,12 +147,21 @@ class Optimizer {
   /** @brief Stage cost: tracking plus, when on, the barriers at the current eps. */
   Real stage_cost(int k, const State& x, const Input& u) const {
     const Real j = running_cost(weights_, x - xref_[k], u - uref_[k]);
-    return barrier_.enabled ? j + stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x, u) : j;
+    if (!barrier_.enabled) return j;
+    const Real jb = j + stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x, u);
+    if constexpr (kNpc > 0) {
+      if (barrier_.path_constraints) return jb + stage_path_barrier(*vi_, barrier_, eps_, x, u);
+    }
+    return jb;
   }
   /** @brief Adds the barriers' Hessian at stage @p k into the LQ's model terms (when on). */
   void add_barrier_hessian(int k, MatA* qq, MatB* s, MatUU* rr) const {
     if (!barrier_.enabled) return;
-    stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x_[k], u_[k], {nullptr, nullptr, qq, s, rr, false});
+    const BarrierDerivatives hessian{nullptr, nullptr, qq, s, rr, false};
+    stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x_[k], u_[k], hessian);
+    if constexpr (kNpc > 0) {
+      if (barrier_.path_constraints) stage_path_barrier(*vi_, barrier_, eps_, x_[k], u_[k], hessian);
+    }
   }
   /** @brief Continuation: eps times eps_factor, not below eps_final; false if already there. */
   bool lower_barrier();

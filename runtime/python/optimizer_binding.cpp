@@ -153,6 +153,7 @@ nb::dict optimize(double dt, const In& x0a, const In& qa, const In& ra, const In
     s.eps_factor = num(d, "eps_factor", s.eps_factor);
     s.delta_per_eps = num(d, "delta_per_eps", s.delta_per_eps);
     s.margin = num(d, "margin", s.margin);
+    s.path_constraints = num(d, "path", 1.0) != 0.0;  // the model's path constraints (if any) too
   }
   if (!servo_tau.is_none()) v.set_servo_tau(take_eigen<Input>(nb::cast<In>(servo_tau), "servo_tau"));
   b.accel_gain = v.accel_gain();
@@ -292,6 +293,39 @@ nb::dict barrier(double dt, const In& xa, const In& ua, const In& mina, const In
   return out;
 }
 
+/** One stage's path-constraint barrier (path_barrier.hpp) at weight @p eps: {f, gx, gu, hxx, hxu, huu, c}. */
+nb::dict path_barrier(double dt, const In& xa, const In& ua, double eps, double delta_per_eps, double margin) {
+  if constexpr (kNpc == 0) {
+    throw nb::value_error("this build's model has no path constraints");
+  } else {
+    ModelVi& v = vi();
+    v.set_params(params_at(dt));
+    v.set_servo_tau(Input::Zero());
+    BarrierSettings s;
+    s.delta_per_eps = delta_per_eps;
+    s.margin = margin;
+    const State x = take_eigen<State>(xa, "x");
+    const Input u = take_eigen<Input>(ua, "u");
+    State gx = State::Zero();
+    Input gu = Input::Zero();
+    MatA hxx = MatA::Zero();
+    MatB hxu = MatB::Zero();
+    MatUU huu = MatUU::Zero();
+    const double f = stage_path_barrier(v, s, eps, x, u, {&gx, &gu, &hxx, &hxu, &huu});
+    PathValues c;
+    if (v.path_constraint(x, u, &c) != Status::Ok) throw nb::value_error("path_constraint failed");
+    nb::dict out;
+    out["f"] = f;
+    out["gx"] = give_eigen(gx);
+    out["gu"] = give_eigen(gu);
+    out["hxx"] = give_eigen(hxx);
+    out["hxu"] = give_eigen(hxu);
+    out["huu"] = give_eigen(huu);
+    out["c"] = give_eigen(c);
+    return out;
+  }
+}
+
 std::uint64_t now_ns() {
   timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -362,13 +396,19 @@ void bind_optimizer(nb::module_& m) {
         "optimize(dt, x0, q, r, p, xref, uref, guess, tol, first_method, first_iterations, method, max_iterations, "
         "bounds=None, servo_tau=None) -> {start, iterations: [{iteration, method, cost, dcost, trials, converged, "
         "status, barrier_lowered, eps}], status, X, U, violation, done}. Methods: 0 steepest, 1 quasi, 2 newton; "
-        "bounds: a dict of umin, umax, speed, accel, eps_start, eps_final, eps_factor, delta_per_eps, margin");
+        "bounds: a dict of umin, umax, speed, accel, eps_start, eps_final, eps_factor, delta_per_eps, margin, path "
+        "(0: leave the model's path constraints out; default 1)");
   m.def("dare", &dare, nb::arg("dt"), nb::arg("q"), nb::arg("r"), nb::arg("q_eq"),
         "dare(dt, q, r, q_eq) -> {K, P, A, B} of the LQR at rest at q_eq, or {error}");
   m.def("lq", &lq, "lq(A, B, q, r, Q, S, R, QN) -> (dU, dX); RuntimeError when the LQ has no minimizer");
   m.def("barrier", &barrier, nb::arg("dt"), nb::arg("x"), nb::arg("u"), nb::arg("umin"), nb::arg("umax"),
         nb::arg("speed"), nb::arg("accel"), nb::arg("eps"), nb::arg("delta_per_eps"), nb::arg("margin"),
         "barrier(dt, x, u, umin, umax, speed, accel, eps, delta_per_eps, margin) -> {f, gx, gu, hxx, hxu, huu}");
+  m.attr("path_constraints") = kNpc;
+  m.def("path_barrier", &path_barrier, nb::arg("dt"), nb::arg("x"), nb::arg("u"), nb::arg("eps"),
+        nb::arg("delta_per_eps"), nb::arg("margin"),
+        "path_barrier(dt, x, u, eps, delta_per_eps, margin) -> {f, gx, gu, hxx, hxu, huu, c}: the model's path "
+        "constraints' barrier; ValueError for a model without");
   m.def("solve_windows", &solve_windows, nb::arg("rate"), nb::arg("n"), nb::arg("tol"), nb::arg("q"),
         nb::arg("r"), nb::arg("p"), nb::arg("t_start"), nb::arg("x_start"), nb::arg("guesses"),
         "solve_windows(rate, n, tol, q, r, p, t_start, x_start, guesses) -> [{us, iterations, cost, dcost, status, "

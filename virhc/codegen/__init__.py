@@ -16,7 +16,8 @@ _EXPORTS = {
     "NEWTON_MAX_ITER": ".api", "NEWTON_TOL": ".api", "REFERENCE_MAX_ITER": ".api",
     "REFERENCE_TOL": ".api", "DiscreteModel": ".api", "ReferenceMapError": ".api",
     "VIStepError": ".api", "load_model": ".api",
-    "KinematicLimits": ".model", "MechanicalModel": ".model", "ReferenceParam": ".model",
+    "KinematicLimits": ".model", "MechanicalModel": ".model", "PathConstraints": ".model",
+    "ReferenceParam": ".model",
     "MODELS": "..models", "get_model": "..models",
     "GENERATOR_VERSION": ".version",
 }

@@ -229,6 +229,37 @@ class DiscreteModel:
         """Holonomic constraint values ``h(q)`` (empty for unconstrained models)."""
         return np.asarray(self.fn.constraint(_vec(q, self.nq, "q"), self.prm)).reshape(-1)
 
+    # --- path constraints c(x, u) <= 0 (virhc/codegen/path_constraints.py) ---------------
+    @property
+    def npc(self) -> int:
+        """Number of the model's path constraints (0 without)."""
+        return self.model.npc
+
+    def _path(self):
+        if self.fn.path is None:
+            raise ValueError(f"model {self.model.name!r} has no path constraints")
+        return self.fn.path
+
+    def path_scales(self) -> np.ndarray:
+        """Each path constraint's scale (the barrier's slack is ``-c / scale``)."""
+        return np.array(self.model.path_constraints.scales if self.npc else (), float)
+
+    def path_constraint(self, x, u) -> np.ndarray:
+        """``c(x, u)`` (npc): the path constraints at one stage, <= 0 where they hold."""
+        out = self._path().constraint(_vec(x, self.nx, "x"), _vec(u, self.nu, "u"), self.prm)
+        return np.asarray(out).reshape(-1)
+
+    def path_jacobian(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        """``(dc/dx, dc/du)``: (npc x nx, npc x nu)."""
+        cx, cu = self._path().jacobian(_vec(x, self.nx, "x"), _vec(u, self.nu, "u"), self.prm)
+        return np.asarray(cx).reshape(self.npc, self.nx), np.asarray(cu).reshape(self.npc, self.nu)
+
+    def path_hessian_w(self, x, u, wc) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Second derivatives ``(Hxx, Hxu, Huu)`` of ``wc' c(x, u)``."""
+        out = self._path().hessian_w(_vec(x, self.nx, "x"), _vec(u, self.nu, "u"), _vec(wc, self.npc, "wc"),
+                                     self.prm)
+        return tuple(np.asarray(h) for h in out)
+
 
 def load_model(name: str, dt: float = 0.1, **params: float) -> DiscreteModel:
     """The shipped model ``name`` at step ``dt``; keyword arguments override parameters."""

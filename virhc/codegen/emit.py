@@ -8,7 +8,9 @@ For model ``<name>`` three files are written:
 * ``<name>_dims.h``: sizes, state / input / parameter / output indices, default
   parameters, Newton settings, the model hash and the generator version, and the
   model's controller facts: names and units, input limits, the measured
-  configurations and their default noise, plausibility bounds.
+  configurations and their default noise, plausibility bounds, and the number of path
+  constraints (``<NAME>_PATH_CONSTRAINTS``, 0 without; their functions are the last ones of
+  ``<name>_vi.c``: :mod:`virhc.codegen.path_constraints`).
 
 Output is a pure function of the model and the pinned CasADi version: no
 timestamps, no paths, so regenerating is byte-identical.
@@ -220,6 +222,16 @@ def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "
     define("REF_PARAM_MAX", _array(_c_double(v.max) for v in refs.values()))
     define("REFERENCE_TOL", _c_double(REFERENCE_TOL), "2-norm of the reference map's KKT residual")
     define("REFERENCE_MAX_ITER", REFERENCE_MAX_ITER)
+    lines += ["", "/* Path constraints c(q, u, prm) <= 0 (virhc/codegen/path_constraints.py): the runtime "
+              "compiles their code only when there are some. */"]
+    define("PATH_CONSTRAINTS", model.npc, "c(q, u, prm) <= 0 per stage of a plan")
+    if model.npc:
+        pc = model.path_constraints
+        for i, n in enumerate(pc.names):
+            define(f"IPC_{_macro(n)}", i)
+        define("PATH_CONSTRAINT_NAMES", _array(_c_string(n) for n in pc.names))
+        define("PATH_CONSTRAINT_SCALES", _array(_c_double(v) for v in pc.scales),
+               "the barrier's slack is -c / scale")
     lines += ["", f"#endif /* {guard} */", ""]
     return "\n".join(lines)
 
@@ -227,7 +239,7 @@ def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "
 def _casadi_sources(model: MechanicalModel, fn: VIFunctions) -> dict[str, str]:
     stem = f"{model.name}_vi"
     cg = ca.CodeGenerator(stem, _CODEGEN_OPTIONS)
-    for f in fn.emitted():
+    for f in fn.emitted():  # the path constraints' last (VIFunctions.path)
         cg.add(f)
     with tempfile.TemporaryDirectory() as tmp:
         cg.generate(tmp + "/")

@@ -42,7 +42,11 @@ model still works; docs/models.md explains each one):
   configuration's position limits widened by the firmware's plausibility margin, else
   unbounded);
 * ``units`` / ``meanings``: unit and one-line meaning of every configuration and
-  parameter (default: empty).
+  parameter (default: empty);
+* ``path_constraints``: inequalities ``c(q, u, prm) <= 0`` on each stage's configuration and
+  input (:class:`PathConstraints`: the function, a name and a scale per entry), which RHC keeps
+  by barriers when its constraints are on (CONFIGURE flags input_bounds; docs/constraints.md).
+  Default: none.
 """
 from __future__ import annotations
 
@@ -111,6 +115,39 @@ class ReferenceParam:
 
 
 @dataclass(frozen=True)
+class PathConstraints:
+    """Inequalities ``c(q, u, prm) <= 0`` a plan must keep at every stage.
+
+    ``function(q, u, prm)`` returns one expression per constraint from the stage's
+    configurations ``q`` (``nq``, dynamic first), its input ``u`` (kinematic configurations at
+    the next step, then force inputs) and the parameter dict. ``names`` identifies each entry
+    (C macros, diagnostics); ``scales`` is each entry's size of a meaningful margin in its
+    units: the barrier works on the normalized slack ``z = -c / scale`` (1 is one scale inside).
+    """
+
+    function: Callable[[Expr, Expr, ParamDict], Expr]
+    names: Sequence[str]
+    scales: Sequence[float]
+
+    def __post_init__(self) -> None:
+        names, scales = tuple(self.names), tuple(float(s) for s in self.scales)
+        if not names:
+            raise ValueError("path_constraints needs at least one constraint (leave it None for none)")
+        bad = [n for n in names if not (isinstance(n, str) and n.isidentifier())]
+        if bad:
+            raise ValueError(f"path constraint names must be identifiers, got {bad}")
+        if len(set(n.upper() for n in names)) != len(names):
+            raise ValueError(f"path constraint names must be unique (ignoring case), got {list(names)}")
+        if len(scales) != len(names):
+            raise ValueError(f"path constraints {list(names)}: {len(scales)} scales for {len(names)} names")
+        for n, s_ in zip(names, scales):
+            if not (math.isfinite(s_) and s_ > 0):
+                raise ValueError(f"path constraint {n!r}: scale must be finite and > 0, got {s_!r}")
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "scales", scales)
+
+
+@dataclass(frozen=True)
 class MechanicalModel:
     """An immutable description of a mechanical system (see module docstring)."""
 
@@ -148,6 +185,8 @@ class MechanicalModel:
     # keeps the target in this box; default: the rest output +- 1). A host-side fact, so not
     # in the hash.
     output_range: Dict[str, Tuple[float, float]] = field(default_factory=dict)
+    # Inequalities c(q, u, prm) <= 0 on every stage of a plan (PathConstraints; default: none).
+    path_constraints: Optional[PathConstraints] = None
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or not self.name.islower():
@@ -218,6 +257,16 @@ class MechanicalModel:
         for n in self.reference_params:
             if not n.isidentifier():
                 raise ValueError(f"{where}: reference parameter name {n!r} must be an identifier")
+        if self.path_constraints is not None:
+            if not isinstance(self.path_constraints, PathConstraints):
+                raise ValueError(f"{where}: path_constraints must be a PathConstraints, got "
+                                 f"{type(self.path_constraints).__name__}")
+            n_given = len(self.path_constraints.names)
+            n_expr = int(self.path_constraint_expr(ca.SX.sym("q", self.nq), ca.SX.sym("u", self.nu),
+                                                   self.symbolic_params()[1]).numel())
+            if n_expr != n_given:
+                raise ValueError(f"{where}: path_constraints function has {n_expr} entries but "
+                                 f"{n_given} names {list(self.path_constraints.names)}")
         for s_ in list(self.units.values()) + list(self.meanings.values()) + [self.description]:
             if "\n" in s_ or '"' in s_ or "\\" in s_ or "*/" in s_:
                 raise ValueError(f"{where}: units, meanings and description are one line "
@@ -347,6 +396,17 @@ class MechanicalModel:
         named = {n: f[i] for i, n in enumerate(self.force_inputs)}
         return ca.vec(ca.SX(self.forces(q, qdot, p, named)))
 
+    @property
+    def npc(self) -> int:
+        """Number of path constraints (0 without)."""
+        return 0 if self.path_constraints is None else len(self.path_constraints.names)
+
+    def path_constraint_expr(self, q: Expr, u: Expr, p: ParamDict) -> Expr:
+        """``c(q, u, prm)`` as a column (empty without path constraints)."""
+        if self.path_constraints is None:
+            return ca.SX(0, 1)
+        return ca.vec(ca.SX(self.path_constraints.function(q, u, p)))
+
     def limit(self, name: str) -> KinematicLimits:
         """The limits of input ``name`` (unlimited if not given)."""
         if name not in self.inputs:
@@ -385,6 +445,15 @@ class MechanicalModel:
         params = ",".join(f"{n}={v!r}" for n, v in self.reference_defaults.items())
         return params + "=" + str(self.builtin_reference_expr(t, r, p))
 
+    def _path_constraints_text(self, p: ParamDict) -> list[str]:
+        """The path constraints' line of the hash; none without them, so the hash of a model
+        without path constraints is what it always was."""
+        if self.path_constraints is None:
+            return []
+        pc = self.path_constraints
+        expr = self.path_constraint_expr(ca.SX.sym("q", self.nq), ca.SX.sym("u", self.nu), p)
+        return ["path_constraints:" + ",".join(f"{n}/{s!r}" for n, s in zip(pc.names, pc.scales)) + "=" + str(expr)]
+
     def fingerprint(self, discretization: str = "vi") -> str:
         """A hash of the model's symbolic content, names, defaults and controller facts.
 
@@ -421,5 +490,6 @@ class MechanicalModel:
             "units:" + ",".join(f"{n}={self.units.get(n, '')}" for n in self._described_names()),
             "meanings:" + "|".join(f"{n}={self.meanings.get(n, '')}"
                                    for n in self._described_names()),
-        ] + ([] if discretization == "vi" else [f"discretization:{discretization}"]))
+        ] + self._path_constraints_text(p)
+            + ([] if discretization == "vi" else [f"discretization:{discretization}"]))
         return hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -1,4 +1,6 @@
 """Version of the emitted C interface."""
 
 #: Bumped whenever the emitted interface changes; the C++ runtime static_asserts it.
-GENERATOR_VERSION = 2
+#: 3: ``<NAME>_PATH_CONSTRAINTS`` in every dims header, and a model with path constraints emits
+#: ``path_constraint``, ``path_jacobian`` and ``path_hessian_w`` (virhc/codegen/path_constraints.py).
+GENERATOR_VERSION = 3

@@ -82,9 +82,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="the age of each measurement on arrival, which the estimator compensates (at most one "
                         "period; 0 = none); default: the scenario's (one 30 fps frame on realistic)")
     p.add_argument("--input-bounds", action=argparse.BooleanOptionalAction, default=None,
-                   help="RHC plans within the speed and acceleration limits (relaxed log barriers; "
-                        "docs/constraints.md) instead of leaving them to the final clamp; default: as the "
-                        "scenario asks (on for limited)")
+                   help="RHC plans within the speed and acceleration limits (a force input: its range) and "
+                        "the model's path constraints (relaxed log barriers; docs/constraints.md) instead of "
+                        "leaving them to the final clamp; default: as the scenario asks (on for limited)")
     p.add_argument("--corrupt-prob", type=_probability, default=0.0, metavar="P",
                    help="inject: flip one bit in this share of the MEASUREMENT frames sent (the firmware drops "
                         "them: a lost tick, the plant keeps the previous command)")

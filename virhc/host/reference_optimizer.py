@@ -12,10 +12,11 @@ Newton model; ``dcost = DJ . (dX, dU)`` with fallback Newton -> quasi -> steepes
 while ``dcost > 0`` or the LQ is not strictly convex; converged when
 ``|dcost| < tol``; else an Armijo search over projected trials.
 
-Optional box bounds on the kinematic inputs (:class:`InputBarrier`, the twin of
-``runtime/core/input_barrier.hpp``): relaxed log barriers added to the running cost with
-their exact gradient and Hessian, and a continuation that lowers their weight ``eps`` each
-time the iteration converges, down to ``eps_final`` (docs/constraints.md).
+Optional box bounds on the inputs and the model's path constraints ``c(x, u) <= 0``
+(:class:`InputBarrier`, the twin of ``runtime/core/input_barrier.hpp`` and ``path_barrier.hpp``):
+relaxed log barriers added to the running cost with their exact gradient and Hessian, and a
+continuation that lowers their weight ``eps`` each time the iteration converges, down to
+``eps_final`` (docs/constraints.md).
 """
 from __future__ import annotations
 
@@ -77,8 +78,13 @@ class InputBarrier:
     speed ``|(u - q)/dt| <= speed``, acceleration ``g |(u - q)/dt - v| / dt <= accel`` (``g``
     = ``accel_gain``: 1 for ideal actuators, ``dt / tau`` for velocity servos, whose
     acceleration starts at ``(vc - v) / tau``, :mod:`virhc.codegen.servo_lag`); a bound that is not
-    finite or not > 0 is absent.
-    ``delta = delta_per_eps * eps``.
+    finite or not > 0 is absent. Inputs from ``nk`` on (None: none) are force inputs, with their
+    range alone: a force's rate is not affine in ``(x_k, u_k)`` (the previous force is not in the
+    state). ``delta = delta_per_eps * eps``.
+
+    ``path``: a :class:`virhc.codegen.DiscreteModel` whose path constraints ``c(x, u) <= 0`` are
+    barriers too, on the slack ``z = -c / scale`` (None: none). ``c`` may be nonlinear: its
+    Hessian is ``beta'' g g'`` plus the constraints' curvature weighted by ``beta' dz/dc``.
     """
 
     umin: np.ndarray
@@ -94,16 +100,21 @@ class InputBarrier:
     delta_per_eps: float = 1.0
     margin: float = 0.02
     accel_gain: np.ndarray | None = None  # per kinematic input; None: ones
+    nk: int | None = None  # kinematic inputs (the first ones); None: every input
+    path: object | None = None  # a DiscreteModel with path constraints, or None
 
     def bounds(self, x, u):
         """Each bound as ``(z, i, cu, cq, cv)``: slack and its derivatives by ``u_i``, ``q_i``, ``v_i``."""
         out = []
+        nk = len(self.umin) if self.nk is None else self.nk
         for i in range(len(self.umin)):
-            uq = u[i] - x[self.nd + i]
             lo, hi, sp, ac = self.umin[i], self.umax[i], self.speed[i], self.accel[i]
             if np.isfinite(lo) and np.isfinite(hi) and hi > lo:
                 h = 0.5 * (hi - lo)
                 out += [((hi - u[i]) / h, i, -1.0 / h, 0.0, 0.0), ((u[i] - lo) / h, i, 1.0 / h, 0.0, 0.0)]
+            if i >= nk:
+                continue  # a force input: its range alone
+            uq = u[i] - x[self.nd + i]
             if np.isfinite(sp) and sp > 0:
                 c = 1.0 / (sp * self.dt)
                 out += [(1.0 - uq * c, i, -c, c, 0.0), (1.0 + uq * c, i, c, -c, 0.0)]
@@ -120,22 +131,51 @@ class InputBarrier:
         gx, gu = np.zeros(nx), np.zeros(nu)
         hxx, hxu, huu = np.zeros((nx, nx)), np.zeros((nx, nu)), np.zeros((nu, nu))
         f = 0.0
-        for z, i, cu, cq, cv in self.bounds(x, u):
+        nk = len(self.umin) if self.nk is None else self.nk
+        terms = list(self._box_terms(x, u, nk))
+        if self.path is not None:
+            c = self.path.path_constraint(x, u)
+            cx, cu = self.path.path_jacobian(x, u)
+            dz = -1.0 / self.path.path_scales()
+            terms += [(c[j] * dz[j], cx[j] * dz[j], cu[j] * dz[j]) for j in range(len(c))]
+        weights = []
+        for z, gxi, gui in terms:
             b, d1, d2 = relaxed_log(z - self.margin, self.delta_per_eps * eps)
-            gxi = np.zeros(nx)
-            gxi[self.nd + i], gxi[self.nq + self.nd + i] = cq, cv
-            gui = np.zeros(nu)
-            gui[i] = cu
             f += eps * b
             gx += eps * d1 * gxi
             gu += eps * d1 * gui
             hxx += eps * d2 * np.outer(gxi, gxi)
             hxu += eps * d2 * np.outer(gxi, gui)
             huu += eps * d2 * np.outer(gui, gui)
+            weights.append(eps * d1)
+        if self.path is not None:
+            # The constraints' own curvature, weighted by eps beta'(z) dz/dc.
+            npc = len(dz)
+            wc = np.array(weights[len(weights) - npc:]) * dz
+            cxx, cxu, cuu = self.path.path_hessian_w(x, u, wc)
+            hxx, hxu, huu = hxx + cxx, hxu + cxu, huu + cuu
         return f, gx, gu, hxx, hxu, huu
 
+    def _box_terms(self, x, u, nk):
+        """Each input bound as ``(z, dz/dx, dz/du)``."""
+        nx, nu = len(x), len(u)
+        for z, i, cu, cq, cv in self.bounds(x, u):
+            gxi = np.zeros(nx)
+            if i < nk:
+                gxi[self.nd + i], gxi[self.nq + self.nd + i] = cq, cv
+            gui = np.zeros(nu)
+            gui[i] = cu
+            yield z, gxi, gui
+
+    def stage_value(self, eps, x, u) -> float:
+        """The value of :meth:`stage` alone (what a line-search trial needs)."""
+        zs = [z for z, *_ in self.bounds(x, u)]
+        if self.path is not None:
+            zs += list(-self.path.path_constraint(x, u) / self.path.path_scales())
+        return float(sum(eps * relaxed_log(z - self.margin, self.delta_per_eps * eps)[0] for z in zs))
+
     def total(self, eps, X, U) -> float:
-        return float(sum(self.stage(eps, X[k], U[k])[0] for k in range(len(U))))
+        return float(sum(self.stage_value(eps, X[k], U[k]) for k in range(len(U))))
 
     def lowered(self, eps) -> float | None:
         """The next eps of the continuation, or None at ``eps_final``."""
@@ -146,7 +186,15 @@ class InputBarrier:
 
     def violation(self, X, U) -> float:
         """The largest violation in normalized slack without the margin (<= 0: every bound holds)."""
-        return max(-z for k in range(len(U)) for z, *_ in self.bounds(X[k], U[k]))
+        worst = max((-z for k in range(len(U)) for z, *_ in self.bounds(X[k], U[k])), default=-np.inf)
+        if self.path is not None:
+            worst = max(worst, self.path_violation(X, U))
+        return worst
+
+    def path_violation(self, X, U) -> float:
+        """The largest ``c / scale`` of the path constraints over the stages (<= 0: they hold)."""
+        scales = self.path.path_scales()
+        return max(float(np.max(self.path.path_constraint(X[k], U[k]) / scales)) for k in range(len(U)))
 
 
 @dataclass

@@ -12,12 +12,16 @@ upright under the tip (cost ``1 - cos(theta)``), i.e. ``theta = 0, xc = x_tip``,
 standing still is an (unstable) equilibrium with no force. The task: balance upright and
 follow a target moving to and fro, ``x_tip = a sin(2 pi t / T)``. Open loop (the reference
 force, zero) the pole falls; LQR and RHC hold it.
+
+Path constraint: the cart stays on its rail, ``|xc| <= 1.8 m`` (the rail's 2 m ends less the
+cart's half-width), kept by RHC's barriers when its constraints are on (CONFIGURE flags
+input_bounds); the nominal target (0.25 m to and fro) never comes near it.
 """
 import math
 
 import casadi as ca
 
-from ..codegen.model import KinematicLimits, MechanicalModel, ReferenceParam
+from ..codegen.model import KinematicLimits, MechanicalModel, PathConstraints, ReferenceParam
 
 
 def _lagrangian(q, qdot, p):
@@ -49,6 +53,14 @@ def _reference_guess(y, p):
     return ca.vertcat(y[0], 0.0)
 
 
+RAIL_HALF_LENGTH = 1.8  # m: where the cart's travel ends, 0.2 m inside the workspace bound
+
+
+def _rail(q, u, p):
+    # c <= 0 at both ends of the rail; affine in q, so the barrier's curvature is beta'' g g' alone.
+    return ca.vertcat(q[0] - RAIL_HALF_LENGTH, -RAIL_HALF_LENGTH - q[0])
+
+
 def _moving_target(t, r, p):
     return r["a"] * ca.sin(2.0 * math.pi * t / r["T"])
 
@@ -74,6 +86,9 @@ CARTPOLE = MechanicalModel(
                       "T": ReferenceParam(8.0, 1.0, 3600.0, "s", "period of the target's motion")},
     # The rail is 4 m long; a pole more than 90 degrees from upright has fallen.
     workspace={"xc": (-2.0, 2.0), "theta": (-0.5 * math.pi, 0.5 * math.pi)},
+    # Scale: the rail's half-length, as an input bound's is half its range.
+    path_constraints=PathConstraints(_rail, names=("rail_max", "rail_min"),
+                                     scales=(RAIL_HALF_LENGTH, RAIL_HALF_LENGTH)),
     units={"xc": "m", "theta": "rad", "x_tip": "m", "F": "N",
            "mc": "kg", "mp": "kg", "l": "m", "g": "m/s^2", "b": "N s/m", "c": "N m s/rad"},
     meanings={"xc": "cart position", "theta": "pole angle from upright", "x_tip": "pole tip x",

@@ -1,5 +1,5 @@
 // GENERATED FILE - DO NOT EDIT. Encoders, decoders and validators of every message.
-// Written by `python -m virhc codegen` (generator version 2) from
+// Written by `python -m virhc codegen` (generator version 3) from
 // virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #include "messages.hpp"

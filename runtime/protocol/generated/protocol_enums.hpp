@@ -1,5 +1,5 @@
 // GENERATED FILE - DO NOT EDIT. Protocol constants and every code on the wire.
-// Written by `python -m virhc codegen` (generator version 2) from
+// Written by `python -m virhc codegen` (generator version 3) from
 // virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #pragma once
@@ -260,7 +260,7 @@ constexpr const char* to_string(Target v) {
 /** CONFIGURE `flags`. */
 constexpr std::uint8_t kCfgColdStart = 0x01;  ///< RHC initial guess by rolling out the reference inputs instead of shifting the previous solution
 constexpr std::uint8_t kCfgStreamedReference = 0x02;  ///< follow REFERENCE_POINT messages instead of the model's built-in reference
-constexpr std::uint8_t kCfgInputBounds = 0x04;  ///< RHC plans within `limits` and `accel_max` (relaxed log barriers in the optimizer, docs/constraints.md) instead of leaving them to the final clamp
+constexpr std::uint8_t kCfgInputBounds = 0x04;  ///< RHC plans within `limits` and `accel_max` (a force input: within its range) and the model's path constraints, if any (relaxed log barriers in the optimizer, docs/constraints.md) instead of leaving them to the final clamp
 /** Every bit ConfigureFlags defines; the others are reserved and must be 0. */
 constexpr std::uint8_t kConfigureFlagsMask = 0x07;
 

@@ -98,7 +98,8 @@ ENUMS = (
         _m("cold_start", 0x01, "RHC initial guess by rolling out the reference inputs instead of "
                                "shifting the previous solution"),
         _m("streamed_reference", 0x02, "follow REFERENCE_POINT messages instead of the model's built-in reference"),
-        _m("input_bounds", 0x04, "RHC plans within `limits` and `accel_max` (relaxed log barriers in the "
+        _m("input_bounds", 0x04, "RHC plans within `limits` and `accel_max` (a force input: within its range) "
+                                 "and the model's path constraints, if any (relaxed log barriers in the "
                                  "optimizer, docs/constraints.md) instead of leaving them to the final clamp"),
     ), flags=True, prefix="cfg"),
     EnumDef("MeasurementFlags", "MEASUREMENT `flags`", (
