@@ -93,7 +93,9 @@ MeasurementResult Ekf::update(const Config& z, bool valid) {
     gain.row(i) = llt.solve(row).transpose();
   }
   const Config innovation = z - expected_measurement();
-  nis_ = llt.matrixL().solve(innovation).squaredNorm();
+  Config whitened = innovation;  // L^-1 e, so that e'S^-1 e = |L^-1 e|^2
+  llt.matrixL().solveInPlace(whitened);
+  nis_ = whitened.squaredNorm();
   xa_ += gain * innovation;
   const MatAug next = p_ - gain * pht.transpose();
   p_ = 0.5 * (next + next.transpose());
