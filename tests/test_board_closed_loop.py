@@ -53,6 +53,9 @@ def test_board_figures_are_reported(rhc10):
     b = rhc10["summary"]["board"]
     ins = b["instructions_per_step"]
     assert 0 < ins["median"] <= ins["max"]
+    # Measured 292,000 / 292,500 (median / max; 481,750 / 482,500 before the reduced Riccati
+    # step of runtime/core/riccati.cpp): the 400,000 of issue 13 with some room.
+    assert ins["max"] <= 400_000, ins
     assert b["instructions_per_second"] == 250e6
     assert 0 < b["stack_high_water_bytes"] < b["stack_size_bytes"]
     assert 0 < b["elf"]["flash_bytes"] < 4 << 20 and 0 < b["elf"]["ram_bytes"] < 4 << 20

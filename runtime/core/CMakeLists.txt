@@ -46,6 +46,11 @@ option(VIRHC_ACTUATOR_MODEL
 if(NOT VIRHC_ACTUATOR_MODEL)
   target_compile_definitions(virhc_core PUBLIC VIRHC_ACTUATOR_MODEL=0)
 endif()
+option(VIRHC_RICCATI_UNROLL
+       "Riccati steps as straight-line code (OFF: loops, same bits, 13 KB less text, more instructions)" ON)
+if(NOT VIRHC_RICCATI_UNROLL)
+  set_source_files_properties(riccati.cpp PROPERTIES COMPILE_DEFINITIONS VIRHC_RICCATI_UNROLL=0)
+endif()
 option(VIRHC_INPUT_BARRIERS
        "RHC keeps the kinematic inputs within their limits by log barriers (OFF: the final clamp alone)" OFF)
 if(VIRHC_INPUT_BARRIERS)

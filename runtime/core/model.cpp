@@ -24,8 +24,12 @@ static_assert(VIRHC_FN(newton_SZ_W) == 0 && VIRHC_FN(linearize_SZ_W) == 0 && VIR
 
 // One sum instead of a test per entry: NaN and inf propagate through it (a finite sum
 // of finite entries can only overflow for values near 1e308, which are no solution either).
+// Unrolled (the same sum, in the same order): one multiple load per eight entries instead of
+// a load, a compare and a branch per entry (the linearization's 80 entries cost more than
+// the generated linearize itself on the board otherwise).
 bool all_finite(const Real* v, int n) {
   Real sum = 0.0;
+#pragma GCC unroll 8
   for (int i = 0; i < n; ++i) sum += v[i];
   return std::isfinite(sum);
 }

@@ -189,6 +189,7 @@ void Optimizer::cost_gradients() {
 
 Status Optimizer::adjoint() {
   z_[n_] = q_[n_];
+  const bool vfree = vi_->linearization_velocity_free();
   for (int k = n_ - 1; k >= 0; --k) {
     if (preempted(k)) return Status::Preempted;
     int s;
@@ -196,7 +197,7 @@ Status Optimizer::adjoint() {
     if (lin != Status::Ok) return lin;
     // (A - B Kp)' z = A'z - Kp'(B'z): no closed-loop matrix formed.
     const Input bz = model_bt_times(b_[s], z_[k + 1]);
-    z_[k] = q_[k] - kp_[k].transpose() * (r_[k] + bz) + model_at_times(a_[s], z_[k + 1]);
+    z_[k] = q_[k] - kp_[k].transpose() * (r_[k] + bz) + model_at_times(a_[s], z_[k + 1], vfree);
   }
   return Status::Ok;
 }
@@ -250,13 +251,14 @@ Status Optimizer::descent(Method m) {
 Status Optimizer::simulate_direction(Real* dcost_out) {
   dx_[0].setZero();
   Real dcost = 0.0;
+  const bool vfree = vi_->linearization_velocity_free();
   for (int k = 0; k < n_; ++k) {
     if (preempted(k)) return Status::Preempted;
     int s;
     const Status lin = linearization(k, &s);
     if (lin != Status::Ok) return lin;
     du_[k] = -k_[k] * dx_[k] - c_[k];
-    dx_[k + 1] = model_apply(a_[s], b_[s], dx_[k], du_[k]);
+    dx_[k + 1] = model_apply(a_[s], b_[s], dx_[k], du_[k], vfree);
     dcost += q_[k].dot(dx_[k]) + r_[k].dot(du_[k]);
   }
   *dcost_out = dcost + q_[n_].dot(dx_[n_]);

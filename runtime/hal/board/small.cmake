@@ -23,6 +23,10 @@ set(VIRHC_LINK_FOR_SIZE ON CACHE BOOL "")
 # differently); RAM then still has 7 KiB to spare under 64 KiB.
 # tests/test_board_footprint.py fails a run that leaves less than 1 KiB of it painted.
 set(VIRHC_BOARD_STACK_SIZE 11264 CACHE STRING "")
+# The Riccati steps' outer loops kept as loops, not straight-line code: 8.8 KB less text for
+# the crane (65,328 B against 74,096 B), the same results, more instructions per step (rhc
+# N = 15 at 10 Hz: 640,000 against 404,500).
+set(VIRHC_RICCATI_UNROLL OFF CACHE BOOL "")
 # No servo lag or measurement latency in the prediction (CONFIGURE servo_tau and latency_s
 # must be 0): 6 KB of text, more than this build has to spare under 64 KiB.
 set(VIRHC_ACTUATOR_MODEL OFF CACHE BOOL "")
