@@ -19,3 +19,8 @@ target_compile_options(test_protocol PRIVATE -fno-exceptions -fno-rtti)
 virhc_cpp_test(test_control_core virhc_core)
 virhc_cpp_test(test_no_heap virhc_core)
 virhc_cpp_test(test_core_safety virhc_core)
+
+# The small board builds' pow (VIRHC_OWN_POW), on the host against the C library's.
+virhc_cpp_test(test_own_pow)
+target_sources(test_own_pow PRIVATE ${CMAKE_SOURCE_DIR}/runtime/math/own_pow.c)
+target_include_directories(test_own_pow PRIVATE ${CMAKE_SOURCE_DIR}/runtime/math)

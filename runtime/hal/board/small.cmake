@@ -27,6 +27,9 @@ set(VIRHC_BOARD_STACK_SIZE 11264 CACHE STRING "")
 # the crane (65,328 B against 74,096 B), the same results, more instructions per step (rhc
 # N = 15 at 10 Hz: 640,000 against 404,500).
 set(VIRHC_RICCATI_UNROLL OFF CACHE BOOL "")
+# The generated superellipse's pow as exp(y log x) (runtime/math/own_pow.c): newlib's pow and
+# its tables are 7.6 KB of text.
+set(VIRHC_OWN_POW ON CACHE BOOL "")
 # No servo lag or measurement latency in the prediction (CONFIGURE servo_tau and latency_s
 # must be 0): 6 KB of text, more than this build has to spare under 64 KiB.
 set(VIRHC_ACTUATOR_MODEL OFF CACHE BOOL "")

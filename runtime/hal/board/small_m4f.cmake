@@ -5,6 +5,8 @@
 include(${CMAKE_CURRENT_LIST_DIR}/small.cmake)
 set(VIRHC_BOARD m4f CACHE STRING "")
 set(VIRHC_REAL float CACHE STRING "")
+# The float build's pow is powf (generated_float_math.h); own_pow.c is a double pow.
+set(VIRHC_OWN_POW OFF CACHE BOOL "" FORCE)
 # The M4F's FPU has no double conversions: libgcc's routine it is.
 set(VIRHC_BOARD_FPU_UL2D OFF CACHE BOOL "" FORCE)
 # Stack reserve: the painted high-water marks of this build (nominal runs, 10 s at 10 Hz:
