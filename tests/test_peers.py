@@ -4,7 +4,9 @@ IPOPT peer, and acados when .venv-acados exists (skipped with the reason when it
 Bounds are loose, from measurements (3 s of nominal at 10 Hz, true state; docs/peers.md):
 IPOPT 1.71 cm RMS / 6.58 cm max, acados SQP 1.69 / 6.23, SQP-RTI 2.37 / 7.66. On `limited`
 (3 s at 10 Hz, told the servos and bounds): IPOPT 7.39 / 16.58, acados SQP-RTI 7.35 / 16.56,
-where without them every peer diverged (67 to 93 cm RMS over 10 s).
+where without them every peer diverged (67 to 93 cm RMS over 10 s). On `limited` at 30 Hz
+(3 s, N = 15) with the LQR terminal cost of CONFIGURE terminal_lqr: IPOPT 5.86 / 14.15, acados
+SQP-RTI 6.08 / 14.99; without it (terminal_lqr=False) 24.72 / 72.10 and 19.28 / 43.04.
 """
 from __future__ import annotations
 
@@ -16,7 +18,7 @@ import pytest
 
 from virhc.host.peers import acados_env
 from virhc.host.peers import continuous_crane as cc
-from virhc.host.peers import peer_actuation
+from virhc.host.peers import peer_actuation, terminal_cost
 from virhc.host.peers.bench_peers import report_lines
 from virhc.host.peers.peer_loop import peer_settings, run_peer, violations
 from virhc.host.peers.peer_protocol import PeerError, PeerProcess, decode, encode
@@ -171,6 +173,69 @@ def test_peer_on_limited_stays_bounded_within_the_limits(name):
     assert np.max(np.abs(vc)) <= 1.5 + 1e-6 and np.max(np.abs(vc - v)) <= 4.0 * 0.03 + 1e-6
     target = res["q_true"][:-1, 2:] + settings.dt * vc
     assert np.all(target >= np.array([-1.0, 0.3]) - 1e-6) and np.all(target <= np.array([1.0, 1.5]) + 1e-6)
+
+
+def test_each_peers_terminal_lqr_cost_is_the_same_cost_to_go():
+    # Each peer's P is the DARE of its own model at rest on the reference's start; in their own
+    # coordinates the two must price the same displacement alike (measured at 30 Hz: a rigid
+    # translation 957.8 / 954.6, a swing of the payload 743.9 / 774.5, the winch 186.5 / 186.5).
+    assert not terminal_cost.wanted(peer_settings(30.0, "nominal"))  # nominal, realistic: as before
+    settings = peer_settings(30.0, "limited")
+    assert terminal_cost.wanted(settings)
+    tau = peer_actuation.of(settings).servo_tau
+    p_vi = terminal_cost.vi_cost_to_go(settings, tau)  # [xm, ym, xr, r, p_xm, p_ym, v_xr, v_r]
+    p_cont = terminal_cost.continuous_cost_to_go(settings, tau, steps_per_period=3)  # [xr, r, th, vt, v_xr, v_r]
+    assert p_vi.shape == (8, 8) and p_cont.shape == (6, 6)
+    assert np.min(np.linalg.eigvalsh(p_cont)) > 0 and np.min(np.linalg.eigvalsh(p_vi)) > 0
+    for vi, cont, rel in (([1, 0, 1, 0], [1, 0, 0, 0], 0.01), ([1, 0, 0, 0], [0, 0, 1, 0], 0.06),
+                          ([0, -1, 0, 1], [0, 1, 0, 0], 0.01)):
+        e_vi, e_cont = np.r_[vi, np.zeros(4)], np.r_[cont, np.zeros(2)]
+        assert e_cont @ p_cont @ e_cont == pytest.approx(e_vi @ p_vi @ e_vi, rel=rel), (vi, cont)
+
+
+def test_acados_discretization_at_rest_is_the_rk4_maps_jacobian():
+    # continuous_cost_to_go's (A, B): RK4's stability function of the linearization, which at
+    # an equilibrium is the Jacobian of acados's ERK map itself (here by CasADi's derivative).
+    import casadi as ca
+
+    from virhc.models import CRANE
+
+    prm, tau, dt, steps = dict(CRANE.params), (0.03, 0.03), 1 / 30, 3
+    x, u = ca.SX.sym("x", cc.NX_SERVO), ca.SX.sym("u", cc.NU)
+    f = ca.Function("f", [x, u], [cc.rhs_servo(ca, x, u, prm, tau)])
+    xf, h = x, dt / steps
+    for _ in range(steps):
+        k1 = f(xf, u)
+        k2 = f(xf + h / 2 * k1, u)
+        k3 = f(xf + h / 2 * k2, u)
+        k4 = f(xf + h * k3, u)
+        xf = xf + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    rest = ([0.2, 0.8, 0, 0, 0, 0], [0, 0])
+    a, b = (np.asarray(m) for m in ca.Function("j", [x, u], [ca.jacobian(xf, x), ca.jacobian(xf, u)])(*rest))
+    fx, fu = (np.asarray(m) for m in ca.Function("c", [x, u], [ca.jacobian(f(x, u), x),
+                                                                ca.jacobian(f(x, u), u)])(*rest))
+    a_rest, b_rest = terminal_cost.discretize_at_rest(fx, fu, dt, steps, "ERK")
+    assert np.allclose(a_rest, a, atol=1e-13) and np.allclose(b_rest, b, atol=1e-13)
+
+
+@pytest.mark.parametrize("name", ["acados-rti", "ipopt"])
+def test_peer_on_limited_at_30hz_stays_bounded_with_the_terminal_lqr_cost(name):
+    # At 30 Hz a 15-step window is 0.5 s: with the diagonal terminal weights every peer let the
+    # swing run away (24.7 cm RMS after 3 s for IPOPT, 19.3 for SQP-RTI, and 68 to 78 cm over
+    # 10 s); with the firmware's terminal_lqr, each in its own coordinates, it stays near 6 cm.
+    if name.startswith("acados") and not acados_env.available():
+        pytest.skip(acados_env.how_to_create())
+    from virhc.host.peers.bench_peers import make_peer
+
+    settings = peer_settings(30.0, "limited", duration_s=3.0)
+    peer = make_peer(name, settings)
+    try:
+        assert peer.terminal is not None
+        s = run_peer(peer, settings, "true")["summary"]
+    finally:
+        peer.close()
+    assert s["ended_early"] is None and s["rms_error_m"] < 0.09 and s["max_error_m"] < 0.22, s
+    assert s["violations"]["total"] == 0 and s["failed_solves"] == 0, s
 
 
 def test_report_says_how_to_get_acados_when_it_is_missing():

@@ -5,7 +5,7 @@ import numpy as np
 
 from . import acados_env
 from . import continuous_crane as cc
-from . import peer_actuation
+from . import peer_actuation, terminal_cost
 from .peer_protocol import PeerProcess
 
 BUILD_ROOT = acados_env.ROOT / "build-acados"  # generated code; build-*/ is never committed
@@ -36,6 +36,11 @@ class AcadosPeer:
         # most tau / 2 as well (RK4 meets exp(-h / tau) to 4e-4 per step there, 2 % at h = tau).
         h_max = min(0.05, 0.5 * min(act.servo_tau)) if act.servo else 0.05
         steps = max(1, int(np.ceil(self.dt / h_max - 1e-9)))
+        # CONFIGURE terminal_lqr: the LQR cost-to-go of this peer's own discretization, in its
+        # own state (terminal_cost.py); the terminal reference is then a state, rest on the path.
+        self.terminal = (terminal_cost.continuous_cost_to_go(settings, act.servo_tau, steps, integrator)
+                         if terminal_cost.wanted(settings) else None)
+        terminal = {} if self.terminal is None else {"terminal_weight": self.terminal.tolist()}
         argv, env = acados_env.peer_command()
         self.proc = PeerProcess(argv, env=env)
         try:
@@ -44,7 +49,7 @@ class AcadosPeer:
                 "q_diag": list(settings.q_diag), "r_diag": list(settings.r_diag), "p_diag": list(settings.p_diag),
                 **act.as_message(), "params": self.params, "nlp": nlp, "integrator": integrator,
                 "tol": tol, "max_iter": max_iter, "steps_per_period": steps, "globalization": globalization,
-                "build_root": str(build_root)})
+                "build_root": str(build_root), **terminal})
         except Exception:
             self.proc.close()
             raise
@@ -52,8 +57,10 @@ class AcadosPeer:
     def step(self, x0, q_window) -> dict:
         n = self.n
         yref = [cc.stage_reference(q_window[i].tolist(), q_window[i + 1].tolist()) for i in range(n)]
+        yref_e = (q_window[n].tolist() if self.terminal is None
+                  else terminal_cost.continuous_rest_state(q_window[n], self.nx))
         reply = self.proc.request({"op": "step", "x": [float(v) for v in np.asarray(x0)[: self.nx]], "yref": yref,
-                                   "yref_e": q_window[n].tolist()})
+                                   "yref_e": yref_e})
         reply["u"] = np.asarray(reply["u"], float)
         return reply
 

@@ -23,6 +23,12 @@ linear constraints ``lg <= C x + D u <= ug`` on every stage 0..N-1: the commande
 (the servo's initial acceleration ``(vc - v) / tau`` within accel_max); the speed limits stay
 input bounds. Without servos the OCP is the one above, unchanged.
 
+With ``terminal_weight`` (CONFIGURE terminal_lqr: the LQR cost-to-go of this model's own
+discretization, computed by the bench, virhc/host/peers/terminal_cost.py) the terminal cost is
+``1/2 (x_N - x_ref)' P (x_N - x_ref)`` on the whole state, a LINEAR_LS cost with ``Vx_e = I``
+and ``W_e = P`` (the stages keep their NONLINEAR_LS); the bench sends ``yref_e`` as the state at
+rest on the path. Without it the terminal cost is the one above.
+
 Generated code and the solver library go to ``build_root/<name>/``, named by a hash of every
 setting that enters the code, and are reused when present (a second run does not rebuild).
 """
@@ -44,11 +50,14 @@ import peer_protocol  # noqa: E402
 
 # Keys of the configure message that change the generated code (the rest are per run).
 CODE_KEYS = ("rate_hz", "horizon", "q_diag", "r_diag", "p_diag", "limits", "params", "nlp", "integrator",
-             "max_iter", "tol", "steps_per_period", "globalization", "servo_tau", "accel_bound")
+             "max_iter", "tol", "steps_per_period", "globalization", "servo_tau", "accel_bound", "terminal_weight")
+# Of those, keys hashed only when set: a solver built before they existed keeps its name (and cache).
+LATER_CODE_KEYS = ("terminal_weight",)
 
 
 def solver_name(config: dict) -> str:
-    blob = json.dumps({k: config.get(k) for k in CODE_KEYS}, sort_keys=True)
+    blob = json.dumps({k: config.get(k) for k in CODE_KEYS
+                       if k not in LATER_CODE_KEYS or config.get(k) is not None}, sort_keys=True)
     return f"crane_{config['nlp']}_" + hashlib.sha1(blob.encode()).hexdigest()[:10]
 
 
@@ -70,15 +79,17 @@ def build_ocp(config: dict, name: str, export_dir: Path):
     model.f_expl_expr = f
     model.f_impl_expr = xdot - f
     model.cost_y_expr = cc.cost_y_servo(ca, x, u, prm, dt) if servo else cc.cost_y(ca, x, u, prm, dt)
-    model.cost_y_expr_e = cc.cost_y_e(ca, x, prm)
 
     ocp = AcadosOcp()
     ocp.model = model
     ocp.dims.N = n
     w, w_e = cc.weights(config["q_diag"], config["r_diag"], config["p_diag"])
-    ocp.cost.cost_type, ocp.cost.cost_type_e = "NONLINEAR_LS", "NONLINEAR_LS"
-    ocp.cost.W, ocp.cost.W_e = np.diag(w), np.diag(w_e)
-    ocp.cost.yref, ocp.cost.yref_e = np.zeros(cc.NY), np.zeros(cc.NY_E)
+    ocp.cost.cost_type, ocp.cost.W, ocp.cost.yref = "NONLINEAR_LS", np.diag(w), np.zeros(cc.NY)
+    if config.get("terminal_weight") is not None:
+        _lqr_terminal_cost(ocp.cost, np, nx, config["terminal_weight"])
+    else:
+        model.cost_y_expr_e = cc.cost_y_e(ca, x, prm)
+        ocp.cost.cost_type_e, ocp.cost.W_e, ocp.cost.yref_e = "NONLINEAR_LS", np.diag(w_e), np.zeros(cc.NY_E)
 
     c = ocp.constraints
     c.x0 = np.r_[0.0, 1.0, 0.0, 0.0, np.zeros(nx - cc.NX)]
@@ -105,6 +116,15 @@ def build_ocp(config: dict, name: str, export_dir: Path):
     o.print_level = 0
     ocp.code_export_directory = str(export_dir / "c_generated_code")
     return ocp
+
+
+def _lqr_terminal_cost(cost, np, nx: int, weight) -> None:
+    """The terminal cost ``1/2 |x_N - yref_e|^2_P`` on the whole state: linear least squares
+    (``Vx_e = I``) takes a full weight as it is, where NONLINEAR_LS would only repeat it."""
+    p = np.asarray(weight, float)
+    if p.shape != (nx, nx) or not np.allclose(p, p.T) or np.min(np.linalg.eigvalsh(p)) < -1e-12 * np.max(np.abs(p)):
+        raise ValueError(f"terminal_weight must be a symmetric positive semidefinite {nx} x {nx} matrix")
+    cost.cost_type_e, cost.Vx_e, cost.W_e, cost.yref_e = "LINEAR_LS", np.eye(nx), p, np.zeros(nx)
 
 
 def _servo_bounds(c, np, nx: int, dt: float, limits, accel_bound) -> None:

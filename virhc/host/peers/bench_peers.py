@@ -3,8 +3,10 @@
 For each rate (10, 30 Hz) and scenario (nominal, realistic, limited), N = 15, 10 s, seed 0:
 the firmware's RHC on the host firmware (the bench's own runner: link, EKF, lockstep), then
 each peer on the same plant, reference, weights and limits (peer_loop.py), told of the servos
-and bounds what the firmware's prediction is told (peer_actuation.py), given the true
-state and, as a second set, finite-difference velocities of the measured configurations.
+and bounds what the firmware's prediction is told (peer_actuation.py) and, where the firmware
+is asked for terminal_lqr, the LQR terminal cost in their own coordinates (terminal_cost.py),
+given the true state and, as a second set, finite-difference velocities of the measured
+configurations.
 acados needs .venv-acados; without it the rows are left out and the report says how to make it.
 """
 from __future__ import annotations
@@ -161,7 +163,8 @@ def report_lines(peers: dict) -> list[str]:
               "State: " + "; ".join(f"`{k}` = {v}" for k, v in peers["states"].items()) + ".",
               "Every controller is told the scenario's servos and bounds as the firmware's prediction is "
               "(nominal: ideal servos, 3 / 2 m/s; realistic: 30 ms servos, 1.5 m/s; limited: the same and the "
-              "acceleration bound |vc - v| <= 4 m/s^2 x 30 ms); the peers as hard constraints. "
+              "acceleration bound |vc - v| <= 4 m/s^2 x 30 ms, and the LQR's cost-to-go as terminal cost, each "
+              "peer's of its own model); the peers as hard constraints. "
               "Violations: command components (2 per tick) beyond a limit, as commanded: speed over the limit "
               "told (3 / 2 m/s, 1.5 m/s with the servos); position: the commanded configuration q + dt vc outside "
               "[-1, 1] / [0.3, 1.5] m; accel: beyond the plant servo's acceleration (|vc - v| > accel_max tau: "

@@ -14,6 +14,10 @@ Where the firmware's prediction has servos or an acceleration bound (``realistic
 peer_actuation.py) the NLP is ipopt_servo_window.py's instead: the VI wrapped with the servos
 as the firmware wraps it, the speed and acceleration bounds as constraint rows. ``nominal``
 keeps the baseline's NLP above, unchanged.
+
+Where the run asks the firmware for ``terminal_lqr`` (``limited``, or the setting) the terminal
+weight is the firmware's own ``P`` (terminal_cost.vi_cost_to_go: the same DARE on the same VI),
+through ipopt_servo_window.py's NLP, which takes a full matrix (with tau 0 it is the VI itself).
 """
 from __future__ import annotations
 
@@ -25,7 +29,7 @@ from virhc import codegen
 
 from ..ipopt_baseline import IpoptWindowSolver
 from ..reference_optimizer import rollout
-from . import peer_actuation
+from . import peer_actuation, terminal_cost
 
 INF = 1e20  # IPOPT's "no bound"
 
@@ -40,11 +44,13 @@ class IpoptPeer:
         self.dt, self.n = settings.dt, settings.horizon
         self.model = codegen.load_model("crane", dt=self.dt, **settings.model_params)
         act = peer_actuation.of(settings)
-        if act.servo or act.accel_bound is not None:
+        self.terminal = terminal_cost.vi_cost_to_go(settings, act.servo_tau) if terminal_cost.wanted(settings) else None
+        if act.servo or act.accel_bound is not None or self.terminal is not None:
             from .ipopt_servo_window import ServoWindowSolver
 
             self.window = ServoWindowSolver(self.model, self.n, settings.q_diag, settings.r_diag, settings.p_diag,
-                                            act.servo_tau, act.limits, act.accel_bound, tol)
+                                            act.servo_tau, act.limits, act.accel_bound, tol,
+                                            terminal_matrix=self.terminal)
             self.model = self.window.lagged  # the warm start rolls out the servo-wrapped VI
             self.lbx, self.ubx, self.lbg, self.ubg = self.window.lbx, self.window.ubx, self.window.lbg, self.window.ubg
         else:

@@ -9,6 +9,9 @@ the firmware's (runtime/core/input_barrier.hpp) as hard constraints: positions a
 bounds on ``U`` (the commanded configuration), and one linear row per input and stage for the
 commanded speed ``|vc| <= speed`` and, with ``accel_bound``, ``|vc - v| <= b``. With tau = 0 the
 wrapper is the VI itself and ``vc - v`` the second difference times dt.
+
+``terminal_matrix`` (CONFIGURE terminal_lqr: the firmware's LQR cost-to-go, terminal_cost.py)
+replaces ``diag(p_diag)`` as the terminal weight.
 """
 from __future__ import annotations
 
@@ -28,7 +31,7 @@ class ServoWindowSolver:
     """
 
     def __init__(self, model, horizon: int, q_diag, r_diag, p_diag, tau, limits, accel_bound=None,
-                 tol: float = 1e-8):
+                 tol: float = 1e-8, terminal_matrix=None):
         nx, nu, nw, n, dt = model.nx, model.nu, model.nw, horizon, model.dt
         self.lagged = lag = ServoLagModel(model, tau)
         if lag.nk != nu:
@@ -39,6 +42,8 @@ class ServoWindowSolver:
         X, U, W = ca.SX.sym("X", nx, n + 1), ca.SX.sym("U", nu, n), ca.SX.sym("W", nw, n)
         x0, XR, UR = ca.SX.sym("x0", nx), ca.SX.sym("XR", nx, n + 1), ca.SX.sym("UR", nu, n)
         Q, R, P = (ca.DM(np.diag(d)) for d in (q_diag, r_diag, p_diag))
+        if terminal_matrix is not None:
+            P = ca.DM(np.asarray(terminal_matrix, float))
         eq, ineq, lo, hi, cost = [X[:, 0] - x0], [], [], [], 0
         speed = np.asarray(limits[4:6], float)
         for k in range(n):
