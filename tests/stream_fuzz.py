@@ -407,8 +407,8 @@ assert set(HOST_LEN) == {code for code in HOST_LEN if code < 0x80} and len(HOST_
 T = proto.MsgType
 PROBE_HELLO_SEQ, PROBE_FAULTS_SEQ = 0xFD, 0xFE
 MAX_FUZZ_SEQ = 0xFC  # generated frames never use the probes' seqs
-CONFIGURE_FLAGS = proto.CFG_COLD_START | proto.CFG_STREAMED_REFERENCE | proto.CFG_INPUT_BOUNDS
-RESERVED_FLAGS = tuple(1 << b for b in range(8) if not (1 << b) & CONFIGURE_FLAGS)  # CONFIGURE: 0x08..0x80
+CONFIGURE_FLAGS = sum(int(f) for f in proto.ConfigureFlags)  # the catalog's bits, 0x0F in v7
+RESERVED_FLAGS = tuple(1 << b for b in range(8) if not (1 << b) & CONFIGURE_FLAGS)  # CONFIGURE: 0x10..0x80
 MEASUREMENT_FLAGS = proto.MEAS_VALID  # every other bit of MEASUREMENT flags is reserved: refused
 WORKSPACE = proto.WORKSPACE_M  # the plausible workspace (m)
 MAX_TIME_S = proto.MAX_TIME_S
