@@ -275,6 +275,26 @@ nb::tuple lq(const In& aa, const In& ba, const In& qa, const In& ra, const In& q
   return nb::make_tuple(give_stages(du.data(), n), give_stages(dx.data(), n + 1));
 }
 
+/** A stage's barrier gradient and Hessian, filled through out(), returned with its value as a dict. */
+struct StageTerms {
+  State gx = State::Zero();
+  Input gu = Input::Zero();
+  MatA hxx = MatA::Zero();
+  MatB hxu = MatB::Zero();
+  MatUU huu = MatUU::Zero();
+  BarrierDerivatives out() { return {&gx, &gu, &hxx, &hxu, &huu}; }
+  nb::dict dict(double f) const {
+    nb::dict d;
+    d["f"] = f;
+    d["gx"] = give_eigen(gx);
+    d["gu"] = give_eigen(gu);
+    d["hxx"] = give_eigen(hxx);
+    d["hxu"] = give_eigen(hxu);
+    d["huu"] = give_eigen(huu);
+    return d;
+  }
+};
+
 /** One stage's barrier value, gradient and Hessian (input_barrier.hpp) at weight @p eps. */
 nb::dict barrier(double dt, const In& xa, const In& ua, const In& mina, const In& maxa, const In& speeda,
                  const In& accela, double eps, double delta_per_eps, double margin) {
@@ -288,20 +308,8 @@ nb::dict barrier(double dt, const In& xa, const In& ua, const In& mina, const In
   b.accel = take_eigen<Input>(accela, "accel");
   s.delta_per_eps = delta_per_eps;
   s.margin = margin;
-  State gx = State::Zero();
-  Input gu = Input::Zero();
-  MatA hxx = MatA::Zero();
-  MatB hxu = MatB::Zero();
-  MatUU huu = MatUU::Zero();
-  const double f = stage_barrier(b, s, eps, dt, x, u, {&gx, &gu, &hxx, &hxu, &huu});
-  nb::dict out;
-  out["f"] = f;
-  out["gx"] = give_eigen(gx);
-  out["gu"] = give_eigen(gu);
-  out["hxx"] = give_eigen(hxx);
-  out["hxu"] = give_eigen(hxu);
-  out["huu"] = give_eigen(huu);
-  return out;
+  StageTerms t;
+  return t.dict(stage_barrier(b, s, eps, dt, x, u, t.out()));
 }
 
 /** One stage's path-constraint barrier (path_barrier.hpp) at weight @p eps: {f, gx, gu, hxx, hxu, huu, c}. */
@@ -317,21 +325,11 @@ nb::dict path_barrier(double dt, const In& xa, const In& ua, double eps, double 
     s.margin = margin;
     const State x = take_eigen<State>(xa, "x");
     const Input u = take_eigen<Input>(ua, "u");
-    State gx = State::Zero();
-    Input gu = Input::Zero();
-    MatA hxx = MatA::Zero();
-    MatB hxu = MatB::Zero();
-    MatUU huu = MatUU::Zero();
-    const double f = stage_path_barrier(v, s, eps, x, u, {&gx, &gu, &hxx, &hxu, &huu});
+    StageTerms t;
+    const double f = stage_path_barrier(v, s, eps, x, u, t.out());
     PathValues c;
     if (v.path_constraint(x, u, &c) != Status::Ok) throw nb::value_error("path_constraint failed");
-    nb::dict out;
-    out["f"] = f;
-    out["gx"] = give_eigen(gx);
-    out["gu"] = give_eigen(gu);
-    out["hxx"] = give_eigen(hxx);
-    out["hxu"] = give_eigen(hxu);
-    out["huu"] = give_eigen(huu);
+    nb::dict out = t.dict(f);
     out["c"] = give_eigen(c);
     return out;
   }
