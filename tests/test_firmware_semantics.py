@@ -582,7 +582,7 @@ def test_estop_read_during_rhc_start_is_not_undone(fw, delay_s):
     msg = settings("rhc", horizon=300, duration_s=40.0, tolerance=1e-12).configure_message()
     ok(fw.request(msg))
     start_seq = fw.send(proto.Start())
-    time.sleep(delay_s)  # the first 300-step window takes the whole 80 ms budget
+    time.sleep(delay_s)  # the first 300-step window takes 11-20 ms to converge (to 1e-12)
     meas_seq, estop_seq = fw.next_seq(), fw.next_seq()
     fw.send_raw(proto.encode_frame(proto.Measurement(tick=0, time=0.0, flags=1, q=(0.0, 0.0, 0.0, 1.0)), meas_seq) +
                 proto.encode_frame(proto.Estop(), estop_seq))
@@ -593,8 +593,11 @@ def test_estop_read_during_rhc_start_is_not_undone(fw, delay_s):
     assert cmd.mode == M.ESTOP and cmd.velocity == (0.0, 0.0), \
         f"a MEASUREMENT read with an ESTOP was answered in mode {M(cmd.mode).name} (START replied {started!r})"
     if isinstance(started, proto.Started):  # only if the preparation was over before the ESTOP came
-        assert started.compute_us < delay_s * 1e6, \
-            f"START answered STARTED after a preparation of {started.compute_us} us cut short by the ESTOP"
+        # Over means converged: a window the ESTOP cut short would stop above the tolerance.
+        # (Its compute time is no test: the 300-step window converges in 11-20 ms, about the
+        # second delay, and the host's sleep and the firmware's clock do not start together.)
+        assert abs(started.dcost) < 1e-12 and started.status == 0, \
+            f"START answered STARTED for a preparation cut short by the ESTOP: {started!r}"
     else:
         refused(started, E.SOLVER_FAILED)
     assert mode_of(fw) == M.ESTOP
