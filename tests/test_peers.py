@@ -152,20 +152,27 @@ def test_violations_count_each_limit():
     assert (nominal["speed"], nominal["accel"]) == (0, 0), nominal
 
 
-@pytest.mark.parametrize("name", ["acados-rti", "ipopt"])
-def test_peer_on_limited_stays_bounded_within_the_limits(name):
-    # Told the servos and the firmware's bounds, a peer tracks `limited` and its commands keep
-    # them; without them every peer diverged there (docs/peers.md).
+def _closed_loop(name: str, settings, check_peer=None) -> dict:
+    """One closed-loop run of peer ``name`` given the true state (skipped without acados);
+    ``check_peer(peer)`` must hold of the peer before it runs."""
     if name.startswith("acados") and not acados_env.available():
         pytest.skip(acados_env.how_to_create())
     from virhc.host.peers.bench_peers import make_peer
 
-    settings = peer_settings(10.0, "limited", duration_s=3.0)
     peer = make_peer(name, settings)
     try:
-        res = run_peer(peer, settings, "true")
+        assert check_peer is None or check_peer(peer)
+        return run_peer(peer, settings, "true")
     finally:
         peer.close()
+
+
+@pytest.mark.parametrize("name", ["acados-rti", "ipopt"])
+def test_peer_on_limited_stays_bounded_within_the_limits(name):
+    # Told the servos and the firmware's bounds, a peer tracks `limited` and its commands keep
+    # them; without them every peer diverged there (docs/peers.md).
+    settings = peer_settings(10.0, "limited", duration_s=3.0)
+    res = _closed_loop(name, settings)
     s = res["summary"]
     assert s["ended_early"] is None and s["rms_error_m"] < 0.12 and s["max_error_m"] < 0.30, s
     assert s["violations"]["total"] == 0 and s["failed_solves"] == 0, s
@@ -223,17 +230,8 @@ def test_peer_on_limited_at_30hz_stays_bounded_with_the_terminal_lqr_cost(name):
     # At 30 Hz a 15-step window is 0.5 s: with the diagonal terminal weights every peer let the
     # swing run away (24.7 cm RMS after 3 s for IPOPT, 19.3 for SQP-RTI, and 68 to 78 cm over
     # 10 s); with the firmware's terminal_lqr, each in its own coordinates, it stays near 6 cm.
-    if name.startswith("acados") and not acados_env.available():
-        pytest.skip(acados_env.how_to_create())
-    from virhc.host.peers.bench_peers import make_peer
-
     settings = peer_settings(30.0, "limited", duration_s=3.0)
-    peer = make_peer(name, settings)
-    try:
-        assert peer.terminal is not None
-        s = run_peer(peer, settings, "true")["summary"]
-    finally:
-        peer.close()
+    s = _closed_loop(name, settings, lambda peer: peer.terminal is not None)["summary"]
     assert s["ended_early"] is None and s["rms_error_m"] < 0.09 and s["max_error_m"] < 0.22, s
     assert s["violations"]["total"] == 0 and s["failed_solves"] == 0, s
 

@@ -108,7 +108,10 @@ def build_dir(model: MechanicalModel, board: bool = False, discretization: str =
     if model.name == DEFAULT_MODEL and discretization == "vi":
         return board_build_dir() if board else Path(os.environ.get("VIRHC_BUILD_DIR", WORK_ROOT / "build"))
     name = f"{model.name}{_suffix(discretization)}"
-    return board_build_dir().parent / f"{board_build_dir().name}-{name}" if board else WORK_ROOT / f"build-{name}"
+    if not board:
+        return WORK_ROOT / f"build-{name}"
+    crane = board_build_dir()  # build-board-<name> beside the crane's build-board, -m4f likewise
+    return crane.parent / f"{crane.name}-{name}"
 
 
 def _board_configuration() -> dict[str, str]:
