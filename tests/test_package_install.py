@@ -1,16 +1,20 @@
-"""`pip install .` (not editable) into a fresh venv gives a working toolchain, away from the checkout.
+"""`pip install .` from a fresh clone into a fresh venv gives a working toolchain, away from the checkout.
 
-The wheel is built by scikit-build-core from this checkout (cmake/python_package.cmake says what
-goes in); the venv gets it and its dependencies from the package index, as a user's would. Then,
-from a folder outside the repository and with none of the checkout's VIRHC_* variables:
-``virhc --version``, a closed loop on the wheel's own host firmware, the notebook API in process
-(the wheel's own core module) against the same on the host firmware, the
-generator's ``--check`` of the wheel's sources, and ``virhc build`` of a model file.
+As a user's first install does: the sources are what a clone has (the tracked files and new ones
+not ignored, so no `.venv/` or build tree of the checkout's), the venv is new (so no cmeel-eigen
+until pip brings it), and pip builds the wheel in its isolated build environment (scikit-build-core;
+cmake/python_package.cmake says what goes in), with the system's Eigen kept out of the search so
+the cmeel-eigen build requirement is what must be found. Then, from a folder outside the
+repository and with none of the checkout's VIRHC_* variables: ``virhc --version``, a closed loop on
+the wheel's own host firmware, the notebook API in process (the wheel's own core module) against
+the same on the host firmware, the generator's ``--check`` of the wheel's sources, and ``virhc
+build`` of a model file.
 """
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -28,16 +32,34 @@ def _run(cmd, cwd, env, timeout=900):
     return proc
 
 
+def _clone_without_build_state(dest: Path) -> Path:
+    """The checkout's files as a fresh clone has them, with this checkout's uncommitted edits."""
+    listed = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                            capture_output=True, check=True).stdout.decode().split("\0")
+    for rel in filter(None, listed):
+        src = ROOT / rel
+        if src.is_file():
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+    return dest
+
+
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
-    """A fresh venv with the wheel of this checkout installed; its bin/, a work folder, its env."""
+    """A fresh venv with this checkout installed by `pip install <clone>`; its bin/, a work folder, its env."""
     tmp = tmp_path_factory.mktemp("wheel")
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRHC_", "PYTHON", "VIRTUAL_ENV"))}
-    _run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "-w", tmp / "dist", ROOT], tmp, env)
-    wheels = list((tmp / "dist").glob("virhc-*.whl"))
-    assert len(wheels) == 1, wheels
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRHC_", "PYTHON", "VIRTUAL_ENV", "CMAKE"))}
+    clone = _clone_without_build_state(tmp / "clone")
+    assert not (clone / ".venv").exists() and not (clone / "build").exists()
     _run([sys.executable, "-m", "venv", tmp / "venv"], tmp, env)
-    _run([tmp / "venv" / "bin" / "python", "-m", "pip", "install", "-q", wheels[0]], tmp, env)
+    python = tmp / "venv" / "bin" / "python"
+    has_eigen_wheel = "import os, sys; sys.exit(any(os.path.isdir(os.path.join(p, 'cmeel.prefix')) for p in sys.path))"
+    bare = subprocess.run([python, "-c", has_eigen_wheel], capture_output=True, cwd=tmp, env=env)
+    assert bare.returncode == 0, "the fresh venv must not have cmeel-eigen before the install"
+    # A machine with libeigen3-dev would find Eigen under /usr whatever the build requirement
+    # does: keep it out, so this tests the path of a machine without it.
+    build_env = dict(env, CMAKE_ARGS="-DCMAKE_IGNORE_PREFIX_PATH=/usr;/usr/local")
+    _run([python, "-m", "pip", "install", "-q", clone], tmp, build_env)
     work = tmp / "work"
     work.mkdir()
     env["VIRHC_HOME"] = str(tmp / "home")  # where an installed virhc builds; must not be the checkout
