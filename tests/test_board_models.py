@@ -54,4 +54,5 @@ def test_board_reports_instructions_and_size(host_and_board):
     ins, elf = out["board"]["instructions_per_step"], out["board"]["elf"]
     # The board clock counts instructions (4 ns each): a step is some 1e5 to 1e7 of them.
     assert 1e5 <= ins["median"] <= ins["max"] < 2.5e7, ins
-    assert elf["flash_bytes"] < 4 * 2**20 and elf["ram_bytes"] < 4 * 2**20, elf
+    # The default build sizes itself to a part with 512 KiB of RAM (runtime/core/capacity.hpp).
+    assert elf["flash_bytes"] < 4 * 2**20 and elf["ram_bytes"] <= 512 * 2**10, elf

@@ -30,9 +30,14 @@ elseif(VIRHC_CONTROLLERS STREQUAL "rhc")
 else()
   message(FATAL_ERROR "VIRHC_CONTROLLERS=${VIRHC_CONTROLLERS}: expected all or rhc")
 endif()
-option(VIRHC_STORE_LINEARIZATION
-       "Keep each stage's A, B during an iteration (OFF: recompute them, same bits, less RAM, more instructions)" ON)
-if(NOT VIRHC_STORE_LINEARIZATION)
+set(VIRHC_STORE_LINEARIZATION AUTO CACHE STRING
+    "Keep each stage's A, B during an iteration: ON, OFF (recompute them: same bits, less RAM, more instructions), \
+or AUTO (the first stages, as many as the RAM budget leaves room for; all of them without a budget; capacity.hpp)")
+set_property(CACHE VIRHC_STORE_LINEARIZATION PROPERTY STRINGS AUTO ON OFF)
+if(VIRHC_STORE_LINEARIZATION STREQUAL "AUTO")
+elseif(VIRHC_STORE_LINEARIZATION)
+  target_compile_definitions(virhc_core PUBLIC VIRHC_STORE_LINEARIZATION=1)
+else()
   target_compile_definitions(virhc_core PUBLIC VIRHC_STORE_LINEARIZATION=0)
 endif()
 if(VIRHC_REAL STREQUAL "float")
@@ -74,10 +79,14 @@ target_compile_options(virhc_core PUBLIC -fno-exceptions)
 target_compile_definitions(virhc_core PUBLIC
   EIGEN_CACHEFRIENDLY_PRODUCT_THRESHOLD=64
   EIGEN_MPL2_ONLY)
-# Capacities (steps of the optimizer's window, streamed reference points); unset: the defaults
-# of optimizer.hpp (320) and reference.hpp (1024).
-if(DEFINED VIRHC_MAX_HORIZON)
+# Capacities (steps of the optimizer's window, streamed reference points); unset: the window
+# from the RAM budget (capacity.hpp: VIRHC_HORIZON_TARGET steps where they fit) and
+# reference.hpp's 1024 points.
+if(DEFINED VIRHC_MAX_HORIZON AND NOT VIRHC_MAX_HORIZON STREQUAL "")
   target_compile_definitions(virhc_core PUBLIC VIRHC_MAX_HORIZON=${VIRHC_MAX_HORIZON})
+endif()
+if(DEFINED VIRHC_HORIZON_TARGET)
+  target_compile_definitions(virhc_core PUBLIC VIRHC_HORIZON_TARGET=${VIRHC_HORIZON_TARGET})
 endif()
 if(DEFINED VIRHC_MAX_REFERENCE_POINTS)
   target_compile_definitions(virhc_core PUBLIC VIRHC_MAX_REFERENCE_POINTS=${VIRHC_MAX_REFERENCE_POINTS})

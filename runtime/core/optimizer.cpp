@@ -169,12 +169,12 @@ Status Optimizer::start_shifted(const State& x0) {
   return Status::Ok;
 }
 
-// When (A, B) are not kept this pass only checks that every stage has them, so that an
+// For a stage whose (A, B) are not kept this pass only checks that it has them, so that an
 // iteration fails here, before any gain is overwritten, exactly as when they are kept.
 Status Optimizer::linearize_all() {
   for (int k = 0; k < n_; ++k) {
     if (preempted(k)) return Status::Preempted;
-    const int slot = kStoreLinearization ? k : 0;
+    const int slot = k < kStoredLinearizations ? k : kScratchSlot;
     const Status st = vi_->linearize(x_[k], u_[k], w_[k], &a_[slot], &b_[slot]);
     if (st != Status::Ok) return st;
   }

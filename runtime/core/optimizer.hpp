@@ -21,33 +21,14 @@
 #include <array>
 #include <cstdint>
 
+#include "capacity.hpp"
 #include "cost.hpp"
 #include "input_barrier.hpp"
 #include "model.hpp"
 #include "path_barrier.hpp"
 #include "preempt.hpp"
 
-#ifndef VIRHC_MAX_HORIZON
-#define VIRHC_MAX_HORIZON 320
-#endif
-// CMake VIRHC_STORE_LINEARIZATION: 0 trades instructions for RAM on small boards.
-#ifndef VIRHC_STORE_LINEARIZATION
-#define VIRHC_STORE_LINEARIZATION 1
-#endif
-
 namespace virhc {
-
-/** @brief Compile-time horizon capacity (steps). */
-constexpr int kMaxHorizon = VIRHC_MAX_HORIZON;
-
-/**
- * @brief Whether each stage's (A, B) is kept from the linearization pass for the passes
- * after it. If not, every pass computes them again from the stage's stored step solution
- * into a single slot: the same inputs to the same generated code, so the same bits, for
- * about (nx + nu) * nx doubles less per stage of capacity and up to four more
- * linearizations per stage and iteration (more when a Newton direction falls back).
- */
-constexpr bool kStoreLinearization = VIRHC_STORE_LINEARIZATION != 0;
 
 /** @brief The quadratic model of a descent direction. */
 enum class Method : std::uint8_t { Steepest = 0, Quasi = 1, Newton = 2 };
@@ -185,14 +166,14 @@ class Optimizer {
   /** @brief Continuation: eps times eps_factor, not below eps_final; false if already there. */
   bool lower_barrier();
   bool preempted(int k) const { return preempt_due(preempt_, k); }
-  /** @brief Where stage @p k's A, B are (a_[*slot], b_[*slot]); see kStoreLinearization. */
+  /** @brief Where stage @p k's A, B are (a_[*slot], b_[*slot]); see kStoredLinearizations. */
   Status linearization(int k, int* slot) {
-    if constexpr (kStoreLinearization) {
+    if (k < kStoredLinearizations) {
       *slot = k;
       return Status::Ok;
     }
-    *slot = 0;
-    return vi_->linearize(x_[k], u_[k], w_[k], &a_[0], &b_[0]);
+    *slot = kScratchSlot;
+    return vi_->linearize(x_[k], u_[k], w_[k], &a_[kScratchSlot], &b_[kScratchSlot]);
   }
 
   const ModelVi* vi_;
@@ -222,9 +203,11 @@ class Optimizer {
   // Reference.
   std::array<State, kMaxHorizon + 1> xref_{};
   std::array<Input, kMaxHorizon> uref_{};
-  // Linearization (one slot per stage, or the one slot it is recomputed into), projection
+  // Linearization (a slot per stored stage, and the one the others are recomputed into), projection
   // and direction.
-  static constexpr int kLinearizationSlots = kStoreLinearization ? kMaxHorizon : 1;
+  static constexpr int kScratchSlot = kStoredLinearizations < kMaxHorizon ? kStoredLinearizations : 0;
+  static constexpr int kLinearizationSlots = kStoredLinearizations < kMaxHorizon ? kStoredLinearizations + 1
+                                                                                 : kMaxHorizon;
   std::array<MatA, kLinearizationSlots> a_{};
   std::array<MatB, kLinearizationSlots> b_{};
   std::array<Gain, kMaxHorizon> kp_{};
@@ -236,5 +219,14 @@ class Optimizer {
   std::array<State, kMaxHorizon + 1> dx_{};
   std::array<Input, kMaxHorizon> du_{};
 };
+
+// The RAM sizing (capacity.hpp) counts this class's arrays per step: they must be what it counts,
+// give or take the fixed members (the "+ 1" entries, the scratch slot, the terminal weight,
+// settings).
+static_assert(sizeof(Optimizer) >= kMaxHorizon * optimizer_stage_bytes() + kStoredLinearizations * kLinearizationBytes &&
+                  sizeof(Optimizer) <= kMaxHorizon * optimizer_stage_bytes() +
+                                           kStoredLinearizations * kLinearizationBytes + 2 * kLinearizationBytes +
+                                           8 * sizeof(State) + 1024,
+              "capacity.hpp's bytes per step no longer match the optimizer's arrays");
 
 }  // namespace virhc

@@ -16,6 +16,9 @@ TARGETS = ("host", "qemu", "inproc")
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from virhc.codegen.discretizations import DISCRETIZATIONS
 
+    from .board_sizing import add_sizing_arguments
+    from .qemu import BOARDS, DEFAULT_BOARD, BoardAction
+
     p.add_argument("--model", default="crane", metavar="NAME|FILE.py",
                    help="a shipped model (crane, pendcart, crane3d, cartpole) or the path of a model file "
                         "(MODEL = MechanicalModel(...)); default crane")
@@ -25,11 +28,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "'inproc')); repeatable")
     p.add_argument("--discretization", choices=DISCRETIZATIONS, default="vi",
                    help="the discrete map the firmware steps with (default vi)")
+    p.add_argument("--board", choices=list(BOARDS), default=DEFAULT_BOARD, action=BoardAction,
+                   help="the board of --target qemu: m7 (Cortex-M7, double) or m4f (Cortex-M4F, float)")
+    add_sizing_arguments(p)
 
 
 def cmd_build(args) -> int:
     from virhc.models import get_model
 
+    from .board_sizing import apply_sizing_arguments
     from .core_binding import BUNDLED_MODULES
     from .model_run import ensure_board_firmware, ensure_core_module, ensure_host_firmware
 
@@ -37,7 +44,11 @@ def cmd_build(args) -> int:
         model = get_model(args.model)
     except KeyError as err:
         raise ValueError(err.args[0]) from None
-    for target in args.target or ["host"]:
+    sizing = apply_sizing_arguments(args)
+    targets = args.target or (["qemu"] if sizing.suffix() else ["host"])
+    if sizing.suffix() and targets != ["qemu"]:
+        raise ValueError("--small and --horizon-capacity size a board's firmware: build it with --target qemu alone")
+    for target in targets:
         print(f"building {model.name} ({args.discretization}) for {target} ...", file=sys.stderr, flush=True)
         if target == "inproc":
             build = ensure_core_module(model, args.model, args.discretization)

@@ -8,6 +8,7 @@ from pathlib import Path
 from .arg_types import nonnegative_float as _nonnegative_float, positive_float as _positive_float, \
     positive_int as _positive_int, probability as _probability
 from .plant import SCENARIOS as CRANE_SCENARIOS  # another model has nominal and realistic
+from .board_sizing import add_sizing_arguments, apply_sizing_arguments
 from .qemu import BOARDS, DEFAULT_BOARD, BoardAction
 from .settings import CONTROLLERS
 
@@ -56,6 +57,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="host (the firmware on a pty), inproc (the firmware's code in this process, through the "
                         "core's binding; any model), qemu (the emulated board), or a pyserial URL / device path")
     p.add_argument("--board", choices=list(BOARDS), default=DEFAULT_BOARD, action=BoardAction, help=_BOARD_HELP)
+    add_sizing_arguments(p)
     p.add_argument("--seed", type=int, default=0, help="plant noise seed (default 0)")
     p.add_argument("--realtime", action="store_true",
                    help="pace ticks by the wall clock; late commands are deadline misses (default: lockstep)")
@@ -119,6 +121,7 @@ def cmd_run(args) -> int:
     from . import run_config
 
     given = run_config.explicit_flags(args)  # before anything reads args: unwraps the defaults
+    _build_sized_board_firmware(args)
     if args.config is not None:  # every model, the crane too, on the generic path (virhc.host.model_run)
         return run_config.run_from_cli(args, given)
     if args.model != "crane" or args.discretization != "vi":
@@ -135,6 +138,31 @@ def cmd_run(args) -> int:
 
     print(format_summary(res["summary"], paths))
     return 0
+
+
+def _build_sized_board_firmware(args) -> None:
+    """--small / --horizon-capacity: the board's firmware of that sizing, built into its own tree."""
+    sizing = apply_sizing_arguments(args)
+    if not sizing.suffix():
+        return
+    if args.target != "qemu":
+        raise ValueError("--small and --horizon-capacity size a board's firmware: use them with --target qemu")
+    from virhc.models import get_model
+
+    from .model_run import ensure_board_firmware
+
+    try:
+        model = get_model(args.model)
+    except KeyError as err:
+        raise ValueError(err.args[0]) from None
+    elf = ensure_board_firmware(model, args.model, args.discretization)
+    if model.name == "crane" and args.discretization == "vi":
+        import os
+
+        from .qemu import get_board
+        from .targets import _BOARD_ELF_ENV
+
+        os.environ[_BOARD_ELF_ENV[get_board().name][0]] = str(elf)  # the crane's loop opens this ELF
 
 
 def _run_generic_model(args) -> int:

@@ -382,6 +382,7 @@ def summary(result: ModelLoopResult, t_from: float = 0.0) -> dict:
     """A few numbers of a run (JSON-able)."""
     ok = result.measurement_status >= 0
     return {"lost_ticks": result.lost_ticks, "late_commands": result.late_commands,
+            "horizon_capacity": result.info.horizon_capacity,
             "deadline_misses_firmware": int(result.deadline_missed[ok].sum()),
             "rms_error": result.rms_error(t_from), "max_error": float(result.error[result.t >= t_from].max()),
             "solver_status": result.status_counts(),

@@ -117,10 +117,12 @@ def build_dir(model: MechanicalModel, board: bool = False, discretization: str =
 def _board_configuration() -> dict[str, str]:
     """What tools/build-board.sh configures a tree of the selected board with: the M4F
     computes in float, its FPU's own type (as ``make board-m4f``)."""
+    from .board_sizing import get_sizing
     from .qemu import get_board
 
     board = get_board().name
-    return {"VIRHC_BOARD": board, **({"VIRHC_REAL": "float"} if board == "m4f" else {})}
+    return {"VIRHC_BOARD": board, **({"VIRHC_REAL": "float"} if board == "m4f" else {}),
+            **get_sizing().board_cmake(board)}
 
 
 def ensure_host_firmware(model: MechanicalModel, spec: str, discretization: str = "vi") -> Path:

@@ -34,13 +34,27 @@ _BOARD_ELF_ENV = {
 }
 
 
+# The small build's tree of the crane (``make board-small``, ``make board-m4f-small``).
+_SMALL_BUILD_ENV = {"m7": "VIRHC_BOARD_SMALL_BUILD_DIR", "m4f": "VIRHC_BOARD_M4F_SMALL_BUILD_DIR"}
+
+
 def board_build_dir(board: str | None = None) -> Path:
-    """The crane's board build tree for ``board`` (None: the selected one): VIRHC_BOARD_BUILD_DIR
-    or build-board/ (m7), VIRHC_BOARD_M4F_BUILD_DIR or build-board-m4f/ (m4f)."""
+    """The crane's board build tree for ``board`` (None: the selected one) and the selected sizing
+    (:mod:`virhc.host.board_sizing`): VIRHC_BOARD_BUILD_DIR or build-board/ (m7),
+    VIRHC_BOARD_M4F_BUILD_DIR or build-board-m4f/ (m4f); the small build's
+    VIRHC_BOARD_SMALL_BUILD_DIR or build-board-small/ (m4f: ..._M4F_SMALL_... and -m4f-small/)."""
+    from .board_sizing import get_sizing
     from .qemu import get_board
 
-    _, build_env, default = _BOARD_ELF_ENV[get_board(board).name]
-    return Path(os.environ.get(build_env, WORK_ROOT / default))
+    name = get_board(board).name
+    _, build_env, default = _BOARD_ELF_ENV[name]
+    sizing = get_sizing()
+    if sizing.small and not sizing.horizon_capacity:
+        build_env = _SMALL_BUILD_ENV[name]
+    elif sizing.suffix():
+        build_env = None
+    found = os.environ.get(build_env) if build_env else None
+    return Path(found) if found else WORK_ROOT / f"{default}{sizing.suffix()}"
 
 
 def board_elf_path(board: str | None = None) -> Path:
@@ -52,8 +66,10 @@ def board_elf_path(board: str | None = None) -> Path:
     """
     from .qemu import get_board
 
+    from .board_sizing import get_sizing
+
     env = os.environ.get(_BOARD_ELF_ENV[get_board(board).name][0])
-    if env:
+    if env and not get_sizing().suffix():
         return Path(env)
     return board_build_dir(board) / "runtime" / "hal" / "board" / "crane_fw.elf"
 

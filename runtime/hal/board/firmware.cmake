@@ -7,7 +7,37 @@
 # double, int64_to_double.cpp). After every link, check_elf.cmake fails the build if the
 # ELF contains malloc/free/_sbrk, exception or operator new symbols (and deletes it), and
 # prints a size report.
-set(VIRHC_BOARD_STACK_SIZE 65536 CACHE STRING "Default stack size (bytes) of board firmware")
+# The stack: the deepest painted high water measured is 7.2 KB in double (lqr on the crane) and
+# 4.4 KB in float; the M4F's smaller RAM keeps 32 KiB of it, several times that.
+if(VIRHC_BOARD STREQUAL "m4f")
+  set(virhc_stack_default 32768)
+else()
+  set(virhc_stack_default 65536)
+endif()
+set(VIRHC_BOARD_STACK_SIZE ${virhc_stack_default} CACHE STRING "Default stack size (bytes) of board firmware")
+# The RAM of the chip a build is for, and what of it is not per step of the horizon (the
+# reference ring, the estimator, the link's buffers, .data): the horizon capacity and whether
+# A, B are stored follow from what is left after the stack (runtime/core/capacity.hpp). The
+# defaults are common parts: 512 KiB of SRAM beside a Cortex-M7, 256 KiB beside a Cortex-M4F.
+if(VIRHC_BOARD STREQUAL "m4f")
+  set(virhc_ram_default 262144)
+else()
+  set(virhc_ram_default 524288)
+endif()
+if(VIRHC_REAL STREQUAL "float")
+  set(virhc_reserve_default 32768)
+else()
+  set(virhc_reserve_default 49152)
+endif()
+set(VIRHC_RAM_BUDGET ${virhc_ram_default} CACHE STRING "RAM (bytes) the board firmware must fit: data + bss + stack")
+set(VIRHC_RAM_RESERVE ${virhc_reserve_default} CACHE STRING
+    "RAM (bytes) kept for what is not per step of the horizon (reference ring, estimator, link buffers)")
+math(EXPR virhc_stage_budget "${VIRHC_RAM_BUDGET} - ${VIRHC_BOARD_STACK_SIZE} - ${VIRHC_RAM_RESERVE}")
+if(virhc_stage_budget LESS 1024)
+  message(FATAL_ERROR "VIRHC_RAM_BUDGET=${VIRHC_RAM_BUDGET} leaves ${virhc_stage_budget} B for the horizon after "
+                      "the stack (${VIRHC_BOARD_STACK_SIZE}) and the reserve (${VIRHC_RAM_RESERVE})")
+endif()
+target_compile_definitions(virhc_core PUBLIC VIRHC_STAGE_RAM_BUDGET=${virhc_stage_budget})
 # Linked into each firmware as an object, not from the HAL's archive: the archive is searched
 # before the core that needs the routine, and libgcc's would be taken instead.
 option(VIRHC_BOARD_FPU_UL2D "uint64 -> double on the FPU instead of libgcc's (840 B less text, same bits)" OFF)

@@ -5,8 +5,12 @@
 
 # ik, lqr and rhc; the full-horizon controllers need their whole plan in RAM.
 set(VIRHC_CONTROLLERS rhc CACHE STRING "")
-# Windows of up to 40 steps (4 s at 10 Hz, 1.3 s at 30 Hz).
-set(VIRHC_MAX_HORIZON 40 CACHE STRING "")
+# Windows of up to 40 steps (4 s at 10 Hz, 1.3 s at 30 Hz) where they fit a 64 KiB part; a
+# model with more states gets the steps that fit (runtime/core/capacity.hpp), less the stack and
+# 16 KiB for the rest (the crane's takes 12.1 KB: the reference ring, estimator, link buffers).
+set(VIRHC_HORIZON_TARGET 40 CACHE STRING "")
+set(VIRHC_RAM_BUDGET 65536 CACHE STRING "")
+set(VIRHC_RAM_RESERVE 16384 CACHE STRING "")
 # A 40-step window streamed with points up to three times as dense as the ticks
 # (the host sends (horizon + 3) periods ahead).
 set(VIRHC_MAX_REFERENCE_POINTS 128 CACHE STRING "")

@@ -13,3 +13,6 @@ set(VIRHC_BOARD_FPU_UL2D OFF CACHE BOOL "" FORCE)
 # rhc N = 15 4,188 B, lqr 4,404 B, ik 3,296 B; floats halve the Eigen temporaries) plus 50 %,
 # rounded up to whole KiB.
 set(VIRHC_BOARD_STACK_SIZE 7168 CACHE STRING "" FORCE)
+# A 32 KiB part; the crane's rest in float takes 8.7 KB.
+set(VIRHC_RAM_BUDGET 32768 CACHE STRING "" FORCE)
+set(VIRHC_RAM_RESERVE 9216 CACHE STRING "" FORCE)
