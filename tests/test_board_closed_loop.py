@@ -54,7 +54,7 @@ def test_board_figures_are_reported(rhc10):
     ins = b["instructions_per_step"]
     assert 0 < ins["median"] <= ins["max"]
     # Measured 292,000 / 292,500 (median / max; 481,750 / 482,500 before the reduced Riccati
-    # step of runtime/core/riccati.cpp): the 400,000 of issue 13 with some room.
+    # step of runtime/core/riccati.cpp): within 400,000, the board's per-step target, with some room.
     assert ins["max"] <= 400_000, ins
     assert b["instructions_per_second"] == 250e6
     assert 0 < b["stack_high_water_bytes"] < b["stack_size_bytes"]

@@ -1,4 +1,4 @@
-"""Build hygiene (issue 14): the CLIs' --version, the CMake presets against the Makefile's build
+"""Build hygiene: the CLIs' --version, the CMake presets against the Makefile's build
 directories, a configure that finds Eigen by itself, and the installed CMake package used by a
 project outside the tree (tests/cmake_consumer/)."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Input bounds in the optimizer (issue 12, first step): relaxed log barriers on the kinematic
+"""Input bounds in the optimizer: relaxed log barriers on the kinematic
 inputs' position, speed and acceleration, in C++ (runtime/core/input_barrier.hpp) and in the
 Python twin (virhc/host/reference_optimizer.py). docs/constraints.md describes the method.
 

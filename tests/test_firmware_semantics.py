@@ -9,7 +9,7 @@ ASan+UBSan binary over its pty.
 * MEASUREMENTs with NaN, inf, 1e308, big jumps, out of the workspace, tick 0xFFFFFFFF and
   2^31, time NaN / negative / huge, for every controller: every COMMAND finite, within the
   limits, |v| <= v_max, zero velocity outside RUN, the firmware alive;
-* the known defects (safety issue): D1 ticks >= 2^31 with the full-horizon controllers,
+* the known safety defects: D1 ticks >= 2^31 with the full-horizon controllers,
   D2 huge EKF noise, D3 the first measurement after START out of the workspace, D4 the
   streamed reference kept across runs, D6 CONFIGURE values that cannot work;
 * an ESTOP read while START prepares RHC is not undone when the preparation ends.

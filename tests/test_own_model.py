@@ -56,7 +56,7 @@ MODEL_FILE = ROOT / "tests" / "models" / "double_pendulum_cart.py"
 # Registers the model by name too, which DiscreteModel (inside run_model_loop) needs.
 MODEL = load_model_file(MODEL_FILE)
 DURATION_S, RATE_HZ, HORIZON = 8.0, 10.0, 15
-# Measured 13-27 s (see the docstring); the target is 30 s. Asserted generously so a
+# Measured 13-27 s (see the docstring) against a 30 s target for a user's first build. Asserted generously so a
 # loaded machine does not fail it, while a build that compiles far more than it needs does.
 BUILD_BOUND_S = 120.0
 

@@ -1,4 +1,4 @@
-"""Bounds on force inputs and path constraints c(q, u, prm) <= 0 (issue 12, second step).
+"""Bounds on force inputs and path constraints c(q, u, prm) <= 0 on the optimizer's plan.
 
 The model declares its path constraints (virhc/codegen/model.py, PathConstraints); codegen emits
 c, its Jacobian and its curvature contracted with a weight vector (virhc/codegen/path_constraints.py);

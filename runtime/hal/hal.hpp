@@ -3,7 +3,9 @@
  * @brief The only interface between the portable control core and a target.
  *
  * The core never touches ttys, sockets, UART registers or clocks: each target
- * (runtime/hal/posix, runtime/hal/board) implements these functions once.
+ * implements these functions once: runtime/hal/posix (a tty or pty), runtime/hal/board
+ * (the emulated boards' UART and timers), runtime/hal/inproc (the firmware inside the Python
+ * binding) and tests/fuzz/fake_hal.cpp (the fuzz harnesses' queued input, fixed clock).
  * All functions are called from the single firmware loop; none may allocate.
  */
 #pragma once

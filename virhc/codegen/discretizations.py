@@ -1,7 +1,7 @@
 """Discrete maps ``x_{k+1} = f(x_k, u_k)`` other than the VI, behind the VI's interface.
 
-Issue 15 asks which properties of the VI matter; to answer it the same firmware must be
-able to run another discretization of the same model. Every map here is built from the
+To learn which properties of the VI matter, the same firmware must be able to run another
+discretization of the same model (``virhc ablation``). Every map here is built from the
 same :class:`virhc.codegen.model.MechanicalModel` and returns a :class:`virhc.codegen.vi.VIFunctions`
 with the same functions, names, arguments and state / input layout as the VI, so the
 emitted C is a drop-in replacement (docs/discretizations.md has the numbers):

@@ -1,4 +1,4 @@
-"""``python -m virhc ablation``: which properties of the VI matter (issue 15).
+"""``python -m virhc ablation``: which properties of the VI matter.
 
 Every discrete map of the same model (``vi``, ``vi-left``, ``euler``, ``rk4``;
 docs/discretizations.md) runs behind the same firmware, for every controller, rate and plant

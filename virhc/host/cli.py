@@ -11,8 +11,9 @@ from .plant import SCENARIOS as CRANE_SCENARIOS  # another model has nominal and
 from .qemu import BOARDS, DEFAULT_BOARD, BoardAction
 from .settings import CONTROLLERS
 
-_BOARD_HELP = ("the emulated board of --target qemu: m7 (Cortex-M7, mps2-an500, default) or m4f (Cortex-M4F, "
-               "mps2-an386, doubles in software; the crane's firmware of make board-m4f)")
+_BOARD_HELP = ("the emulated board of --target qemu: m7 (Cortex-M7, mps2-an500, double precision, default) or "
+               "m4f (Cortex-M4F, mps2-an386, single precision on its FPU; the crane's firmware of make board-m4f, "
+               "any other model's built into build-board-m4f-<name>/)")
 
 
 def _param(text: str) -> tuple[str, float]:

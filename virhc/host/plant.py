@@ -39,7 +39,7 @@ needs ~0.5 m/s); a 30 fps camera tracker with 3 mm noise on the payload, 1 mm on
 winch, one frame (33 ms) of latency and 3 % lost frames; the payload 10 % heavier and twice the
 nominal damping (drag and string friction are the least known parameters). ``servo``,
 ``sensing`` and ``mismatch`` switch on one of those three groups alone. ``limited`` is
-``realistic`` with servos that accelerate at 4 m/s^2 instead of 20 (a heavier carriage, issue 12):
+``realistic`` with servos that accelerate at 4 m/s^2 instead of 20 (a heavier carriage):
 the unconstrained controllers ask for velocity changes such servos cannot make
 (docs/constraints.md has the measured effect).
 """

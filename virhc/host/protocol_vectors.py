@@ -3,8 +3,8 @@
 ``python -m virhc codegen`` writes both (with everything else the schema generates); this module
 still runs alone:
 
-    python -m virhc.protocol_vectors          # rewrite both
-    python -m virhc.protocol_vectors --check  # exit 1 naming what is stale
+    python -m virhc.host.protocol_vectors          # rewrite both
+    python -m virhc.host.protocol_vectors --check  # exit 1 naming what is stale
 
 The vectors (runtime/protocol/protocol_vectors.txt) are the contract between the Python
 codec and the firmware's C++ codec: both test suites decode every good vector to the values
@@ -318,7 +318,7 @@ def render_spec(text: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m virhc.protocol_vectors", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m virhc.host.protocol_vectors", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="exit 1 if a file is stale")
     args = ap.parse_args(argv)

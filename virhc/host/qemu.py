@@ -1,6 +1,7 @@
 """The emulated boards: QEMU ``-M mps2-an500`` (board ``m7``: Cortex-M7 with FPv5-D16, the
-default) or ``-M mps2-an386`` (board ``m4f``: Cortex-M4F with FPv4-SP-D16, doubles in
-software) running a firmware ELF, its UART0 on a loopback TCP socket.
+default) or ``-M mps2-an386`` (board ``m4f``: Cortex-M4F with FPv4-SP-D16, whose firmware
+computes in single precision on that FPU) running a firmware ELF, its UART0 on a loopback TCP
+socket.
 
 Which board: :class:`QemuBoard`'s ``board`` argument, else the one selected for the process
 (``VIRHC_QEMU_BOARD``, which ``--board`` on the CLI sets; default ``m7``). Firmware built
@@ -60,7 +61,7 @@ class Board:
 #: The boards, by the name their build gives them (cmake/arm-none-eabi.cmake VIRHC_BOARD).
 BOARDS = {
     "m7": Board("m7", "mps2-an500", "make board"),  # Cortex-M7, double-precision FPU (FPv5-D16)
-    "m4f": Board("m4f", "mps2-an386", "make board-m4f"),  # Cortex-M4F, FPv4-SP-D16: doubles in software
+    "m4f": Board("m4f", "mps2-an386", "make board-m4f"),  # Cortex-M4F, FPv4-SP-D16: its builds are float
 }
 DEFAULT_BOARD = "m7"
 #: Environment variable holding the board selected for this process (and its children).
