@@ -167,11 +167,12 @@ def test_inconsistent_facts_are_refused(bad, match):
         _minimal(**bad)
 
 
-@pytest.mark.parametrize("args, match", [((1.0, -1.0), "min < max"), ((-1.0, 1.0, 0.0), "positive"),
-                                         ((math.nan, 1.0), "NaN")])
-def test_bad_limits_are_refused(args, match):
+@pytest.mark.parametrize("args, match", [((1.0, -1.0), r"limits of input 'a' need min < max, got \[1.0, -1.0\]"),
+                                         ((-1.0, 1.0, 0.0), "input 'a': speed and acceleration limits must be positive"),
+                                         ((math.nan, 1.0), "limits of input 'a' must be numbers, not NaN")])
+def test_bad_limits_are_refused_naming_the_input(args, match):
     with pytest.raises(ValueError, match=match):
-        KinematicLimits(*args)
+        _minimal(limits={"a": KinematicLimits(*args)})
 
 
 # --- the fingerprint -----------------------------------------------------------------

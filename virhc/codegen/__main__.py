@@ -82,10 +82,19 @@ def main(argv: list[str] | None = None) -> int:
     from .emit import emit_all
     from ..models import MODELS, get_model
 
+    from .model_checks import check_model
+
     try:
         models = [get_model(n) for n in args.model] if args.model else list(MODELS.values())
+        # What only the model's numbers show, before anything is generated from it.
+        for model in models:
+            for warning in check_model(model):
+                print(f"warning: {warning}", file=sys.stderr)
     except KeyError as err:
         print(f"error: {err.args[0]}", file=sys.stderr)
+        return 2
+    except ValueError as err:  # a model description that cannot work, named by its checks
+        print(f"error: {err}", file=sys.stderr)
         return 2
     if args.command == "bench":
         from .bench import run_bench

@@ -119,7 +119,7 @@ class _Mechanics:
         self._momentum = ca.Function("momentum", [q, qd, prm], [mom])
         self._mass = ca.Function("mass", [q, prm], [mass])
         self._prm = prm
-        h = ca.vec(model.constraints(q, p))
+        h = model.constraints_expr(q, p)
         self.nc = int(h.numel())
         force = model.forces_expr(q, qd, p, fa) if nf else model.forces_expr(q, qd, p)
         # d/dt dL/dqdot_dyn = M qdd_dyn + (d mom/dq) qdot, the kinematic acceleration being zero
@@ -259,7 +259,7 @@ def build_explicit(model: MechanicalModel, method: str) -> VIFunctions:
     lag = model.lagrangian(qs, qds, p)
 
     def constraints(q):
-        return ca.vec(model.constraints(q, p))
+        return model.constraints_expr(q, p)
 
     energy = ca.Function(f"{name}_energy", [qs, qds, prm],
                          [ca.dot(qds, ca.gradient(lag, qds)) - lag], ["q", "qdot", "prm"], ["E"])

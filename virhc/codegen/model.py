@@ -5,8 +5,9 @@ ones are prescribed inputs), its parameters with default values, and gives three
 symbolic callables built from CasADi expressions:
 
 * ``lagrangian(q, qdot, prm)``: scalar L = T - V over all configurations,
-* ``constraints(q, prm)``: holonomic constraints h(q) = 0 (may be empty),
-* ``forces(q, qdot, prm)``: generalized forces on the dynamic configurations; a model
+* ``constraints(q, prm)``: holonomic constraints h(q) = 0 (None or left out: none),
+* ``forces(q, qdot, prm)``: generalized forces on the dynamic configurations (None or left
+  out: none); a model
   with force inputs (``force_inputs``: names of forces or torques a motor applies) gets
   ``forces(q, qdot, prm, f)`` with ``f`` the dict of those inputs.
 
@@ -81,20 +82,27 @@ INFO_PARAM_NAMES_CHARS = _info_text_size("param_names")
 
 @dataclass(frozen=True)
 class KinematicLimits:
-    """What an actuator can do with one kinematic configuration (in its units)."""
+    """What an actuator can do with one kinematic configuration (in its units).
+
+    The values are checked where the model names the input they belong to
+    (:meth:`check`, called by :class:`MechanicalModel`), so a refusal can say which one."""
 
     min: float = -math.inf
     max: float = math.inf
     speed: float = math.inf  # |d/dt| limit
     accel: float = math.inf  # |d2/dt2| limit (documentation / planning only for now)
 
-    def __post_init__(self) -> None:
-        if any(math.isnan(v) for v in (self.min, self.max, self.speed, self.accel)):
-            raise ValueError("limits must not be NaN")
+    def check(self, what: str) -> None:
+        """Raise ValueError, naming ``what`` (e.g. "model 'crane': limits of input 'r'"), unless
+        the values are numbers, min < max and the speed and acceleration limits are positive."""
+        values = (self.min, self.max, self.speed, self.accel)
+        if not all(isinstance(v, (int, float)) and not math.isnan(v) for v in values):
+            raise ValueError(f"{what} must be numbers, not NaN, got {self}")
         if not self.min < self.max:
-            raise ValueError(f"limits need min < max, got [{self.min}, {self.max}]")
+            raise ValueError(f"{what} need min < max, got [{self.min}, {self.max}]")
         if not (self.speed > 0 and self.accel > 0):
-            raise ValueError("speed and acceleration limits must be positive")
+            raise ValueError(f"{what}: speed and acceleration limits must be positive, got speed "
+                             f"{self.speed}, accel {self.accel}")
 
 
 @dataclass(frozen=True)
@@ -156,8 +164,9 @@ class MechanicalModel:
     kinematic: Sequence[str]
     params: Dict[str, float]
     lagrangian: Callable[[Expr, Expr, ParamDict], Expr]
-    constraints: Callable[[Expr, ParamDict], Expr]
-    forces: Callable[[Expr, Expr, ParamDict], Expr]
+    # None: no holonomic constraint; no generalized force.
+    constraints: Optional[Callable[[Expr, ParamDict], Expr]] = None
+    forces: Optional[Callable[..., Expr]] = None
     description: str = ""
     # Reasonable ranges for random test points near operating conditions.
     notes: Dict[str, str] = field(default_factory=dict)
@@ -189,12 +198,12 @@ class MechanicalModel:
     path_constraints: Optional[PathConstraints] = None
 
     def __post_init__(self) -> None:
-        if not self.name.isidentifier() or not self.name.islower():
+        if not isinstance(self.name, str) or not self.name.isidentifier() or not self.name.islower():
             raise ValueError(f"model name {self.name!r} must be a lower-case C identifier")
         # INFO carries the name and the parameter names in fixed-size text fields.
         if len(self.name) > INFO_NAME_CHARS:
-            raise ValueError(f"model name {self.name!r} has {len(self.name)} characters; INFO carries at most "
-                             f"{INFO_NAME_CHARS}")
+            raise ValueError(f"model name {self.name!r} has {len(self.name)} characters, more than the "
+                             f"{INFO_NAME_CHARS} INFO's model_name carries: give a shorter name")
         joined = ",".join(self.params)
         if len(joined) > INFO_PARAM_NAMES_CHARS:
             raise ValueError(f"model {self.name!r}: parameter names {joined!r} take {len(joined)} characters "
@@ -216,6 +225,9 @@ class MechanicalModel:
             raise ValueError(f"model {self.name!r} needs at least one dynamic configuration")
         if not list(self.kinematic) + list(self.force_inputs):
             raise ValueError(f"model {self.name!r} needs an input: a kinematic configuration or a force input")
+        if self.force_inputs and self.forces is None:
+            raise ValueError(f"model {self.name!r}: force inputs {list(self.force_inputs)} need forces(q, qdot, p, f), "
+                             f"which says where they act")
         where = f"model {self.name!r}"
         configs = set(self.configs)
         for what, keys, allowed in (("limits", self.limits, set(self.inputs)),
@@ -227,6 +239,10 @@ class MechanicalModel:
             unknown = sorted(set(keys) - allowed)
             if unknown:
                 raise ValueError(f"{where}: {what} names unknown {unknown}; allowed: {sorted(allowed)}")
+        for n, lim in self.limits.items():
+            if not isinstance(lim, KinematicLimits):
+                raise ValueError(f"{where}: limits of input {n!r} must be a KinematicLimits, got {lim!r}")
+            lim.check(f"{where}: limits of input {n!r}")
         sizes = {"q_diag": self.nx, "p_diag": self.nx, "proc_std": self.nx, "r_diag": self.nu,
                  "meas_std": self.nq, "rate_hz": 1, "horizon": 1}
         for key, values in self.tuning.items():
@@ -307,7 +323,13 @@ class MechanicalModel:
     def n_constraints(self) -> int:
         q = ca.SX.sym("q", self.nq)
         _, p = self.symbolic_params()
-        return int(ca.vec(self.constraints(q, p)).numel())
+        return int(self.constraints_expr(q, p).numel())
+
+    def constraints_expr(self, q: Expr, p: ParamDict) -> Expr:
+        """The holonomic constraints ``h(q, prm)`` as a column (empty without)."""
+        if self.constraints is None:
+            return ca.SX(0, 1)
+        return ca.vec(ca.SX(self.constraints(q, p)))
 
     # --- the controller facts, with their defaults resolved ---------------------
     def output_fn_size(self) -> int:
@@ -390,6 +412,8 @@ class MechanicalModel:
 
     def forces_expr(self, q: Expr, qdot: Expr, p: ParamDict, f: Expr | None = None) -> Expr:
         """Generalized forces on the dynamic configurations (with the force inputs ``f``)."""
+        if self.forces is None:
+            return ca.SX.zeros(self.nd)
         if not self.force_inputs:
             return ca.vec(ca.SX(self.forces(q, qdot, p)))
         f = ca.SX.sym("f", self.nf) if f is None else f
@@ -439,6 +463,11 @@ class MechanicalModel:
         return (self.configs + list(self.force_inputs) + list(self.params)
                 + [n for n in self.outputs if n not in self.configs])
 
+    def _forces_text(self, q: Expr, qd: Expr, p: ParamDict) -> str:
+        """The passive forces' line of the hash; a model without forces hashes as one whose
+        forces are zero."""
+        return str(self.forces_expr(q, qd, p) if self.forces is None else self.forces(q, qd, p))
+
     def _builtin_reference_text(self, p: ParamDict) -> str:
         t = ca.SX.sym("t")
         _, r = self.symbolic_reference_params()
@@ -474,8 +503,8 @@ class MechanicalModel:
             ",".join(self.dynamic), ",".join(self.kinematic),
             ",".join(f"{k}={v!r}" for k, v in self.params.items()),
             str(self.lagrangian(q, qd, p)),
-            str(self.constraints(q, p)),
-            str(self.forces(q, qd, p)) if not self.force_inputs else
+            str(self.constraints_expr(q, p) if self.constraints is None else self.constraints(q, p)),
+            self._forces_text(q, qd, p) if not self.force_inputs else
             "force_inputs:" + ",".join(self.force_inputs) + "=" + str(self.forces_expr(q, qd, p)),
             # Controller facts (since the model description carries them).
             "limits:" + ";".join(f"{n}={l.min!r},{l.max!r},{l.speed!r},{l.accel!r}"

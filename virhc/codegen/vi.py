@@ -141,7 +141,7 @@ def build_vi(model: MechanicalModel, force_split: str = "symmetric") -> VIFuncti
     f_in = u[nk:]  # the force inputs, held over the step (f^- carries them, as all forces)
 
     def constraints(q):
-        return ca.vec(model.constraints(q, p))
+        return model.constraints_expr(q, p)
 
     nc = int(constraints(q1).numel())
     dims = Dims(nd=nd, nk=nk, nc=nc, nprm=prm.numel(), ny=model.ny,
@@ -170,7 +170,7 @@ def build_vi(model: MechanicalModel, force_split: str = "symmetric") -> VIFuncti
         d1ld_step = d1ld(q1, q2, f_in, prm)
         p2 = ca.Function("p2", [qa, qb, fa, prm], [ca.gradient(ld, qb)[:nd] + fplus])(q1, q2, f_in, prm)
     else:
-        fminus = dt * ca.vec(model.forces(qmid, qvel, p))
+        fminus = dt * model.forces_expr(qmid, qvel, p)
         d1ld = ca.Function("d1ld", [qa, qb, prm], [ca.gradient(ld, qa)[:nd] + fminus])
         d1ld_step = d1ld(q1, q2, prm)
         p2 = d2ld(q1, q2, prm)

@@ -197,7 +197,7 @@ def _build_dynamics(model: MechanicalModel, params: Mapping[str, float]) -> _Dyn
     forces = model.forces_expr(q, qd, p, fu)
     if forces.numel() != nd:
         raise ValueError(f"model {model.name!r}: forces have {forces.numel()} entries, need nd = {nd}")
-    h = ca.vec(ca.SX(model.constraints(q, p)))
+    h = model.constraints_expr(q, p)
     nc = int(h.numel())
     jac = ca.jacobian(h, q)
     j_d, j_k = jac[:, :nd], jac[:, nd:]

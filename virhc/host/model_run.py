@@ -68,11 +68,19 @@ def _run(cmd: list[str], what: str, env: dict | None = None) -> None:
 def _build_lock(build: Path):
     """One configure / build of a tree at a time across processes (a study's parallel runs each
     ensure the firmware; the second one then finds it up to date)."""
+    created = not build.exists()
     build.mkdir(parents=True, exist_ok=True)
-    with open(build / ".virhc-build.lock", "w") as lock:
+    lock_path = build / ".virhc-build.lock"
+    with open(lock_path, "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
             yield
+        except BaseException:
+            # A model refused at generation leaves no empty tree behind.
+            if created and [p.name for p in build.iterdir()] == [lock_path.name]:
+                lock_path.unlink()
+                build.rmdir()
+            raise
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
@@ -93,9 +101,19 @@ def generated_dir(model: MechanicalModel, spec: str, discretization: str = "vi")
     if not is_model_path(spec) and discretization == "vi":
         return None
     out = WORK_ROOT / f"build-{model.name}{_suffix(discretization)}" / "generated"
-    _run([sys.executable, "-m", "virhc", "codegen", "--model", str(Path(spec).resolve()) if is_model_path(spec) else spec,
-          "--discretization", discretization, "--out", str(out)],
-         f"generating {model.name} ({discretization})")
+    cmd = [sys.executable, "-m", "virhc", "codegen", "--model", str(Path(spec).resolve()) if is_model_path(spec) else spec,
+           "--discretization", discretization, "--out", str(out)]
+    proc = subprocess.run(cmd, cwd=WORK_ROOT, capture_output=True, text=True)
+    lines = proc.stderr.splitlines()
+    errors = [line.removeprefix("error: ") for line in lines if line.startswith("error: ")]
+    if proc.returncode == 2 and errors:  # the generator refused the model, naming the culprit
+        raise ValueError("\n".join(errors))
+    if proc.returncode != 0:
+        raise RuntimeError(f"generating {model.name} ({discretization}) failed ({' '.join(cmd)}):\n"
+                           f"{proc.stdout[-3000:]}{proc.stderr[-3000:]}")
+    for line in lines:  # what the model leaves unlimited
+        if line.startswith("warning: "):
+            print(line, file=sys.stderr)
     return out
 
 

@@ -30,7 +30,10 @@ def load_model_file(path: str | Path) -> MechanicalModel:
     spec = importlib.util.spec_from_file_location(f"virhc_model_file_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module  # what dataclasses and pickle look a module up by
-    spec.loader.exec_module(module)
+    try:
+        spec.loader.exec_module(module)
+    except ValueError as err:  # MechanicalModel's own checks: name the file they refused
+        raise ValueError(f"model file {str(path)!r}: {err}") from None
     found = getattr(module, "MODEL", None)
     if not isinstance(found, MechanicalModel):
         models = [v for v in vars(module).values() if isinstance(v, MechanicalModel)]
