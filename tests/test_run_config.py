@@ -110,3 +110,17 @@ def test_the_command_line_refuses_a_bad_run_file_before_starting_anything(tmp_pa
     assert not (tmp_path / "out").exists()
     out = host("run", "--config", str(tmp_path / "missing.toml"), "--out", str(tmp_path / "out"))
     assert out.returncode == 2 and "does not exist" in out.stderr
+
+
+@pytest.mark.parametrize("model, text, message", [
+    ("cartpole", "r_diag = [0.0]", "r_diag[0] = 0.0: out of its range [1e-9, 1e6] 1/N^2"),  # a force input
+    ("pendcart", "r_diag = [0.0]", "r_diag[0] = 0.0: out of its range [1e-9, 1e6] 1/m^2"),
+    ("pendcart", "q_diag = [-1.0, 1.0, 1.0, 1.0]", "q_diag[0] = -1.0: out of its range [0, 1e6] 1/rad^2"),
+    ("pendcart", "q_diag = [1.0, 1.0, 1.0, -1.0]", "q_diag[3] = -1.0: out of its range [0, 1e6] 1/(m/s)^2"),
+    ("pendcart", "meas_std = [2.0, 0.001]", "meas_std[0] = 2.0: out of its range [1e-9, 1] rad"),
+])
+def test_a_weight_out_of_range_is_given_in_the_units_of_its_input_or_state(model, text, message):
+    config = {"model": model, **run_config._toml_loads(text)}
+    with pytest.raises(run_config.ConfigError) as err:
+        run_config.request_from_config(config, "run.toml")
+    assert message in str(err.value)

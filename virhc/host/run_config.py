@@ -196,6 +196,34 @@ def _in_range(where: str, key: str, value: float, rng, unit: str) -> None:
         raise _bad(where, key, value, f"out of its range {rng.text()} {unit}".rstrip())
 
 
+def _per(unit: str, power: str = "^2") -> str:
+    """``1/<unit><power>``, the unit in parentheses when it has a space or a slash."""
+    return f"1/({unit}){power}" if (" " in unit or "/" in unit) else f"1/{unit}{power}"
+
+
+def element_unit(model: MechanicalModel, key: str, i: int, schema_unit: str) -> str:
+    """The unit of element ``i`` of CONFIGURE array ``key`` for ``model``, from the units the
+    model gives its inputs and configurations (the schema's unit is the same for every model:
+    "1/input unit^2"); the schema's where the model gives none."""
+    def unit(name: str) -> str:
+        return model.units.get(name, "")
+
+    if key == "r_diag":
+        u = unit(model.inputs[i])
+        return _per(u) if u else schema_unit
+    if key in ("q_diag", "p_diag", "proc_std"):
+        # x = [q, p (momenta: no unit given), v (kinematic velocities)]
+        nq, nd = model.nq, model.nd
+        u = (unit(model.configs[i]) if i < nq else "" if i < nq + nd
+             else (f"{unit(model.kinematic[i - nq - nd])}/s" if unit(model.kinematic[i - nq - nd]) else ""))
+        if not u:
+            return schema_unit
+        return u if key == "proc_std" else _per(u)
+    if key == "meas_std":
+        return unit(model.configs[i]) or schema_unit
+    return schema_unit
+
+
 def _configure_value(where: str, model: MechanicalModel, dims: dict, key: str, value: Any, default) -> Any:
     """One CONFIGURE field of a run file, checked against the schema's type and range."""
     f = CONFIGURE.field(key)
@@ -211,7 +239,7 @@ def _configure_value(where: str, model: MechanicalModel, dims: dict, key: str, v
             raise _bad(where, key, value, f"expected {n} values, got {len(value)}")
         out = [_number(where, f"{key}[{i}]", v) for i, v in enumerate(value)]
         for i, (v, rng) in enumerate(zip(out, f.element_ranges(dims))):
-            _in_range(where, f"{key}[{i}]", v, rng, f.unit)
+            _in_range(where, f"{key}[{i}]", v, rng, element_unit(model, key, i, f.unit))
         return tuple(out)
     if f.type == "f64":
         v = _number(where, key, value)

@@ -48,7 +48,7 @@ struct Configure {
   double tolerance;  ///< RHC stops iterating when abs(dcost) < tolerance [cost]
   double duration_s;  ///< length of the full-horizon plan, bound of `watchdog_s` [s]
   double q_diag[kNx];  ///< state cost weights, diagonal of Q, in state order [1/state unit^2]
-  double r_diag[kNu];  ///< input cost weights, diagonal of R, in input order [1/m^2]
+  double r_diag[kNu];  ///< input cost weights, diagonal of R, in input order [1/input unit^2]
   double p_diag[kNx];  ///< terminal cost weights, diagonal of P [1/state unit^2]
   double limits[3 * kNu];  ///< per input: min, max (a position; for a force input the force), then per input the speed (rate) limit [input units, per s]
   double reference[kNr];  ///< parameters of the model's built-in reference of the tracked output (docs/models.md lists each model's) [reference units]

@@ -163,7 +163,7 @@ MESSAGES = (
               default=10.0),
         Field("q_diag", "f64", "state cost weights, diagonal of Q, in state order", unit="1/state unit^2",
               count="nx", range=WEIGHT, default=MODEL_DEFAULT),
-        Field("r_diag", "f64", "input cost weights, diagonal of R, in input order", unit="1/m^2", count="nu",
+        Field("r_diag", "f64", "input cost weights, diagonal of R, in input order", unit="1/input unit^2", count="nu",
               range=Range(1e-9, 1e6), default=MODEL_DEFAULT),
         Field("p_diag", "f64", "terminal cost weights, diagonal of P", unit="1/state unit^2", count="nx",
               range=WEIGHT, default=MODEL_DEFAULT),
