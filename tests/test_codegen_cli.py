@@ -85,3 +85,16 @@ def test_python_api_shapes_names_and_errors():
         codegen.load_model("crane", mass=1.0)
     with pytest.raises(KeyError, match="known models"):
         codegen.load_model("trebuchet")
+
+
+def test_bench_times_a_model_file_in_its_own_build_tree():
+    # A model file's VI module is in no tree but its own (build-<name>/, as `virhc build` makes):
+    # bench generates, configures and builds what it needs there.
+    model_file = ROOT / "tests" / "models" / "double_pendulum_cart.py"
+    proc = _cli("bench", "--model", str(model_file), "--calls", "100")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
+    row = next(line for line in proc.stdout.splitlines() if line.startswith("double_pendcart"))
+    step_us, newton_it = float(row.split()[1]), int(row.split()[2])
+    assert step_us > 0 and newton_it >= 1
+    assert row.split()[-1] == str(ROOT / "build-double_pendcart")

@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.command == "bench":
         from .bench import run_bench
-        return run_bench(models, args.calls)
+        return run_bench(models, args.calls, args.model)
 
     files = emit_all(models, args.discretization)
     out: Path = args.out

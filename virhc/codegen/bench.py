@@ -42,14 +42,32 @@ def _operating_point(mdl) -> tuple[np.ndarray, np.ndarray]:
     return x, u
 
 
-def run_bench(models, calls: int) -> int:
+def _model_build_dir(model, spec: str, shipped_build) -> Path:
+    """Where ``model``'s VI module is: every host build compiles the shipped models' (``make
+    build``'s tree, built here as needed); a model file's is in its own tree ``build-<name>/``,
+    generated, configured and built as `virhc build --model FILE.py` does."""
+    from ..models import MODELS, is_model_path
+
+    if not is_model_path(spec) and model.name in MODELS:
+        return shipped_build()
+    from virhc.host.model_run import ensure_vi_module
+
+    return ensure_vi_module(model, spec)
+
+
+def run_bench(models, calls: int, specs=None) -> int:
+    """Time each of ``models`` (``specs``: the names or files they were given by, default their
+    names) in its build's VI module."""
+    from functools import lru_cache
+
     from .api import load_model
 
-    build = _build_dir()
-    print(f"machine: {platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores, "
-          f"build {build}")
-    print(f"{'model':10s} {'step [us]':>10s} {'newton it':>10s} {'linearize [us]':>15s} {'hessian_z [us]':>15s}")
-    for model in models:
+    shipped_build = lru_cache(maxsize=None)(_build_dir)
+    print(f"machine: {platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores")
+    print(f"{'model':10s} {'step [us]':>10s} {'newton it':>10s} {'linearize [us]':>15s} {'hessian_z [us]':>15s}"
+          f"  build")
+    for model, spec in zip(models, specs or [m.name for m in models]):
+        build = _model_build_dir(model, spec, shipped_build)
         mdl = load_model(model.name, dt=0.1)
         x, u = _operating_point(mdl)
         from virhc.host.core_binding import load_vi
@@ -57,5 +75,5 @@ def run_bench(models, calls: int) -> int:
         f = lambda a: np.ascontiguousarray(a, dtype=float)
         r = load_vi(model.name, build).bench(calls, f(x), f(u), f(mdl.prm))
         print(f"{model.name:10s} {r['step_us']:10.3f} {r['newton_iterations']:>10d} "
-              f"{r['linearize_us']:15.3f} {r['hessian_z_us']:15.3f}")
+              f"{r['linearize_us']:15.3f} {r['hessian_z_us']:15.3f}  {build}")
     return 0

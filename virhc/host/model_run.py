@@ -170,6 +170,16 @@ def ensure_core_module(model: MechanicalModel, spec: str, discretization: str = 
     return build
 
 
+def ensure_vi_module(model: MechanicalModel, spec: str) -> Path:
+    """The build tree holding ``model``'s VI module alone (virhc_vi_<name>, what `virhc codegen
+    bench` times): a model file's own tree ``build-<name>/``, configured and built as needed. A
+    shipped model's is in every host build, `make build`'s too."""
+    build = build_dir(model)
+    with _build_lock(build):
+        _configure_and_build(model, spec, "vi", build, target=f"virhc_vi_{model.name}")
+    return build
+
+
 def _configure_and_build(model: MechanicalModel, spec: str, discretization: str, build: Path,
                          target: str | None = None) -> Path:
     """Configure ``build`` for the model (when new or for other generated C) and build ``target``
