@@ -2,10 +2,13 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from virhc.host.experiment import run_one
 from virhc.models import CRANE, get_model
@@ -59,3 +62,33 @@ def test_mouse_drag_streams_the_target_every_tick():
     assert np.allclose(pts[0, 1:], [0.0, 0.0]) and np.allclose(pts[1, 1:], [0.0, 0.0])
     assert np.allclose(pts[2, 1:], [0.3, -0.2])
     assert np.allclose(pts[3, 1:], [0.95, 0.65])
+
+
+@pytest.mark.parametrize("model", ["crane", "pendcart"])
+def test_mouse_without_a_display_is_refused_before_anything_runs(model, tmp_path):
+    # Headless, matplotlib opens no window: the target could never move, and drawing the figure
+    # every tick only made commands late. Refused by name, before a firmware is started.
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MPLBACKEND")}
+    proc = subprocess.run([sys.executable, "-m", "virhc", "run", "--model", model, "--reference", "mouse",
+                           "--duration", "1", "--out", str(tmp_path / "run"), "--no-progress"],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert ("error: --reference mouse needs a window to drag the target in, but matplotlib's backend here is "
+            "'agg', which opens none (neither DISPLAY nor WAYLAND_DISPLAY is set)") in proc.stderr
+    assert not (tmp_path / "run" / "summary.json").exists()
+
+
+def test_mouse_window_is_refused_on_a_backend_without_windows(monkeypatch):
+    import matplotlib.pyplot as plt
+
+    from virhc.host.mouse import require_display
+
+    monkeypatch.setattr(plt, "get_backend", lambda: "agg")
+    monkeypatch.setenv("MPLBACKEND", "agg")
+    with pytest.raises(ValueError, match="MPLBACKEND=agg asks for it"):
+        require_display()
+    with pytest.raises(ValueError, match="needs a window"):
+        MouseReference(CRANE, start=Superellipse().output(0.0))  # show=True: a window is wanted
+    monkeypatch.setattr(plt, "get_backend", lambda: "tkagg")
+    require_display()  # a toolkit with windows: accepted

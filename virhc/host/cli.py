@@ -62,7 +62,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="pace ticks by the wall clock; late commands are deadline misses (default: lockstep)")
     p.add_argument("--reference", metavar="FILE.csv|mouse",
                    help="stream timestamped points of the tracked output (t, then the model's outputs: for the "
-                        "crane t, xm, ym) from a CSV file, or drag them with the mouse (a window; implies "
+                        "crane t, xm, ym) from a CSV file, or drag them with the mouse (a window: needs a display; implies "
                         "--realtime)")
     p.add_argument("--cold-start", action="store_true", help="RHC: roll out the reference inputs each tick (the paper)")
     p.add_argument("--max-iterations", type=int, default=0, help="RHC iteration cap per tick (0 = none)")

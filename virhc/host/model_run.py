@@ -322,6 +322,10 @@ def run_model(spec: str, target: str, out: Path | None, settings: ModelLoopSetti
     ``mouse``: the reference is dragged live (a window opens; needs a display)."""
     model = get_model(spec)
     settings.plant = plant_config(model, scenario)
+    if mouse:  # before any firmware is built or started
+        from .mouse import require_display
+
+        require_display()
     t0 = time.monotonic()
     if progress:
         print(f"{model.name}: preparing the {target} firmware ...", file=sys.stderr)

@@ -5,13 +5,46 @@ a model with a single output); pressing and dragging moves the target. Every tic
 target is streamed to the firmware as a REFERENCE_POINT stamped with the current time, so the
 receding horizon plans towards where the user points now (the paper's real-time reference
 demo). Outputs beyond the first two stay where the reference starts. The target is kept in the
-model's ``output_box`` (for the crane: where the string can take the payload). Needs a display.
+model's ``output_box`` (for the crane: where the string can take the payload). Needs a display:
+without one matplotlib falls back to a backend that opens no window, where nothing can be
+dragged and drawing the figure every tick only makes commands late, so the run is refused
+(:func:`require_display`).
 """
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
 from virhc.codegen.model import MechanicalModel
+
+#: matplotlib's backends that open no window (its registry's list where it has one).
+_NO_WINDOW = frozenset({"agg", "cairo", "pdf", "pgf", "ps", "svg", "template"})
+
+
+def _non_interactive_backends() -> frozenset[str]:
+    try:
+        from matplotlib.backends import BackendFilter, backend_registry
+
+        return frozenset(backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE))
+    except ImportError:  # matplotlib before 3.9
+        return _NO_WINDOW
+
+
+def require_display() -> None:
+    """Raise ValueError unless matplotlib can open a window to drag the target in."""
+    import matplotlib.pyplot as plt
+
+    backend = plt.get_backend().lower()
+    if backend in _non_interactive_backends():
+        seen = [v for v in ("DISPLAY", "WAYLAND_DISPLAY") if os.environ.get(v)]
+        why = (f"{' and '.join(seen)} is set, but no GUI toolkit matplotlib can use is installed" if seen
+               else "neither DISPLAY nor WAYLAND_DISPLAY is set")
+        if os.environ.get("MPLBACKEND"):
+            why = f"MPLBACKEND={os.environ['MPLBACKEND']} asks for it"
+        raise ValueError(f"--reference mouse needs a window to drag the target in, but matplotlib's backend "
+                         f"here is {backend!r}, which opens none ({why}); run on a desktop, or stream the points "
+                         f"from a file with --reference FILE.csv")
 
 
 class MouseReference:
@@ -28,6 +61,8 @@ class MouseReference:
             matplotlib.use(backend)
         import matplotlib.pyplot as plt
 
+        if show:
+            require_display()
         self.plt, self.model = plt, model
         self.target = np.asarray(start, dtype=float).copy()
         self.box = np.array(model.output_box(self.target if rest is None else rest))
