@@ -29,6 +29,16 @@ def test_the_test_accepts_chi_square_and_refuses_scaled_samples():
     assert empty["consistent"] is None and describe(empty) == "no measurement fused"
 
 
+def test_exact_measurements_are_not_judged():
+    # A filter that assumes sensor noise the plant does not have reads far below the band by
+    # construction: that says nothing about its consistency, so no verdict, and the line says why.
+    cold = nis_summary(np.random.default_rng(0).chisquare(4, 400) / 300.0, 4, measurement_noise=False)
+    assert cold["consistent"] is None and cold["fused"] == 400 and cold["mean"] < 0.1
+    line = describe(cold)
+    assert "under-confident" not in line and "consistent" not in line
+    assert line.startswith(f"mean {cold['mean']:.2f} over 400 fused, not judged: the plant measures exactly")
+
+
 @pytest.fixture
 def firmware(built, monkeypatch):
     monkeypatch.setenv("VIRHC_FIRMWARE", str(built / "bin" / "crane_fw"))
@@ -47,4 +57,7 @@ def test_the_firmware_reports_a_nis_that_tells_a_right_noise_model_from_a_wrong_
     sensing, nominal = _nis("sensing"), _nis("nominal")
     assert sensing["fused"] >= 90 and sensing["dof"] == 4
     assert 0.6 * 4 <= sensing["mean"] <= 1.4 * 4, sensing
-    assert nominal["mean"] < 0.1 * 4 and not nominal["consistent"], nominal
+    assert sensing["consistent"] is True and "not_judged" not in sensing
+    # Exact measurements: far below, and not judged (the demo's summary says why instead).
+    assert nominal["mean"] < 0.1 * 4 and nominal["consistent"] is None and nominal["not_judged"], nominal
+    assert "under-confident" not in describe(nominal)

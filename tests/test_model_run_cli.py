@@ -33,6 +33,14 @@ def test_run_model_writes_summary_trace_and_plot(tmp_path):
     assert len(rows) == 41 and all(float(v) == float(v) for v in rows[-1].split(",")[:3])
     assert (tmp_path / "tracking.png").stat().st_size > 10_000
     assert "lqr on pendcart at 10 Hz on host" in out.stdout
+    # The printed summary has the crane's lines: the error in the output's unit (x_tip in m),
+    # the time per tick against the budget, and no NIS verdict on exact measurements.
+    lines = {line.split()[0]: line for line in out.stdout.splitlines() if line.startswith("  ")}
+    assert summary["output_unit"] == "m"
+    assert f"RMS {summary['rms_error']:.4g} m   max {summary['max_error']:.4g} m" in lines["tracking"]
+    assert lines["per"].startswith("  per tick     median ") and "budget 80.00 ms" in lines["per"]
+    assert summary["budget_us"] == 80_000 and 0 < summary["tick_us_median"] <= summary["tick_us_max"]
+    assert "not judged: the plant measures exactly" in lines["estimator"]
 
 
 def test_run_model_follows_a_streamed_reference_from_csv(tmp_path):
@@ -96,3 +104,16 @@ def test_plant_parameters_differ_from_the_controllers(tmp_path):
         runs[name] = json.loads((tmp_path / name / "summary.json").read_text())
     assert runs["longer"]["plant_params"]["l"] == 0.6 and runs["matched"]["plant_params"]["l"] == 0.5
     assert runs["longer"]["rms_error"] > 1.1 * runs["matched"]["rms_error"], runs
+
+
+def test_the_tracking_unit_is_the_outputs_when_they_share_one():
+    import dataclasses
+
+    from virhc.host.model_run import output_unit
+    from virhc.models import MODELS
+
+    crane = MODELS["crane"]
+    assert output_unit(crane) == "m"
+    assert output_unit(dataclasses.replace(crane, units={**crane.units, "ym": "rad"})) == \
+        "mixed units: xm m, ym rad"
+    assert output_unit(dataclasses.replace(crane, units={})) == "output units (the model gives none)"

@@ -14,9 +14,15 @@ import numpy as np
 from scipy.stats import chi2
 
 
-def nis_summary(nis: np.ndarray, dof: int) -> dict:
+#: Why a run's NIS is not judged when its plant measures exactly.
+EXACT_MEASUREMENTS = ("the plant measures exactly, so the NIS only mirrors the noise the filter assumes "
+                      "(judged where the scenario has sensor noise)")
+
+
+def nis_summary(nis: np.ndarray, dof: int, measurement_noise: bool = True) -> dict:
     """The mean NIS of the fused ticks (NaN entries: nothing fused), its 95 % band for a
-    consistent filter and the verdict; ``consistent`` is None without fused ticks."""
+    consistent filter and the verdict; ``consistent`` is None without fused ticks, and when the
+    plant has no ``measurement_noise`` (the test then says nothing: ``not_judged`` says why)."""
     fused = np.asarray(nis, dtype=float)
     fused = fused[np.isfinite(fused)]
     n = len(fused)
@@ -25,8 +31,9 @@ def nis_summary(nis: np.ndarray, dof: int) -> dict:
                 "share_above_p95": None}
     lo, hi = (chi2.ppf(p, n * dof) / n for p in (0.025, 0.975))
     mean = float(fused.mean())
+    judged = {} if measurement_noise else {"not_judged": EXACT_MEASUREMENTS}
     return {"fused": n, "dof": dof, "mean": mean, "band95": [float(lo), float(hi)],
-            "consistent": bool(lo <= mean <= hi),
+            "consistent": bool(lo <= mean <= hi) if measurement_noise else None, **judged,
             # a single tick's 95 % point: about 5 % of the ticks above it when consistent
             "share_above_p95": float(np.mean(fused > chi2.ppf(0.95, dof)))}
 
@@ -35,10 +42,12 @@ def describe(s: dict) -> str:
     """One line for a run's printed summary."""
     if not s["fused"]:
         return "no measurement fused"
+    if s.get("not_judged"):
+        return f"mean {s['mean']:.2f} over {s['fused']} fused, not judged: {s['not_judged']}"
     verdict = "consistent" if s["consistent"] else ("over-confident" if s["mean"] > s["band95"][1] else
                                                     "under-confident")
     return (f"mean {s['mean']:.2f} over {s['fused']} fused (dof {s['dof']}; 95 % band "
             f"{s['band95'][0]:.2f} .. {s['band95'][1]:.2f}): {verdict}")
 
 
-__all__ = ["describe", "nis_summary"]
+__all__ = ["EXACT_MEASUREMENTS", "describe", "nis_summary"]

@@ -189,6 +189,7 @@ class ModelLoopResult:
     nis: np.ndarray  # TELEMETRY nis (NaN: none fused, or no TELEMETRY)
     compute_us: np.ndarray
     tick_us: np.ndarray
+    budget_us: np.ndarray  # TELEMETRY budget_us: the optimizer's time per tick (0: no TELEMETRY)
     deadline_missed: np.ndarray
     answered: np.ndarray  # a COMMAND came in time for this tick (else the previous one stayed in force)
     x_true: np.ndarray  # the plant's state in the controller's layout [q, p_d, v_k] (steps + 1, nx)
@@ -311,7 +312,7 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
     answered = np.zeros(steps, dtype=bool)
     ints = {name: np.zeros(steps, dtype=np.int64) for name in
             ("mode", "flags", "solver_status", "measurement_status", "iterations", "compute_us", "tick_us",
-             "deadline_missed")}
+             "budget_us", "deadline_missed")}
     ints["measurement_status"][:] = -1  # no TELEMETRY
     cost, nis = np.full(steps, np.nan), np.full(steps, np.nan)
     # What is in force before the first COMMAND: rest where the reference starts (no push).
@@ -351,7 +352,7 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
             velocity[k], target[k] = in_force_v, in_force_target
             if tel is not None:
                 for name in ("solver_status", "measurement_status", "iterations", "compute_us", "tick_us",
-                             "deadline_missed"):
+                             "budget_us", "deadline_missed"):
                     ints[name][k] = getattr(tel, name)
                 cost[k], nis[k] = tel.cost, tel.nis
                 estimate[k] = tel.estimate
@@ -378,8 +379,9 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
                            stray_errors=book.stray_errors, **ints)
 
 
-def summary(result: ModelLoopResult, t_from: float = 0.0) -> dict:
-    """A few numbers of a run (JSON-able)."""
+def summary(result: ModelLoopResult, t_from: float = 0.0, measurement_noise: bool = True) -> dict:
+    """A few numbers of a run (JSON-able); ``measurement_noise``: the plant's measurements are
+    noisy (else the estimator's NIS is not judged)."""
     ok = result.measurement_status >= 0
     return {"lost_ticks": result.lost_ticks, "late_commands": result.late_commands,
             "deadline_misses_firmware": int(result.deadline_missed[ok].sum()),
@@ -391,5 +393,8 @@ def summary(result: ModelLoopResult, t_from: float = 0.0) -> dict:
             "compute_us_max": int(result.compute_us[ok].max()) if ok.any() else None,
             "compute_us_mean": float(np.mean(result.compute_us[ok])) if ok.any() else None,
             "compute_us_std": float(np.std(result.compute_us[ok])) if ok.any() else None,
-            "nis": nis_summary(result.nis, result.info.nq),
+            "tick_us_median": float(np.median(result.tick_us[ok])) if ok.any() else None,
+            "tick_us_max": int(result.tick_us[ok].max()) if ok.any() else None,
+            "budget_us": int(result.budget_us[ok][0]) if ok.any() else None,
+            "nis": nis_summary(result.nis, result.info.nq, measurement_noise),
             "faults": dataclasses.asdict(result.faults)}

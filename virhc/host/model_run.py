@@ -366,7 +366,9 @@ def run_summary(model: MechanicalModel, spec: str, target: str, scenario: str, s
             "controller": settings.controller, "rate_hz": settings.rate_hz, "horizon": settings.horizon,
             "duration_s": settings.duration_s, "mode": "realtime" if settings.realtime else "lockstep",
             "reference": "mouse" if mouse else ("streamed" if settings.points is not None else "built-in"),
-            "plant_params": true_params(model, settings.plant, settings.plant_params), **summary(res)}
+            "output_unit": output_unit(model),
+            "plant_params": true_params(model, settings.plant, settings.plant_params),
+            **summary(res, measurement_noise=any(v > 0 for v in (settings.plant or nominal_plant(model)).noise_std))}
     if settings.points is None and not mouse:  # the normed cost is against the built-in reference map
         info["normed_cost"] = normed_cost(model, res)
     if faults is not None and faults.active:
@@ -388,15 +390,34 @@ def write_run(out: Path, model: MechanicalModel, res: ModelLoopResult, info: dic
     return [out / "summary.json", out / "trace.csv", out / "tracking.png"]
 
 
+def output_unit(model: MechanicalModel) -> str:
+    """The unit of the tracking error, the norm of the output error: the outputs' unit when they
+    share one, else a note that they do not (or that the model gives none)."""
+    units = {model.units.get(n, "") for n in model.outputs}
+    if len(units) == 1 and "" not in units:
+        return units.pop()
+    if units == {""}:
+        return "output units (the model gives none)"
+    return "mixed units: " + ", ".join(f"{n} {model.units.get(n, '') or '-'}" for n in model.outputs)
+
+
 def format_model_summary(s: dict, paths) -> str:
+    from .report import _us
+
     status = ", ".join(f"{k} {v}" for k, v in s["solver_status"].items() if v)
+    unit = s.get("output_unit") or "output units"
+    cost = f"   normed cost {s['normed_cost']:.5f}" if s.get("normed_cost") is not None else ""
     lines = [f"{s['controller']} on {s['model']} at {s['rate_hz']:g} Hz on {s['target']} ({s['scenario']}): "
              f"{s['duration_s']:g} s",
-             f"  tracking     RMS {s['rms_error']:.4g}   max {s['max_error']:.4g} (output units)",
-             f"  solver       {status or 'not run'}   iterations median {s['iterations_median']} max "
-             f"{s['iterations_max']}   compute median {s['compute_us_median']} us max {s['compute_us_max']} us",
-             f"  link         {s['mode']}; lost ticks {s['lost_ticks']}, late commands {s['late_commands']}, "
-             f"deadline misses (firmware) {s['deadline_misses_firmware']}",
+             (f"  tracking     RMS {s['rms_error']:.4g} {unit}   max {s['max_error']:.4g} {unit}{cost}"
+              if unit.split()[0] not in ("output", "mixed") else
+              f"  tracking     RMS {s['rms_error']:.4g}   max {s['max_error']:.4g} ({unit}){cost}"),
+             f"  optimizer    median {_us(s['compute_us_median'])}   max {_us(s['compute_us_max'])}   iterations "
+             f"median {s['iterations_median']} max {s['iterations_max']}",
+             f"  per tick     median {_us(s.get('tick_us_median'))}   max {_us(s.get('tick_us_max'))}   budget "
+             f"{_us(s.get('budget_us'))}   deadline misses {s['deadline_misses_firmware']}",
+             f"  solver       {status or 'not run'}",
+             f"  link         {s['mode']}; lost ticks {s['lost_ticks']}, late commands {s['late_commands']}",
              *([f"  estimator    NIS {describe(s['nis'])}"] if s.get("nis") else []),
              f"  wrote        {'  '.join(str(p) for p in paths)}"]
     if "board" in s:

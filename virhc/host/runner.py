@@ -321,7 +321,7 @@ def _results(settings, target, started, trace: Trace, plant, faults, book: LoopB
         "iterations": {k: v for k, v in stats(trace.iterations[:n][tel_ok]).items() if k in ("median", "max", "mean")},
         "solver_status": statuses,
         "measurements": {m.name.lower(): int(np.sum(meas == m)) for m in proto.MeasurementStatus},
-        "nis": nis_summary(trace.nis[:n][tel_ok], 4),
+        "nis": nis_summary(trace.nis[:n][tel_ok], 4, any(v > 0 for v in SCENARIOS[settings.scenario].noise_std)),
         "start": {"status": started.status, "iterations": started.iterations, "cost": started.cost,
                   "dcost": started.dcost, "compute_us": started.compute_us},
         "faults": {f.name: getattr(faults, f.name) for f in dataclasses.fields(faults)},
