@@ -123,3 +123,37 @@ def test_every_shipped_model_passes_the_checks_without_warnings(name):
 
 def test_the_user_model_of_the_guide_passes_the_checks():
     assert check_model(load_model_file(ROOT / "tests" / "models" / "double_pendulum_cart.py")) == []
+
+
+def test_a_constraint_on_the_inputs_alone_is_refused_where_the_system_rests():
+    # The robot held at xr = 0: independent of the string constraint in q, but with no gradient
+    # in the payload's configurations, so the integrator's multiplier for it has no equation.
+    # The reference map still solves (the robot rests at 0), so the check at its solution is
+    # what names it.
+    import dataclasses
+
+    import casadi as ca
+
+    crane = MODELS["crane"]
+    string = crane.constraints
+    m = dataclasses.replace(crane, name="crane_fixed_xr",
+                            constraints=lambda q, p: ca.vertcat(string(q, p), q[2]))
+    with pytest.raises(ValueError, match=r"constraint 1 \(entry 1 of constraints\(q, p\), counted from 0\) is "
+                                         r"redundant: at the reference configuration of the rest output .* its "
+                                         r"gradient in the dynamic configurations \['xm', 'ym'\]"):
+        check_model(m)
+
+
+def test_an_output_the_others_fix_is_refused_naming_it():
+    import dataclasses
+
+    import casadi as ca
+
+    crane = MODELS["crane"]
+    m = dataclasses.replace(crane, name="crane_xm_twice", output=lambda q, p: ca.vertcat(q[0], q[1], 2.0 * q[0]),
+                            output_names=("xm", "ym", "xm2"), output_range={},
+                            rest_output=lambda p: ca.vertcat(0.0, p["h0"] - 1.0, 0.0),
+                            reference_guess=lambda y, p: ca.vertcat(y[0], y[1], y[0], p["h0"] - y[1]),
+                            builtin_reference=None, reference_params={})
+    with pytest.raises(ValueError, match=r"output 'xm2' cannot move independently at the reference guess"):
+        check_model(m)
