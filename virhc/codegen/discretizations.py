@@ -1,7 +1,7 @@
 """Discrete maps ``x_{k+1} = f(x_k, u_k)`` other than the VI, behind the VI's interface.
 
-Issue 15 asks which properties of the VI matter; to answer it the same firmware must be
-able to run another discretization of the same model. Every map here is built from the
+To learn which properties of the VI matter, the same firmware must be able to run another
+discretization of the same model (``virhc ablation``). Every map here is built from the
 same :class:`virhc.codegen.model.MechanicalModel` and returns a :class:`virhc.codegen.vi.VIFunctions`
 with the same functions, names, arguments and state / input layout as the VI, so the
 emitted C is a drop-in replacement (docs/discretizations.md has the numbers):
@@ -119,7 +119,7 @@ class _Mechanics:
         self._momentum = ca.Function("momentum", [q, qd, prm], [mom])
         self._mass = ca.Function("mass", [q, prm], [mass])
         self._prm = prm
-        h = ca.vec(model.constraints(q, p))
+        h = model.constraints_expr(q, p)
         self.nc = int(h.numel())
         force = model.forces_expr(q, qd, p, fa) if nf else model.forces_expr(q, qd, p)
         # d/dt dL/dqdot_dyn = M qdd_dyn + (d mom/dq) qdot, the kinematic acceleration being zero
@@ -259,7 +259,7 @@ def build_explicit(model: MechanicalModel, method: str) -> VIFunctions:
     lag = model.lagrangian(qs, qds, p)
 
     def constraints(q):
-        return ca.vec(model.constraints(q, p))
+        return model.constraints_expr(q, p)
 
     energy = ca.Function(f"{name}_energy", [qs, qds, prm],
                          [ca.dot(qds, ca.gradient(lag, qds)) - lag], ["q", "qdot", "prm"], ["E"])

@@ -12,8 +12,9 @@ from .board_sizing import add_sizing_arguments, apply_sizing_arguments
 from .qemu import BOARDS, DEFAULT_BOARD, BoardAction
 from .settings import CONTROLLERS
 
-_BOARD_HELP = ("the emulated board of --target qemu: m7 (Cortex-M7, mps2-an500, default) or m4f (Cortex-M4F, "
-               "mps2-an386, doubles in software; the crane's firmware of make board-m4f)")
+_BOARD_HELP = ("the emulated board of --target qemu: m7 (Cortex-M7, mps2-an500, double precision, default) or "
+               "m4f (Cortex-M4F, mps2-an386, single precision on its FPU; the crane's firmware of make board-m4f, "
+               "any other model's built into build-board-m4f-<name>/)")
 
 
 def _param(text: str) -> tuple[str, float]:
@@ -63,7 +64,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="pace ticks by the wall clock; late commands are deadline misses (default: lockstep)")
     p.add_argument("--reference", metavar="FILE.csv|mouse",
                    help="stream timestamped points of the tracked output (t, then the model's outputs: for the "
-                        "crane t, xm, ym) from a CSV file, or drag them with the mouse (a window; implies "
+                        "crane t, xm, ym) from a CSV file, or drag them with the mouse (a window: needs a display; implies "
                         "--realtime)")
     p.add_argument("--cold-start", action="store_true", help="RHC: roll out the reference inputs each tick (the paper)")
     p.add_argument("--max-iterations", type=int, default=0, help="RHC iteration cap per tick (0 = none)")

@@ -68,11 +68,19 @@ def _run(cmd: list[str], what: str, env: dict | None = None) -> None:
 def _build_lock(build: Path):
     """One configure / build of a tree at a time across processes (a study's parallel runs each
     ensure the firmware; the second one then finds it up to date)."""
+    created = not build.exists()
     build.mkdir(parents=True, exist_ok=True)
-    with open(build / ".virhc-build.lock", "w") as lock:
+    lock_path = build / ".virhc-build.lock"
+    with open(lock_path, "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
             yield
+        except BaseException:
+            # A model refused at generation leaves no empty tree behind.
+            if created and [p.name for p in build.iterdir()] == [lock_path.name]:
+                lock_path.unlink()
+                build.rmdir()
+            raise
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
@@ -93,9 +101,19 @@ def generated_dir(model: MechanicalModel, spec: str, discretization: str = "vi")
     if not is_model_path(spec) and discretization == "vi":
         return None
     out = WORK_ROOT / f"build-{model.name}{_suffix(discretization)}" / "generated"
-    _run([sys.executable, "-m", "virhc", "codegen", "--model", str(Path(spec).resolve()) if is_model_path(spec) else spec,
-          "--discretization", discretization, "--out", str(out)],
-         f"generating {model.name} ({discretization})")
+    cmd = [sys.executable, "-m", "virhc", "codegen", "--model", str(Path(spec).resolve()) if is_model_path(spec) else spec,
+           "--discretization", discretization, "--out", str(out)]
+    proc = subprocess.run(cmd, cwd=WORK_ROOT, capture_output=True, text=True)
+    lines = proc.stderr.splitlines()
+    errors = [line.removeprefix("error: ") for line in lines if line.startswith("error: ")]
+    if proc.returncode == 2 and errors:  # the generator refused the model, naming the culprit
+        raise ValueError("\n".join(errors))
+    if proc.returncode != 0:
+        raise RuntimeError(f"generating {model.name} ({discretization}) failed ({' '.join(cmd)}):\n"
+                           f"{proc.stdout[-3000:]}{proc.stderr[-3000:]}")
+    for line in lines:  # what the model leaves unlimited
+        if line.startswith("warning: "):
+            print(line, file=sys.stderr)
     return out
 
 
@@ -151,6 +169,16 @@ def ensure_core_module(model: MechanicalModel, spec: str, discretization: str = 
         return None
     with _build_lock(build):
         _configure_and_build(model, spec, discretization, build, target=f"virhc_core_{model.name}")
+    return build
+
+
+def ensure_vi_module(model: MechanicalModel, spec: str) -> Path:
+    """The build tree holding ``model``'s VI module alone (virhc_vi_<name>, what `virhc codegen
+    bench` times): a model file's own tree ``build-<name>/``, configured and built as needed. A
+    shipped model's is in every host build, `make build`'s too."""
+    build = build_dir(model)
+    with _build_lock(build):
+        _configure_and_build(model, spec, "vi", build, target=f"virhc_vi_{model.name}")
     return build
 
 
@@ -296,6 +324,10 @@ def run_model(spec: str, target: str, out: Path | None, settings: ModelLoopSetti
     ``mouse``: the reference is dragged live (a window opens; needs a display)."""
     model = get_model(spec)
     settings.plant = plant_config(model, scenario)
+    if mouse:  # before any firmware is built or started
+        from .mouse import require_display
+
+        require_display()
     t0 = time.monotonic()
     if progress:
         print(f"{model.name}: preparing the {target} firmware ...", file=sys.stderr)
@@ -336,7 +368,9 @@ def run_summary(model: MechanicalModel, spec: str, target: str, scenario: str, s
             "controller": settings.controller, "rate_hz": settings.rate_hz, "horizon": settings.horizon,
             "duration_s": settings.duration_s, "mode": "realtime" if settings.realtime else "lockstep",
             "reference": "mouse" if mouse else ("streamed" if settings.points is not None else "built-in"),
-            "plant_params": true_params(model, settings.plant, settings.plant_params), **summary(res)}
+            "output_unit": output_unit(model),
+            "plant_params": true_params(model, settings.plant, settings.plant_params),
+            **summary(res, measurement_noise=any(v > 0 for v in (settings.plant or nominal_plant(model)).noise_std))}
     if settings.points is None and not mouse:  # the normed cost is against the built-in reference map
         info["normed_cost"] = normed_cost(model, res)
     if faults is not None and faults.active:
@@ -358,15 +392,34 @@ def write_run(out: Path, model: MechanicalModel, res: ModelLoopResult, info: dic
     return [out / "summary.json", out / "trace.csv", out / "tracking.png"]
 
 
+def output_unit(model: MechanicalModel) -> str:
+    """The unit of the tracking error, the norm of the output error: the outputs' unit when they
+    share one, else a note that they do not (or that the model gives none)."""
+    units = {model.units.get(n, "") for n in model.outputs}
+    if len(units) == 1 and "" not in units:
+        return units.pop()
+    if units == {""}:
+        return "output units (the model gives none)"
+    return "mixed units: " + ", ".join(f"{n} {model.units.get(n, '') or '-'}" for n in model.outputs)
+
+
 def format_model_summary(s: dict, paths) -> str:
+    from .report import _us
+
     status = ", ".join(f"{k} {v}" for k, v in s["solver_status"].items() if v)
+    unit = s.get("output_unit") or "output units"
+    cost = f"   normed cost {s['normed_cost']:.5f}" if s.get("normed_cost") is not None else ""
     lines = [f"{s['controller']} on {s['model']} at {s['rate_hz']:g} Hz on {s['target']} ({s['scenario']}): "
              f"{s['duration_s']:g} s",
-             f"  tracking     RMS {s['rms_error']:.4g}   max {s['max_error']:.4g} (output units)",
-             f"  solver       {status or 'not run'}   iterations median {s['iterations_median']} max "
-             f"{s['iterations_max']}   compute median {s['compute_us_median']} us max {s['compute_us_max']} us",
-             f"  link         {s['mode']}; lost ticks {s['lost_ticks']}, late commands {s['late_commands']}, "
-             f"deadline misses (firmware) {s['deadline_misses_firmware']}",
+             (f"  tracking     RMS {s['rms_error']:.4g} {unit}   max {s['max_error']:.4g} {unit}{cost}"
+              if unit.split()[0] not in ("output", "mixed") else
+              f"  tracking     RMS {s['rms_error']:.4g}   max {s['max_error']:.4g} ({unit}){cost}"),
+             f"  optimizer    median {_us(s['compute_us_median'])}   max {_us(s['compute_us_max'])}   iterations "
+             f"median {s['iterations_median']} max {s['iterations_max']}",
+             f"  per tick     median {_us(s.get('tick_us_median'))}   max {_us(s.get('tick_us_max'))}   budget "
+             f"{_us(s.get('budget_us'))}   deadline misses {s['deadline_misses_firmware']}",
+             f"  solver       {status or 'not run'}",
+             f"  link         {s['mode']}; lost ticks {s['lost_ticks']}, late commands {s['late_commands']}",
              *([f"  estimator    NIS {describe(s['nis'])}"] if s.get("nis") else []),
              f"  wrote        {'  '.join(str(p) for p in paths)}"]
     if "board" in s:
