@@ -97,8 +97,7 @@ class DiscreteModel:
         self.config_names = model.configs
         self.output_names = model.outputs
         self.input_names = list(model.kinematic)
-        self.state_names = (model.configs + [f"p_{n}" for n in model.dynamic]
-                            + [f"v_{n}" for n in model.kinematic])
+        self.state_names = model.state_names
 
     def __repr__(self) -> str:
         return f"DiscreteModel({self.model.name!r}, dt={self.dt}, nx={self.nx}, nu={self.nu})"
@@ -242,7 +241,7 @@ class DiscreteModel:
 
     def path_scales(self) -> np.ndarray:
         """Each path constraint's scale (the barrier's slack is ``-c / scale``)."""
-        return np.array(self.model.path_constraints.scales if self.npc else (), float)
+        return np.array(self.model.path_scales, float)
 
     def path_constraint(self, x, u) -> np.ndarray:
         """``c(x, u)`` (npc): the path constraints at one stage, <= 0 where they hold."""

@@ -163,7 +163,7 @@ def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "
            "A, B rows q_kin,i and v_i: nonzero only in columns q_kin,i, v_i and u_i")
     define("VELOCITY_COLUMNS_ZERO", int(velocity_columns_zero(fn)), "A's columns v: zero (no row reads v)")
     lines.append("")
-    state = (model.configs + [f"p_{n}" for n in model.dynamic] + [f"v_{n}" for n in model.kinematic])
+    state = model.state_names
     for i, n in enumerate(state):
         define(f"IX_{_macro(n)}", i)
     for i, n in enumerate(model.inputs):
@@ -226,11 +226,10 @@ def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "
               "compiles their code only when there are some. */"]
     define("PATH_CONSTRAINTS", model.npc, "c(q, u, prm) <= 0 per stage of a plan")
     if model.npc:
-        pc = model.path_constraints
-        for i, n in enumerate(pc.names):
+        for i, n in enumerate(model.path_names):
             define(f"IPC_{_macro(n)}", i)
-        define("PATH_CONSTRAINT_NAMES", _array(_c_string(n) for n in pc.names))
-        define("PATH_CONSTRAINT_SCALES", _array(_c_double(v) for v in pc.scales),
+        define("PATH_CONSTRAINT_NAMES", _array(_c_string(n) for n in model.path_names))
+        define("PATH_CONSTRAINT_SCALES", _array(_c_double(v) for v in model.path_scales),
                "the barrier's slack is -c / scale")
     lines += ["", f"#endif /* {guard} */", ""]
     return "\n".join(lines)

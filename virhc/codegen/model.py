@@ -128,7 +128,9 @@ class PathConstraints:
 
     ``function(q, u, prm)`` returns one expression per constraint from the stage's
     configurations ``q`` (``nq``, dynamic first), its input ``u`` (kinematic configurations at
-    the next step, then force inputs) and the parameter dict. ``names`` identifies each entry
+    the next step, then force inputs) and the parameter dict; with ``state=True`` it is
+    ``function(x, u, prm)`` of the whole VI state ``x = [q, p, v]`` (momenta of the dynamic
+    configurations, velocities of the kinematic ones). ``names`` identifies each entry
     (C macros, diagnostics); ``scales`` is each entry's size of a meaningful margin in its
     units: the barrier works on the normalized slack ``z = -c / scale`` (1 is one scale inside).
     """
@@ -136,6 +138,7 @@ class PathConstraints:
     function: Callable[[Expr, Expr, ParamDict], Expr]
     names: Sequence[str]
     scales: Sequence[float]
+    state: bool = False
 
     def __post_init__(self) -> None:
         names, scales = tuple(self.names), tuple(float(s) for s in self.scales)
@@ -196,6 +199,10 @@ class MechanicalModel:
     output_range: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     # Inequalities c(q, u, prm) <= 0 on every stage of a plan (PathConstraints; default: none).
     path_constraints: Optional[PathConstraints] = None
+    # Bounds on components of the VI state (a configuration, p_<dynamic>, v_<kinematic>):
+    # name -> (lo, hi) or (lo, hi, scale), either bound may be infinite. Kept on every stage of a
+    # plan as path constraints <name>_max = x - hi <= 0 and <name>_min = lo - x <= 0.
+    state_bounds: Dict[str, Tuple[float, ...]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.isidentifier() or not self.name.islower():
@@ -278,11 +285,25 @@ class MechanicalModel:
                 raise ValueError(f"{where}: path_constraints must be a PathConstraints, got "
                                  f"{type(self.path_constraints).__name__}")
             n_given = len(self.path_constraints.names)
-            n_expr = int(self.path_constraint_expr(ca.SX.sym("q", self.nq), ca.SX.sym("u", self.nu),
-                                                   self.symbolic_params()[1]).numel())
+            n_expr = int(self._user_path_expr(ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu),
+                                              self.symbolic_params()[1]).numel())
             if n_expr != n_given:
                 raise ValueError(f"{where}: path_constraints function has {n_expr} entries but "
                                  f"{n_given} names {list(self.path_constraints.names)}")
+        for n, bound in self.state_bounds.items():
+            if n not in self.state_names:
+                raise ValueError(f"{where}: state_bounds names {n!r}, not a state component; the state is "
+                                 f"{self.state_names}")
+            if len(bound) not in (2, 3) or any(math.isnan(float(v)) for v in bound):
+                raise ValueError(f"{where}: state bound of {n!r} must be (lo, hi) or (lo, hi, scale), got {bound!r}")
+            lo, hi = float(bound[0]), float(bound[1])
+            if not lo < hi or (math.isinf(lo) and math.isinf(hi)):
+                raise ValueError(f"{where}: state bound of {n!r} needs lo < hi, one of them finite, got [{lo}, {hi}]")
+            if len(bound) == 3 and not (math.isfinite(float(bound[2])) and float(bound[2]) > 0):
+                raise ValueError(f"{where}: state bound of {n!r}: scale must be finite and > 0, got {bound[2]!r}")
+        names = self.path_names
+        if len(set(n.upper() for n in names)) != len(names):
+            raise ValueError(f"{where}: path constraint names must be unique (ignoring case), got {names}")
         for s_ in list(self.units.values()) + list(self.meanings.values()) + [self.description]:
             if "\n" in s_ or '"' in s_ or "\\" in s_ or "*/" in s_:
                 raise ValueError(f"{where}: units, meanings and description are one line "
@@ -421,15 +442,57 @@ class MechanicalModel:
         return ca.vec(ca.SX(self.forces(q, qdot, p, named)))
 
     @property
-    def npc(self) -> int:
-        """Number of path constraints (0 without)."""
-        return 0 if self.path_constraints is None else len(self.path_constraints.names)
+    def state_names(self) -> list[str]:
+        """The VI state's components: the configurations, p_<dynamic>, v_<kinematic>."""
+        return self.configs + [f"p_{n}" for n in self.dynamic] + [f"v_{n}" for n in self.kinematic]
 
-    def path_constraint_expr(self, q: Expr, u: Expr, p: ParamDict) -> Expr:
-        """``c(q, u, prm)`` as a column (empty without path constraints)."""
-        if self.path_constraints is None:
+    def _bound_entries(self) -> list[tuple[str, int, float, float]]:
+        """Each state bound's path constraint: (name, state index, sign, bound); c = sign (x_i - bound)."""
+        out = []
+        for n, bound in self.state_bounds.items():
+            i, lo, hi = self.state_names.index(n), float(bound[0]), float(bound[1])
+            if math.isfinite(hi):
+                out.append((f"{n}_max", i, 1.0, hi))
+            if math.isfinite(lo):
+                out.append((f"{n}_min", i, -1.0, lo))
+        return out
+
+    def _bound_scale(self, n: str) -> float:
+        bound = self.state_bounds[n]
+        if len(bound) == 3:
+            return float(bound[2])
+        lo, hi = float(bound[0]), float(bound[1])
+        # A tenth of the range, or of the one finite bound's size: the barrier's unit of margin.
+        size = hi - lo if math.isfinite(lo) and math.isfinite(hi) else max(abs(lo if math.isfinite(lo) else hi), 1.0)
+        return 0.1 * size
+
+    @property
+    def path_names(self) -> list[str]:
+        """Every path constraint's name: the model's own, then one per finite state bound."""
+        own = list(self.path_constraints.names) if self.path_constraints is not None else []
+        return own + [e[0] for e in self._bound_entries()]
+
+    @property
+    def path_scales(self) -> list[float]:
+        own = list(self.path_constraints.scales) if self.path_constraints is not None else []
+        return own + [self._bound_scale(e[0].rsplit("_", 1)[0]) for e in self._bound_entries()]
+
+    @property
+    def npc(self) -> int:
+        """Number of path constraints, state bounds included (0 without)."""
+        return len(self.path_names)
+
+    def _user_path_expr(self, x: Expr, u: Expr, p: ParamDict) -> Expr:
+        pc = self.path_constraints
+        if pc is None:
             return ca.SX(0, 1)
-        return ca.vec(ca.SX(self.path_constraints.function(q, u, p)))
+        return ca.vec(ca.SX(pc.function(x if pc.state else x[:self.nq], u, p)))
+
+    def path_constraint_expr(self, x: Expr, u: Expr, p: ParamDict) -> Expr:
+        """``c(x, u, prm)`` as a column: the model's path constraints, then its state bounds
+        (empty without either)."""
+        bounds = [sign * (x[i] - b) for _, i, sign, b in self._bound_entries()]
+        return ca.vertcat(self._user_path_expr(x, u, p), *bounds)
 
     def limit(self, name: str) -> KinematicLimits:
         """The limits of input ``name`` (unlimited if not given)."""
@@ -477,11 +540,19 @@ class MechanicalModel:
     def _path_constraints_text(self, p: ParamDict) -> list[str]:
         """The path constraints' line of the hash; none without them, so the hash of a model
         without path constraints is what it always was."""
-        if self.path_constraints is None:
-            return []
+        lines = []
         pc = self.path_constraints
-        expr = self.path_constraint_expr(ca.SX.sym("q", self.nq), ca.SX.sym("u", self.nu), p)
-        return ["path_constraints:" + ",".join(f"{n}/{s!r}" for n, s in zip(pc.names, pc.scales)) + "=" + str(expr)]
+        if pc is not None:
+            # The configurations' symbol for c(q, u), as the hash always had it.
+            arg = ca.SX.sym("x", self.nx) if pc.state else ca.SX.sym("q", self.nq)
+            expr = ca.vec(ca.SX(pc.function(arg, ca.SX.sym("u", self.nu), p)))
+            lines.append("path_constraints:" + ",".join(f"{n}/{s!r}" for n, s in zip(pc.names, pc.scales))
+                         + ("(state)" if pc.state else "") + "=" + str(expr))
+        if self.state_bounds:
+            lines.append("state_bounds:" + ",".join(
+                f"{n}/{self.state_names.index(n[:-4])}/{sign!r}/{b!r}/{s!r}"
+                for (n, _, sign, b), s in zip(self._bound_entries(), self.path_scales[-len(self._bound_entries()):])))
+        return lines
 
     def fingerprint(self, discretization: str = "vi") -> str:
         """A hash of the model's symbolic content, names, defaults and controller facts.

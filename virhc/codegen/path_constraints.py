@@ -1,8 +1,8 @@
-"""A model's path constraints ``c(q, u, prm) <= 0`` and their derivatives as CasADi functions.
+"""A model's path constraints ``c(x, u, prm) <= 0`` (its own and its state bounds) and their derivatives.
 
 Emitted after every other function of ``<name>_vi.c`` (so nothing generated before them
 changes) and only for a model that declares path constraints (``MechanicalModel.
-path_constraints``); the dims header carries ``<NAME>_PATH_CONSTRAINTS`` (0 without). The
+path_constraints``, ``state_bounds``); the dims header carries ``<NAME>_PATH_CONSTRAINTS`` (0 without). The
 arguments are the optimizer's stage variables, the state ``x`` (its head is ``q``) and the
 input ``u``, so the runtime needs no unpacking:
 
@@ -37,13 +37,13 @@ class PathFunctions:
 
 def path_functions(model: MechanicalModel) -> PathFunctions | None:
     """The path constraints' functions, or None for a model without path constraints."""
-    if model.path_constraints is None:
+    if model.npc == 0:
         return None
     nq, nd, nk, nu = model.nq, model.nd, model.nk, model.nu
     prm, p = model.symbolic_params()
     x = ca.SX.sym("x", nq + nd + nk)
     u = ca.SX.sym("u", nu)
-    c = model.path_constraint_expr(x[:nq], u, p)
+    c = model.path_constraint_expr(x, u, p)
     wc = ca.SX.sym("wc", model.npc)
     y = ca.vertcat(x, u)
     nx = x.numel()

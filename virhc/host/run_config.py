@@ -15,6 +15,8 @@ rest)::
     target = "host"             # host, qemu, or a pyserial URL / device path
     realtime = false
     cold_start = false
+    input_bounds = true         # RHC plans within the limits, path constraints and state bounds
+    terminal_lqr = false        # RHC's terminal cost: the LQR's cost-to-go (default: the model's flags)
     q_diag = [100, 100, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1]   # every CONFIGURE field by its name:
     budget_us = 0               # r_diag, p_diag, limits, meas_std, proc_std, tolerance,
     params = { m = 0.13 }       # max_iterations, watchdog_s, reference, params
@@ -59,12 +61,12 @@ if TYPE_CHECKING:  # imported where used: this module stays light for the comman
 
 CONFIGURE = SCHEMA.message("CONFIGURE")
 # CONFIGURE fields the run's own keys carry (controller, rate, horizon, duration) or that follow
-# from other keys (flags: cold_start and the reference source).
+# from other keys (flags: cold_start, input_bounds, terminal_lqr and the reference source).
 _RUN_CARRIED = ("controller", "flags", "rate_hz", "horizon", "duration_s")
 CONFIGURE_KEYS = tuple(f.name for f in CONFIGURE.fields if f.name not in _RUN_CARRIED)
 _BY_NAME = ("params", "reference")  # arrays a file may also give as a table by element name
 RUN_KEYS = ("model", "controller", "rate_hz", "horizon", "duration_s", "scenario", "seed", "discretization",
-            "target", "realtime", "cold_start", "plant_params", "start_offset", "reference_file",
+            "target", "realtime", "cold_start", "input_bounds", "terminal_lqr", "plant_params", "start_offset", "reference_file",
             "reference_points", "reference_mouse", "faults")
 KEYS = RUN_KEYS + CONFIGURE_KEYS
 TABLES = ("params", "reference", "plant_params", "start_offset", "faults")  # merged key by key
@@ -323,8 +325,12 @@ def request_from_config(config: Mapping[str, Any], where: str = "") -> RunReques
     duration = _configure_value(where, model, dims, "duration_s", c["duration_s"], None)
     overrides = {k: _configure_value(where, model, dims, k, c[k], getattr(defaults, k))
                  for k in CONFIGURE_KEYS if k in c}
-    if cold_start:
-        overrides["flags"] = defaults.flags | proto.CFG_COLD_START
+    flags = defaults.flags | (proto.CFG_COLD_START if cold_start else 0)
+    for key, bit in (("input_bounds", proto.CFG_INPUT_BOUNDS), ("terminal_lqr", proto.CFG_TERMINAL_LQR)):
+        if key in c:
+            flags = flags | bit if _flag(where, key, c[key]) else flags & ~bit
+    if flags != defaults.flags:
+        overrides["flags"] = flags
     plant_params = _table(where, "plant_params", c.get("plant_params", {}), list(model.params), "parameter")
     start_offset = _table(where, "start_offset", c.get("start_offset", {}), list(model.configs), "configuration")
     points, mouse = _reference_source(where, model, c)
@@ -397,7 +403,8 @@ def describe_run(spec: str, target: str, scenario: str, settings: ModelLoopSetti
         "model": str(Path(spec).resolve()) if is_model_path(spec) else spec, "controller": settings.controller,
         "rate_hz": float(cfg.rate_hz), "horizon": int(cfg.horizon), "duration_s": float(cfg.duration_s),
         "scenario": scenario, "seed": int(settings.seed), "discretization": settings.discretization,
-        "target": target, "realtime": bool(settings.realtime), "cold_start": bool(cfg.flags & proto.CFG_COLD_START)}
+        "target": target, "realtime": bool(settings.realtime), "cold_start": bool(cfg.flags & proto.CFG_COLD_START),
+        "input_bounds": bool(cfg.flags & proto.CFG_INPUT_BOUNDS), "terminal_lqr": bool(cfg.flags & proto.CFG_TERMINAL_LQR)}
     for key in CONFIGURE_KEYS:
         value = getattr(cfg, key)
         if key == "params":
@@ -453,7 +460,8 @@ def explicit_flags(args: argparse.Namespace) -> set[str]:
 # flag destination -> run file key
 _FLAG_KEYS = {"model": "model", "discretization": "discretization", "controller": "controller", "rate": "rate_hz",
               "horizon": "horizon", "duration": "duration_s", "scenario": "scenario", "target": "target",
-              "seed": "seed", "realtime": "realtime", "cold_start": "cold_start",
+              "seed": "seed", "realtime": "realtime", "cold_start": "cold_start", "input_bounds": "input_bounds",
+              "terminal_lqr": "terminal_lqr",
               "max_iterations": "max_iterations", "budget_us": "budget_us", "tolerance": "tolerance"}
 _FAULT_FLAGS = {"corrupt_prob": "corrupt_prob", "drop_prob": "drop_prob", "setup_corrupt_prob": "setup_corrupt_prob",
                 "setup_drop_prob": "setup_drop_prob", "fault_seed": "seed"}
