@@ -4,6 +4,7 @@
 
 #include "config_message.hpp"
 #include "controller_set.hpp"
+#include "model.hpp"
 #include "optimizer.hpp"
 
 namespace virhc {
@@ -16,6 +17,39 @@ bool refuse(ConfigError* err, ConfigureField field, const char* message, bool ov
   return false;
 }
 }  // namespace
+
+const char* reference_path_refusal(const ControllerConfig& c) {
+  Params prm;
+  prm[0] = 1.0 / c.rate_hz;
+  prm.tail<kNprm - 1>() = c.params;
+  const ModelVi vi(prm);
+  // The run starts at rest where the reference starts (a streamed reference too, until its
+  // first point): there the actuators must be within the configured limits.
+  Output y;
+  Config q;
+  if (vi.builtin_reference(0.0, c.reference, &y) != Status::Ok || vi.reference_configuration(y, nullptr, &q) != Status::Ok)
+    return "reference start has no configuration";
+  if ((q.tail<kNk>().array() < c.limits.min.head<kNk>().array()).any() ||
+      (q.tail<kNk>().array() > c.limits.max.head<kNk>().array()).any())
+    return "reference start not within limits";
+  // The built-in path itself, sampled over the run: each output within the workspace and
+  // each kinematic input the reference map asks for within the model's own range (the
+  // configured limits may be narrower on purpose: the final clamp and the barriers hold them).
+  const Input model_lo = ModelFacts::input_min(), model_hi = ModelFacts::input_max();
+  Config warm = q;
+  for (int k = 0; k <= kReferencePathSamples; ++k) {
+    const Real t = c.duration_s * static_cast<Real>(k) / static_cast<Real>(kReferencePathSamples);
+    if (vi.builtin_reference(t, c.reference, &y) != Status::Ok || !y.allFinite() ||
+        !(y.cwiseAbs().array() <= kWorkspaceM).all())
+      return "reference path leaves the workspace";
+    if (vi.reference_configuration(y, &warm, &q) != Status::Ok) return "reference path has no configuration";
+    warm = q;
+    if ((q.tail<kNk>().array() < model_lo.head<kNk>().array()).any() ||
+        (q.tail<kNk>().array() > model_hi.head<kNk>().array()).any())
+      return "reference path beyond the model's input range";
+  }
+  return nullptr;
+}
 
 int plan_steps(const ControllerConfig& c) { return static_cast<int>(std::lround(c.duration_s * c.rate_hz)); }
 
@@ -33,7 +67,8 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
     err->over_capacity = false;
     return false;
   }
-  // Then the relations between fields and the capacities of this build, in wire order.
+  // Then the relations between fields and the capacities of this build, in wire order: the
+  // first field that fails is named (protocol.md section 9 lists them from the schema).
   if (const char* why_not = controller_not_built(c.controller))
     return refuse(err, ConfigureField::Controller, why_not, true);
   if (c.controller == ControllerKind::Rhc) {
@@ -63,20 +98,22 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
   const ReferenceParams r_lo = ModelFacts::reference_min(), r_hi = ModelFacts::reference_max();
   for (int i = 0; i < kNr; ++i) {
     if (!(c.reference[i] >= r_lo[i] && c.reference[i] <= r_hi[i]))
-      return refuse(err, ConfigureField::Reference, "reference parameter outside the model's range");
+      return refuse(err, ConfigureField::Reference, "reference parameter outside model's range");
   }
+  if (const char* why_not = reference_path_refusal(c))
+    return refuse(err, ConfigureField::Reference, why_not);
   // Shorter than a period would trip between two measurements; longer than the run is no
   // watchdog at all.
   if (!(c.watchdog_s > 1.0 / c.rate_hz) || !(c.watchdog_s <= c.duration_s))
-    return refuse(err, ConfigureField::WatchdogS, "watchdog_s must be in (1/rate, min(duration, 60)]");
+    return refuse(err, ConfigureField::WatchdogS, "watchdog_s: not in (1/rate_hz, duration_s]");
   for (int i = 0; i < kNu; ++i) {
     if (c.servo_tau[i] == 0.0) continue;
     if (i >= kNk) return refuse(err, ConfigureField::ServoTau, "servo_tau of a force input must be 0");
     if (!kActuatorModelBuilt)
-      return refuse(err, ConfigureField::ServoTau, "servo model not built in (VIRHC_ACTUATOR_MODEL=OFF)", true);
+      return refuse(err, ConfigureField::ServoTau, "servo_tau: servo model not built in", true);
   }
   if (!kActuatorModelBuilt && c.latency_s != 0.0)
-    return refuse(err, ConfigureField::LatencyS, "latency model not built in (VIRHC_ACTUATOR_MODEL=OFF)", true);
+    return refuse(err, ConfigureField::LatencyS, "latency_s: latency model not built in", true);
   // The estimator interpolates the sample between the last two steps (ekf.hpp).
   if (!(c.latency_s <= 1.0 / c.rate_hz)) return refuse(err, ConfigureField::LatencyS, "latency_s over one period");
   return true;

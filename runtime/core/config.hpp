@@ -76,6 +76,15 @@ constexpr Real kDefaultBudgetFraction = 0.8;
  * Fills @p err (the first refused field in wire order) and returns false when refused.
  */
 bool validate(const ControllerConfig& c, ConfigError* err);
+/** @brief Intervals the built-in reference path is checked at over [0, duration_s] (protocol.md section 9). */
+constexpr int kReferencePathSamples = static_cast<int>(proto::kReferencePathSamples);
+/**
+ * @brief Why the built-in reference of @p c cannot be run (nullptr when it can): its start
+ * has no configuration or is outside the configured limits, or the path, sampled at
+ * kReferencePathSamples + 1 times over [0, duration_s], leaves the workspace or asks a
+ * kinematic input beyond the model's own range.
+ */
+const char* reference_path_refusal(const ControllerConfig& c);
 /** @brief Steps of the full-horizon plan: round(duration * rate). */
 int plan_steps(const ControllerConfig& c);
 

@@ -8,7 +8,12 @@ namespace virhc {
 
 namespace {
 // Lost ticks the estimate is predicted over; a longer gap starts it again from the sample.
-constexpr int kMaxCatchUpTicks = 32;
+constexpr int kMaxCatchUpTicks = static_cast<int>(proto::kMaxCatchUpTicks);
+
+// Counters saturate: a count that wrapped would read as few faults.
+void add_saturating(std::uint32_t* counter, std::uint32_t n) {
+  *counter = n > 0xffffffffu - *counter ? 0xffffffffu : *counter + n;
+}
 
 Real clamp(Real v, Real lo, Real hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
@@ -29,17 +34,13 @@ bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   prm[0] = 1.0 / c.rate_hz;
   prm.tail<kNprm - 1>() = c.params;  // dt first, then the model's parameters
   static_assert(VIRHC_FACT(PRM_DT) == 0, "the runtime assumes dt is the first run-time parameter");
-  // The reference must start where the actuators can go (the run starts there; a streamed
-  // reference starts where the built-in one does until its first point).
+  // validate() checked that the reference starts where the actuators can go.
   const ModelVi vi(prm);
   Output y0;
   Config q0;
-  if (vi.builtin_reference(0.0, c.reference, &y0) != Status::Ok ||
-      vi.reference_configuration(y0, nullptr, &q0) != Status::Ok ||
-      (q0.tail<kNk>().array() < c.limits.min.head<kNk>().array()).any() ||
-      (q0.tail<kNk>().array() > c.limits.max.head<kNk>().array()).any()) {
+  if (vi.builtin_reference(0.0, c.reference, &y0) != Status::Ok || vi.reference_configuration(y0, nullptr, &q0) != Status::Ok) {
     err->field = field_id(ConfigureField::Reference);
-    err->message = "reference start not within limits";
+    err->message = "reference start has no configuration";
     err->over_capacity = false;
     return false;
   }
@@ -113,8 +114,14 @@ StartReport ControlCore::start() {
   State x0, x1;
   StepSolution w;
   if (vi_.rest_state(ref_.configs(0.0), &x0) != Status::Ok || vi_.step(x0, rest_input(x0.head<kNq>()), &x1, &w) != Status::Ok) {
-    rep.field = field_id(ConfigureField::RateHz);
-    rep.message = "no VI step at this rate from the reference start";
+    // Blame the rate only when the model's own parameters cannot step at it either.
+    Params nominal = default_params();
+    nominal[0] = dt_;
+    const ModelVi at_nominal(nominal);
+    const bool rate_ok = at_nominal.rest_state(ref_.configs(0.0), &x0) == Status::Ok &&
+                         at_nominal.step(x0, rest_input(x0.head<kNq>()), &x1, &w) == Status::Ok;
+    rep.field = field_id(rate_ok ? ConfigureField::Params : ConfigureField::RateHz);
+    rep.message = rate_ok ? "params: no VI step from the reference start" : "rate_hz: no VI step from the reference start";
   } else {
     switch (cfg_.controller) {
       case ControllerKind::Ik:
@@ -144,11 +151,10 @@ StartReport ControlCore::start() {
     rep.ok = false;
     rep.preempted = true;
   }
+  // A refused START is answered by its ERROR; solver_failures counts only runs' ticks.
   if (rep.ok) {
     mode_ = Mode::Run;
     last_measurement_us_ = clock_();
-  } else if (!rep.preempted) {
-    ++counters_.solver_failures;
   }
   return rep;
 }
@@ -192,7 +198,7 @@ StartReport ControlCore::start_rhc(const State& x0) {
   rep.ok = rhc_next_valid_ && !rep.preempted;
   if (!rep.ok && !rep.preempted) {
     rep.field = field_id(ConfigureField::RateHz);
-    rep.message = "RHC: the first window has no VI solution at this rate";
+    rep.message = "rate_hz: first RHC window has no VI solution";
   }
   return rep;
 }
@@ -303,7 +309,10 @@ bool ControlCore::plausible(const Config& q) const {
 }
 
 void ControlCore::catch_up(std::uint32_t skipped) {
-  counters_.missing_measurements += skipped;
+  // A gap past the catch-up limit drops the estimate whatever its size: it counts as the
+  // most that are predicted over plus one, so that one wild tick adds a bounded count.
+  const std::uint32_t counted_max = static_cast<std::uint32_t>(kMaxCatchUpTicks) + 1u;
+  add_saturating(&counters_.missing_measurements, skipped < counted_max ? skipped : counted_max);
   // Saturated just past the limit: a tick jump of 2^31 must not wrap the count.
   const int left = unobserved_limit_ + 1 - ticks_unobserved_;
   const std::uint32_t room = left > 0 ? static_cast<std::uint32_t>(left) : 0u;
@@ -340,8 +349,9 @@ bool ControlCore::estimate(bool valid, const Config& q, bool time_ok) {
     if (usable && vi_.rest_state(q, &x0) == Status::Ok && x0.allFinite()) {
       ekf_.reset(x0);
       have_estimate_ = true;
+      // The first estimate of a run is set to its first plausible sample (fused, with no
+      // innovation to judge: nis NaN); every later start is a resync.
       meas_result_ = initialized_once_ ? MeasurementResult::Resynced : MeasurementResult::Fused;
-      if (initialized_once_) ++counters_.estimator_resets;
       initialized_once_ = true;
     } else {
       meas_result_ = valid ? MeasurementResult::Rejected : MeasurementResult::Missing;
@@ -349,8 +359,10 @@ bool ControlCore::estimate(bool valid, const Config& q, bool time_ok) {
   } else {
     meas_result_ = valid && !usable ? MeasurementResult::Rejected : ekf_.update(q, valid);
   }
-  if (meas_result_ == MeasurementResult::Missing) ++counters_.missing_measurements;
-  if (meas_result_ == MeasurementResult::Rejected) ++counters_.rejected_measurements;
+  // Every resync counts, whether the estimate had been lost or the EKF gave up on its own.
+  if (meas_result_ == MeasurementResult::Resynced) add_saturating(&counters_.estimator_resets, 1);
+  if (meas_result_ == MeasurementResult::Missing) add_saturating(&counters_.missing_measurements, 1);
+  if (meas_result_ == MeasurementResult::Rejected) add_saturating(&counters_.rejected_measurements, 1);
   if (have_estimate_ && !ekf_.x().allFinite()) {
     have_estimate_ = false;
     ++counters_.nonfinite_faults;

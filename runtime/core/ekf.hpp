@@ -38,11 +38,11 @@ struct EkfNoise {
 struct EkfGates {
   Config lo = ModelFacts::plausible_min();  ///< the model's plausibility bounds per configuration
   Config hi = ModelFacts::plausible_max();
-  Real innovation = 0.25; ///< largest accepted |z - H x_pred| component [configuration units]
+  Real innovation = proto::kInnovationGate;  ///< largest accepted |z - H x_pred| component [configuration units]
   /// After this many consecutive measurements rejected only for their distance from the
   /// prediction, the filter trusts the sensor again and restarts around it: otherwise a
   /// prediction that drifted away would lock out every measurement that could correct it.
-  int resync_after = 3;
+  int resync_after = static_cast<int>(proto::kResyncAfter);
 };
 
 /** @brief What the filter did with a measurement: TELEMETRY measurement_status. */

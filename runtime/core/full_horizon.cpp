@@ -38,7 +38,7 @@ StartReport ControlCore::plan_full_horizon() {
   if (rolled != Status::Ok) {
     rep.preempted = rolled == Status::Preempted;
     rep.field = rep.preempted ? kFieldNone : field_id(ConfigureField::DurationS);
-    rep.message = rep.preempted ? "START preempted by ESTOP" : "full horizon: the plan's rollout has no VI solution";
+    rep.message = rep.preempted ? "START preempted by ESTOP" : "duration_s: plan's rollout has no VI solution";
     return rep;
   }
   const SolveSchedule schedule{Method::Quasi, kFullFirstIterations, Method::Newton, kFullMaxIterations};

@@ -75,6 +75,12 @@ def _plausible_margin() -> float:
     return float(margin.value)
 
 
+def _params_range():
+    from .protocol.catalog import SCHEMA
+
+    return SCHEMA.message("CONFIGURE").field("params").range
+
+
 PLAUSIBLE_MARGIN = _plausible_margin()  # the firmware's too (INFO plausible_margin_m)
 INFO_PARAM_NAMES_CHARS = _info_text_size("param_names")
 
@@ -239,6 +245,11 @@ class MechanicalModel:
                 raise ValueError(f"{where}: measurement noise std of {n!r} must be finite and >= 0")
         if self.measured is not None and not self.measured:
             raise ValueError(f"{where}: at least one configuration must be measured")
+        accepted = _params_range()
+        for n, v in self.params.items():
+            if not accepted.contains(float(v)):
+                raise ValueError(f"{where}: parameter {n!r} = {v} is outside {accepted.text()}, the range CONFIGURE "
+                                 f"params accepts (physical parameters are never negative)")
         for what, ranges in (("workspace", self.workspace), ("output_range", self.output_range)):
             for n, (lo, hi) in ranges.items():
                 if not lo < hi:

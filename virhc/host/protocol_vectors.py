@@ -295,6 +295,28 @@ def _schema_block(render: Any) -> Any:
 
 
 #: protocol.md's generated blocks, by marker key. Those that need only the schema come from
+def render_model_ranges() -> str:
+    """Section 10: per shipped model, what CONFIGURE `reference` and `params` carry and accept
+    (the model descriptions' reference parameters and physical parameters, the schema's range)."""
+    from virhc.codegen.protocol.schema import number_text as num
+    from virhc.models import MODELS
+
+    params_range = p.SCHEMA.message("CONFIGURE").field("params").range
+    out: list[str] = []
+    for model in MODELS.values():
+        out += [f"#### {model.name}", "",
+                "| CONFIGURE field | index | name | unit | default | accepted | meaning |",
+                "|---|---:|---|---|---|---|---|"]
+        for i, (name, r) in enumerate(model.reference_defaults.items()):
+            out.append(f"| reference | {i} | {name} | {r.unit or '-'} | {num(float(r.default))} | "
+                       f"[{num(float(r.min))}, {num(float(r.max))}] | {r.meaning or '-'} |")
+        for i, (name, value) in enumerate(model.params.items()):
+            out.append(f"| params | {i} | {name} | {model.units.get(name, '-')} | {num(float(value))} | "
+                       f"{params_range.text()} | {model.meanings.get(name, '-')} |")
+        out.append("")
+    return "\n".join(out).rstrip() + "\n"
+
+
 #: virhc/codegen/protocol/emit_doc.py (for the crane's dims, p.DIMS = model_dims(CRANE)); the
 #: worked example and the vectors go through the codec.
 _BLOCKS = {
@@ -302,6 +324,7 @@ _BLOCKS = {
     "layouts": render_layouts,
     "example": render_example,
     "vectors": render_vectors_md,
+    "model_ranges": render_model_ranges,
 }
 
 

@@ -454,7 +454,7 @@ bool validate(const Configure& m, Refusal* why) {
     if (!within(m.proc_std[i], 0.0, 10.0, false, false)) return refuse(why, ConfigureField::ProcStd, "proc_std must be in [0, 10]");
   if (!within(m.watchdog_s, 0.0, 60.0, true, false)) return refuse(why, ConfigureField::WatchdogS, "watchdog_s must be in (0, 60] s");
   for (std::size_t i = 0; i < kNp; ++i)
-    if (!within(m.params[i], -1000000.0, 1000000.0, false, false)) return refuse(why, ConfigureField::Params, "params must be in [-1e6, 1e6]");
+    if (!within(m.params[i], 0.0, 1000000.0, false, false)) return refuse(why, ConfigureField::Params, "params must be in [0, 1e6]");
   for (std::size_t i = 0; i < kNu; ++i)
     if (!within(m.servo_tau[i], 0.0, 1.0, false, false)) return refuse(why, ConfigureField::ServoTau, "servo_tau must be in [0, 1] s");
   if (!within(m.latency_s, 0.0, 1.0, false, false)) return refuse(why, ConfigureField::LatencyS, "latency_s must be in [0, 1] s");

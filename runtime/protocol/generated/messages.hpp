@@ -55,7 +55,7 @@ struct Configure {
   double meas_std[kNq];  ///< EKF measurement noise standard deviation per configuration [m]
   double proc_std[kNx];  ///< EKF process noise standard deviation per state and step, in the state's units (m for positions, kg m/s for momenta, m/s for velocities) [state unit]
   double watchdog_s;  ///< measurement silence that stops the run [s]
-  double params[kNp];  ///< the model's physical parameters the controller, the estimator and the reference use, in INFO `param_names` order: calibrates the model without a rebuild [param units]
+  double params[kNp];  ///< the model's physical parameters the controller, the estimator and the reference use, in INFO `param_names` order: calibrates the model without a rebuild; physical parameters (masses, lengths, gravity, damping) are never negative [param units]
   double servo_tau[kNu];  ///< the prediction's actuator model: per input, the time constant of the first-order velocity servo that follows a kinematic input's commanded velocity; 0 = an ideal actuator (the command's velocity at once) [s]
   double latency_s;  ///< age of each MEASUREMENT's sample when it arrives; the estimator fuses it as the configuration that long before the tick [s]
   double accel_max[kNu];  ///< per input the actuator's acceleration limit, a planning bound: with `flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with `servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none [input units/s^2]
@@ -227,7 +227,7 @@ struct Telemetry {
   double dcost;  ///< last cost change [cost]
   std::uint8_t solver_status;  ///< how the optimization ended
   std::uint8_t measurement_status;  ///< what the EKF did with the measurement
-  double nis;  ///< normalized innovation squared of the measurement fused this tick, e'S^-1 e (e the innovation, S its covariance under the filter's noise model): chi-square with nq degrees of freedom when that model is right; NaN when none was fused (docs/estimator.md)
+  double nis;  ///< normalized innovation squared of the measurement fused this tick, e'S^-1 e (e the innovation, S its covariance under the filter's noise model): chi-square with nq degrees of freedom when that model is right; NaN when no innovation was formed: nothing fused, or the sample (re)started the estimate (measurement_status resynced, or fused on the first after START) (docs/estimator.md)
   std::uint32_t compute_us;  ///< optimizer time this tick [us]
   std::uint32_t tick_us;  ///< whole handling time of this measurement [us]
   std::uint32_t budget_us;  ///< budget that applied [us]
@@ -253,18 +253,18 @@ struct Faults {
   std::uint32_t bad_value;  ///< requests refused with bad_value or over_capacity
   std::uint32_t bad_mode;  ///< requests refused with bad_mode
   std::uint32_t rejected_measurements;  ///< measurements rejected (TELEMETRY measurement_status 2)
-  std::uint32_t missing_measurements;  ///< measurements flagged missing or refused, or ticks never sent (predict only)
+  std::uint32_t missing_measurements;  ///< in RUN: measurements flagged missing or refused for their flags, and ticks never sent (a `tick` gap of d counts min(d - 1, `max_catch_up_ticks` + 1); a repeated or earlier `tick` counts none); saturates at 2^32 - 1
   std::uint32_t watchdog_trips;  ///< times the measurement watchdog fired
   std::uint32_t vi_failures;  ///< VI steps whose Newton solve failed
-  std::uint32_t solver_failures;  ///< optimizer runs that failed (a safe command was sent)
+  std::uint32_t solver_failures;  ///< ticks in RUN whose controller gave no finite command (a safe command was sent); a refused START is not counted (its ERROR reports it)
   std::uint32_t deadline_misses;  ///< ticks whose handling exceeded the period
-  std::uint32_t reference_overflow;  ///< streamed points dropped from a full ring while still needed
+  std::uint32_t reference_overflow;  ///< streamed points dropped from a full ring while still needed: the dropped point is the left end of the segment around the current run time, or that time is before the first point held (section 10)
   std::uint32_t stack_high_water_bytes;  ///< deepest stack use seen (0 = unknown) [bytes]
   std::uint32_t stack_size_bytes;  ///< stack size (0 = unknown) [bytes]
-  std::uint32_t estimator_resets;  ///< estimates re-initialized from a plausible measurement after being lost
+  std::uint32_t estimator_resets;  ///< estimates restarted at a measurement in RUN (TELEMETRY measurement_status resynced): after being lost, or after `resync_after` samples in a row too far from the prediction
   std::uint32_t nonfinite_faults;  ///< non-finite estimates or predictions caught (a safe command was sent)
   std::uint32_t stop_reason;  ///< why the last run left RUN
-  std::uint32_t input_gap_max_us;  ///< longest time the busy firmware did not look at its input [us]
+  std::uint32_t input_gap_max_us;  ///< longest time the busy firmware did not look at its input while handling a request. It looks every 100 us of its own clock and every 8 stages of a loop over the horizon: on the board (INFO `target` 1) that keeps it within 1 ms; on a POSIX host the operating system may deschedule the process, so it reads above 100 us and, under load, milliseconds: no bound holds there [us]
   std::uint32_t clamped_commands;  ///< commands the final clamp changed to keep them within the limits (COMMAND flag clamped; a safe hold is not counted): the optimizer's plan went beyond a limit
 };
 static_assert(Faults::kSize <= kMaxPayload, "FAULTS must fit a packet for this model");

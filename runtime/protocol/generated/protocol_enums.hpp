@@ -30,6 +30,14 @@ constexpr double kWorkspaceM = 5.0;
 constexpr double kMaxTimeS = 1000000.0;
 /** how far outside its configured limits a measured kinematic configuration is still plausible [input units]. */
 constexpr double kPlausibleMarginM = 0.25;
+/** a plausible sample further than this (any component) from the EKF's prediction is too far: rejected, not fused [configuration units]. */
+constexpr double kInnovationGate = 0.25;
+/** the EKF restarts around the resync_after-th sample in a row that is too far from its prediction (the ones before it are rejected) [samples]. */
+constexpr double kResyncAfter = 3.0;
+/** longest `tick` gap whose lost ticks the estimate is predicted over; after a longer gap it starts again from the sample. A gap of d counts min(d - 1, max_catch_up_ticks + 1) in `missing_measurements` [ticks]. */
+constexpr double kMaxCatchUpTicks = 32.0;
+/** CONFIGURE checks the built-in reference at reference_path_samples + 1 evenly spaced times over [0, `duration_s`] [intervals]. */
+constexpr double kReferencePathSamples = 256.0;
 
 /** Message type byte: host -> device 0x01..0x7F, device -> host 0x80..0xFF. */
 enum class MsgType : std::uint8_t {
@@ -179,10 +187,10 @@ constexpr const char* to_string(SolverStatus v) {
 
 /** TELEMETRY `measurement_status`. */
 enum class MeasurementStatus : std::uint8_t {
-  Fused = 0,
+  Fused = 0,  ///< the sample updated the estimate; the first plausible sample after START sets it (at rest there, no innovation: `nis` NaN)
   Missing = 1,  ///< flagged missing, or not sent: predicted only
   Rejected = 2,  ///< implausible, or too far from the prediction
-  Resynced = 3,  ///< the EKF restarted around this measurement: after 3 in a row rejected only for their distance from the prediction, or because the estimate had been lost
+  Resynced = 3,  ///< the estimate restarted at this sample without an update (`nis` NaN), counted in `estimator_resets`: it is the `resync_after`-th in a row too far from the prediction (the ones before were rejected; momenta kept), or the estimate had been lost (at rest)
 };
 
 /** @brief True iff @p v is one of the MeasurementStatus codes. */

@@ -29,6 +29,15 @@ WORKSPACE_M = Constant("workspace_m", 5.0, "m", "bound of every position the fir
 MAX_TIME_S = Constant("max_time_s", 1e6, "s", "largest run time a MEASUREMENT or REFERENCE_POINT may carry")
 PLAUSIBLE_MARGIN = Constant("plausible_margin_m", 0.25, "input units", "how far outside its configured limits "
                             "a measured kinematic configuration is still plausible")
+INNOVATION_GATE = Constant("innovation_gate", 0.25, "configuration units", "a plausible sample further than this "
+                          "(any component) from the EKF's prediction is too far: rejected, not fused")
+RESYNC_AFTER = Constant("resync_after", 3, "samples", "the EKF restarts around the resync_after-th sample in a "
+                        "row that is too far from its prediction (the ones before it are rejected)")
+MAX_CATCH_UP_TICKS = Constant("max_catch_up_ticks", 32, "ticks", "longest `tick` gap whose lost ticks the estimate "
+                              "is predicted over; after a longer gap it starts again from the sample. A gap of d "
+                              "counts min(d - 1, max_catch_up_ticks + 1) in `missing_measurements`")
+REFERENCE_PATH_SAMPLES = Constant("reference_path_samples", 256, "intervals", "CONFIGURE checks the built-in "
+                                  "reference at reference_path_samples + 1 evenly spaced times over [0, `duration_s`]")
 WORKSPACE = Range(-WORKSPACE_M.value, WORKSPACE_M.value)
 TIME = Range(0.0, MAX_TIME_S.value)
 WEIGHT = Range(0.0, 1e6)
@@ -76,11 +85,13 @@ ENUMS = (
         _m("failed", 4),
     )),
     EnumDef("MeasurementStatus", "TELEMETRY `measurement_status`", (
-        _m("fused", 0),
+        _m("fused", 0, "the sample updated the estimate; the first plausible sample after START sets it "
+                       "(at rest there, no innovation: `nis` NaN)"),
         _m("missing", 1, "flagged missing, or not sent: predicted only"),
         _m("rejected", 2, "implausible, or too far from the prediction"),
-        _m("resynced", 3, "the EKF restarted around this measurement: after 3 in a row rejected only for "
-                          "their distance from the prediction, or because the estimate had been lost"),
+        _m("resynced", 3, "the estimate restarted at this sample without an update (`nis` NaN), counted in "
+                          "`estimator_resets`: it is the `resync_after`-th in a row too far from the prediction "
+                          "(the ones before were rejected; momenta kept), or the estimate had been lost (at rest)"),
     )),
     EnumDef("StopReason", "FAULTS `stop_reason`: why the last run left RUN", (
         _m("none", 0, "still running, or never started"),
@@ -135,18 +146,24 @@ FAULT_COUNTERS = (
     ("bad_value", "requests refused with bad_value or over_capacity"),
     ("bad_mode", "requests refused with bad_mode"),
     ("rejected_measurements", "measurements rejected (TELEMETRY measurement_status 2)"),
-    ("missing_measurements", "measurements flagged missing or refused, or ticks never sent (predict only)"),
+    ("missing_measurements", "in RUN: measurements flagged missing or refused for their flags, and ticks never "
+                             "sent (a `tick` gap of d counts min(d - 1, `max_catch_up_ticks` + 1); a repeated or "
+                             "earlier `tick` counts none); saturates at 2^32 - 1"),
     ("watchdog_trips", "times the measurement watchdog fired"),
     ("vi_failures", "VI steps whose Newton solve failed"),
-    ("solver_failures", "optimizer runs that failed (a safe command was sent)"),
+    ("solver_failures", "ticks in RUN whose controller gave no finite command (a safe command was sent); a "
+                        "refused START is not counted (its ERROR reports it)"),
     ("deadline_misses", "ticks whose handling exceeded the period"),
-    ("reference_overflow", "streamed points dropped from a full ring while still needed"),
+    ("reference_overflow", "streamed points dropped from a full ring while still needed: the dropped point "
+                           "is the left end of the segment around the current run time, or that time is before "
+                           "the first point held (section 10)"),
 )
 
 MESSAGES = (
     Message("HELLO", 0x01, True, "asks the device who it is", reply="INFO"),
     Message("CONFIGURE", 0x02, True, "everything a run needs", reply="ACK or ERROR", fields=(
-        Field("controller", "u8", "which controller runs", enum="Controller", default=2),
+        Field("controller", "u8", "which controller runs", enum="Controller", default=2,
+              accepts="built into this firmware (else over_capacity)"),
         Field("flags", "u8", "options of the run", flags="ConfigureFlags", default=0),
         Field("horizon", "u16", "RHC window N", unit="steps",
               accepts="rhc: 1..`horizon_capacity` (over it: over_capacity); other controllers: any",
@@ -175,7 +192,10 @@ MESSAGES = (
         Field("reference", "f64", "parameters of the model's built-in reference of the tracked output "
               "(docs/models.md lists each model's)", unit="reference units", count="nr",
               range=Range(-1e6, 1e6),
-              accepts="each within the model's range for it; the reference's start within `limits`",
+              accepts="each within the model's range for it (section 10 lists each model's); the "
+                      "reference's start within `limits`; the built-in path, at `reference_path_samples` + 1 "
+                      "times over [0, `duration_s`], within the workspace and its kinematic inputs within the "
+                      "model's own range (INFO `input_min` .. `input_max`)",
               default=MODEL_DEFAULT),
         Field("meas_std", "f64", "EKF measurement noise standard deviation per configuration", unit="m",
               count="nq", range=Range(1e-9, 1.0), default=MODEL_DEFAULT),
@@ -187,8 +207,11 @@ MESSAGES = (
               default=1.0),
         Field("params", "f64", "the model's physical parameters the controller, the estimator and the "
               "reference use, in INFO `param_names` order: calibrates the model "
-              "without a rebuild", unit="param units", count="np", range=Range(-1e6, 1e6),
-              accepts="a model the VI can step (else START is refused)", default=MODEL_DEFAULT),
+              "without a rebuild; physical parameters (masses, lengths, gravity, damping) are never "
+              "negative", unit="param units", count="np", range=Range(0.0, 1e6),
+              accepts="a model the VI can step from rest where the reference starts (else START is refused "
+                      "naming `params`, or `rate_hz` when the model's own parameters cannot step at this rate "
+                      "either)", default=MODEL_DEFAULT),
         Field("servo_tau", "f64", "the prediction's actuator model: per input, the time constant of the "
               "first-order velocity servo that follows a kinematic input's commanded velocity; 0 = an ideal "
               "actuator (the command's velocity at once)", unit="s", count="nu", range=Range(0.0, 1.0),
@@ -282,7 +305,9 @@ MESSAGES = (
         Field("measurement_status", "u8", "what the EKF did with the measurement", enum="MeasurementStatus"),
         Field("nis", "f64", "normalized innovation squared of the measurement fused this tick, e'S^-1 e (e the "
               "innovation, S its covariance under the filter's noise model): chi-square with nq degrees of freedom "
-              "when that model is right; NaN when none was fused (docs/estimator.md)", unit="-"),
+              "when that model is right; NaN when no innovation was formed: nothing fused, or the sample (re)started "
+              "the estimate (measurement_status resynced, or fused on the first after START) (docs/estimator.md)",
+              unit="-"),
         Field("compute_us", "u32", "optimizer time this tick", unit="us"),
         Field("tick_us", "u32", "whole handling time of this measurement", unit="us"),
         Field("budget_us", "u32", "budget that applied", unit="us"),
@@ -292,11 +317,15 @@ MESSAGES = (
         *(_count(name, doc) for name, doc in FAULT_COUNTERS),
         Field("stack_high_water_bytes", "u32", "deepest stack use seen (0 = unknown)", unit="bytes"),
         Field("stack_size_bytes", "u32", "stack size (0 = unknown)", unit="bytes"),
-        _count("estimator_resets", "estimates re-initialized from a plausible measurement after being lost"),
+        _count("estimator_resets", "estimates restarted at a measurement in RUN (TELEMETRY measurement_status "
+               "resynced): after being lost, or after `resync_after` samples in a row too far from the prediction"),
         _count("nonfinite_faults", "non-finite estimates or predictions caught (a safe command was sent)"),
         Field("stop_reason", "u32", "why the last run left RUN", enum="StopReason"),
-        Field("input_gap_max_us", "u32", "longest time the busy firmware did not look at its input",
-              unit="us"),
+        Field("input_gap_max_us", "u32", "longest time the busy firmware did not look at its input while "
+              "handling a request. It looks every 100 us of its own clock and every 8 stages of a loop over the "
+              "horizon: on the board (INFO `target` 1) that keeps it within 1 ms; on a POSIX host the "
+              "operating system may deschedule the process, so it reads above 100 us and, under load, "
+              "milliseconds: no bound holds there", unit="us"),
         _count("clamped_commands", "commands the final clamp changed to keep them within the limits (COMMAND "
                "flag clamped; a safe hold is not counted): the optimizer's plan went beyond a limit"),
     )),
@@ -319,7 +348,8 @@ MESSAGES = (
 SCHEMA = Schema(
     version=VERSION,
     no_field=NO_FIELD,
-    constants=(WORKSPACE_M, MAX_TIME_S, PLAUSIBLE_MARGIN),
+    constants=(WORKSPACE_M, MAX_TIME_S, PLAUSIBLE_MARGIN, INNOVATION_GATE, RESYNC_AFTER, MAX_CATCH_UP_TICKS,
+               REFERENCE_PATH_SAMPLES),
     max_packet=MAX_PACKET,
     header=("version", "type", "seq"),
     enums=ENUMS,

@@ -319,6 +319,16 @@ def render_ranges(schema: Schema, dims: Dims) -> str:
     return "\n".join(rows) + "\n"
 
 
+def render_relations(schema: Schema, message: str = "CONFIGURE") -> str:
+    """Section 9: the conditions beyond a field's own range (its ``accepts``), in the order the
+    firmware checks them: wire order (runtime/core/config.cpp; tests/test_firmware_documented.py
+    holds it). A request that fails several is refused naming the first of this list."""
+    m = schema.message(message)
+    rows = [f"{n}. `{f.name}` (field {i}): {f.accepts}"
+            for n, (i, f) in enumerate(((i, f) for i, f in enumerate(m.fields) if f.accepts), start=1)]
+    return "\n".join(rows) + "\n"
+
+
 #: Block key -> renderer of (schema, dims), as protocol.md names them.
 BLOCKS: dict[str, Callable[[Schema, Dims], str]] = {
     "summary": render_summary,
@@ -329,10 +339,11 @@ BLOCKS: dict[str, Callable[[Schema, Dims], str]] = {
     "errors": lambda s, d: render_errors(s),
     "fields": lambda s, d: render_field_indices(s),
     "ranges": render_ranges,
+    "relations": lambda s, d: render_relations(s),
 }
 
 
 __all__ = ["BLOCKS", "ERROR_ENUM", "accepted_text", "checked_text", "default_text",
            "default_value", "render_catalog", "render_enums", "render_errors",
-           "render_field_indices", "render_layouts", "render_packet", "render_ranges",
+           "render_field_indices", "render_layouts", "render_packet", "render_ranges", "render_relations",
            "render_summary"]
