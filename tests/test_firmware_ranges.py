@@ -149,11 +149,16 @@ RELATIONS: dict[tuple[str, int | None, str], tuple[int, float | None, dict, str]
         F.LIMITS, 3.0, {}, "the robot's speed limit is at most the model's, 3 m/s"),
     ("limits", 5, "in_hi"): (
         F.LIMITS, 2.0, {}, "the winch's speed limit is at most the model's, 2 m/s"),
-    # The superellipse's parameters: each within the crane's range for it (docs/models.md).
+    # The superellipse's parameters: each within the crane's range for it (docs/models.md), and
+    # the path they make within the plausibility bounds (protocol.md section 9).
     ("reference", 0, "in_lo"): (F.REFERENCE, 0.0, {}, "rx is in [0, 5] m"),
-    ("reference", 0, "in_hi"): (F.REFERENCE, 5.0, {}, "rx is in [0, 5] m"),
+    ("reference", 0, "in_hi"): (
+        F.REFERENCE, 1.25, {}, "rx is in [0, 5] m, but the path's robot (xr = xm = +-rx) stays within "
+        "[-1.25, 1.25] m"),
     ("reference", 1, "in_lo"): (F.REFERENCE, 0.0, {}, "ry is in [0, 5] m"),
-    ("reference", 1, "in_hi"): (F.REFERENCE, 5.0, {}, "ry is in [0, 5] m"),
+    ("reference", 1, "in_hi"): (
+        F.REFERENCE, 0.375, {}, "ry is in [0, 5] m, but the path's string (r0 + 2 ry at its bottom) stays "
+        "within 1.75 m"),
     ("reference", 2, "in_lo"): (F.REFERENCE, 0.1, {}, "n is in [0.1, 100]"),
     ("reference", 2, "in_hi"): (F.REFERENCE, 100.0, {}, "n is in [0.1, 100]"),
     ("reference", 3, "in_lo"): (F.REFERENCE, 0.1, {}, "tper is in [0.1, 3600] s"),
@@ -162,6 +167,9 @@ RELATIONS: dict[tuple[str, int | None, str], tuple[int, float | None, dict, str]
         F.REFERENCE, 0.25, {"limits__2": 0.25}, "r0 >= 1 mm and within [r_min, r_max] (default r_min 0.3 m)"),
     ("reference", 4, "in_hi"): (
         F.REFERENCE, 1.5, {}, "r0 within [r_min, r_max] (default r_max 1.5 m)"),
+    # The rail height moves the whole path: its top, h0 - r0, stays within the 5 m workspace.
+    ("params", 3, "in_hi"): (
+        F.REFERENCE, 6.0, {}, "h0 is in [0, 1e6] m, but the path's payload (h0 - r0 at its top) stays within 5 m"),
     ("watchdog_s", None, "in_lo"): (
         F.WATCHDOG_S, NEXT_AFTER_200HZ_PERIOD, {"rate_hz": 200.0},
         "watchdog_s must be longer than the period (at most 200 Hz): 5e-324 s is never accepted"),

@@ -33,9 +33,11 @@ const char* reference_path_refusal(const ControllerConfig& c) {
       (q.tail<kNk>().array() > c.limits.max.head<kNk>().array()).any())
     return "reference start not within limits";
   // The built-in path itself, sampled over the run: each output within the workspace and
-  // each kinematic input the reference map asks for within the model's own range (the
-  // configured limits may be narrower on purpose: the final clamp and the barriers hold them).
-  const Input model_lo = ModelFacts::input_min(), model_hi = ModelFacts::input_max();
+  // each configuration the reference map gives within the model's plausibility bounds (a
+  // measurement outside them is rejected, so a path there could not be followed). Not the
+  // configured limits: they may be narrower on purpose (the final clamp and the barriers hold
+  // them).
+  const Config plausible_lo = ModelFacts::plausible_min(), plausible_hi = ModelFacts::plausible_max();
   Config warm = q;
   for (int k = 0; k <= kReferencePathSamples; ++k) {
     const Real t = c.duration_s * static_cast<Real>(k) / static_cast<Real>(kReferencePathSamples);
@@ -44,9 +46,8 @@ const char* reference_path_refusal(const ControllerConfig& c) {
       return "reference path leaves the workspace";
     if (vi.reference_configuration(y, &warm, &q) != Status::Ok) return "reference path has no configuration";
     warm = q;
-    if ((q.tail<kNk>().array() < model_lo.head<kNk>().array()).any() ||
-        (q.tail<kNk>().array() > model_hi.head<kNk>().array()).any())
-      return "reference path beyond the model's input range";
+    if (!((q.array() >= plausible_lo.array()).all() && (q.array() <= plausible_hi.array()).all()))
+      return "reference path beyond plausibility bounds";
   }
   return nullptr;
 }

@@ -81,8 +81,8 @@ constexpr int kReferencePathSamples = static_cast<int>(proto::kReferencePathSamp
 /**
  * @brief Why the built-in reference of @p c cannot be run (nullptr when it can): its start
  * has no configuration or is outside the configured limits, or the path, sampled at
- * kReferencePathSamples + 1 times over [0, duration_s], leaves the workspace or asks a
- * kinematic input beyond the model's own range.
+ * kReferencePathSamples + 1 times over [0, duration_s], leaves the workspace or the model's
+ * plausibility bounds.
  */
 const char* reference_path_refusal(const ControllerConfig& c);
 /** @brief Steps of the full-horizon plan: round(duration * rate). */

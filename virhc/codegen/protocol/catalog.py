@@ -194,8 +194,8 @@ MESSAGES = (
               range=Range(-1e6, 1e6),
               accepts="each within the model's range for it (section 10 lists each model's); the "
                       "reference's start within `limits`; the built-in path, at `reference_path_samples` + 1 "
-                      "times over [0, `duration_s`], within the workspace and its kinematic inputs within the "
-                      "model's own range (INFO `input_min` .. `input_max`)",
+                      "times over [0, `duration_s`], within the workspace and its configurations within the "
+                      "model's plausibility bounds (section 9)",
               default=MODEL_DEFAULT),
         Field("meas_std", "f64", "EKF measurement noise standard deviation per configuration", unit="m",
               count="nq", range=Range(1e-9, 1.0), default=MODEL_DEFAULT),
