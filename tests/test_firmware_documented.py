@@ -91,10 +91,10 @@ def test_reference_path_beyond_the_model_is_refused_naming_reference(fw):
     reply = ask(fw.link, configure_message(reference=(0.5, 1.0, 2.5, 10.0, 1.0)))
     assert isinstance(reply, proto.Error) and (reply.code, reply.field) == (E.BAD_VALUE, F.REFERENCE), reply
     assert "path" in reply.message
-    # The path is checked over [0, duration_s]: the same path run over 100 s is beyond it at
-    # 5 s of a 100 s duration too (its bottom comes after half a period).
+    # The path is checked over [0, duration_s] only, as protocol.md says: the same path taking
+    # 100 s reaches its bottom at 50 s, after a duration_s of 10 s, and is accepted.
     reply = ask(fw.link, configure_message(reference=(0.5, 1.0, 2.5, 100.0, 1.0), duration_s=10.0))
-    assert isinstance(reply, proto.Ack), reply  # its bottom is at 50 s, after duration_s: not checked
+    assert isinstance(reply, proto.Ack), reply
     assert isinstance(ask(fw.link, configure_message()), proto.Ack)
 
 
