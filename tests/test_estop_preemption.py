@@ -5,7 +5,8 @@ horizon while it is busy, and stops the computation when an ESTOP has arrived. O
 emulated board time is instruction time, so there the bound is asserted exactly: the
 longest look away from the input (FAULTS input_gap_max_us) stays within 1 ms of board
 time through a capacity-size START (a 320-step full-horizon plan that takes about 0.4 s
-of board time without an ESTOP) and through RHC ticks at N = 40.
+of board time without an ESTOP), through RHC ticks at N = 40 and through a CONFIGURE (its
+check of the reference path).
 """
 from __future__ import annotations
 
@@ -124,3 +125,12 @@ def test_estop_within_a_millisecond_of_board_time_during_rhc(board_fw):
     faults = board_fw.link.request(proto.GetFaults(), [proto.Faults])
     assert 0 < faults.input_gap_max_us <= ESTOP_BOUND_US, faults
     assert faults.stop_reason == proto.StopReason.ESTOP
+
+
+@pytest.mark.board
+def test_configure_looks_at_its_input_within_a_millisecond_of_board_time(board_fw):
+    # CONFIGURE checks the built-in reference path at 257 times (protocol.md section 9): about
+    # 1 ms of board time if it never looked at its input, about 0.4 ms as it does.
+    board_fw.link.request(configure_message(duration_s=60.0, watchdog_s=1.0), [proto.Ack], timeout=30.0)
+    faults = board_fw.link.request(proto.GetFaults(), [proto.Faults])
+    assert 0 < faults.input_gap_max_us <= ESTOP_BOUND_US, faults

@@ -18,7 +18,7 @@ bool refuse(ConfigError* err, ConfigureField field, const char* message, bool ov
 }
 }  // namespace
 
-const char* reference_path_refusal(const ControllerConfig& c) {
+const char* reference_path_refusal(const ControllerConfig& c, PreemptFn look) {
   Params prm;
   prm[0] = 1.0 / c.rate_hz;
   prm.tail<kNprm - 1>() = c.params;
@@ -40,6 +40,9 @@ const char* reference_path_refusal(const ControllerConfig& c) {
   const Config plausible_lo = ModelFacts::plausible_min(), plausible_hi = ModelFacts::plausible_max();
   Config warm = q;
   for (int k = 0; k <= kReferencePathSamples; ++k) {
+    // A long check reads the input like any long computation (an ESTOP is acted on at once);
+    // it does not stop: a configuration changes nothing that moves.
+    if (look && (k & (kPreemptEvery - 1)) == kPreemptEvery - 1) static_cast<void>(look());
     const Real t = c.duration_s * static_cast<Real>(k) / static_cast<Real>(kReferencePathSamples);
     if (vi.builtin_reference(t, c.reference, &y) != Status::Ok || !y.allFinite() ||
         !(y.cwiseAbs().array() <= kWorkspaceM).all())
@@ -59,7 +62,7 @@ std::uint32_t effective_budget_us(const ControllerConfig& c) {
   return static_cast<std::uint32_t>(kDefaultBudgetFraction * 1e6 / c.rate_hz);
 }
 
-bool validate(const ControllerConfig& c, ConfigError* err) {
+bool validate(const ControllerConfig& c, ConfigError* err, PreemptFn look) {
   // Each field's own range, by the generated check of its wire form (one source: the schema).
   proto::Refusal why;
   if (!proto::validate(to_message(c), &why)) {
@@ -101,7 +104,7 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
     if (!(c.reference[i] >= r_lo[i] && c.reference[i] <= r_hi[i]))
       return refuse(err, ConfigureField::Reference, "reference parameter outside model's range");
   }
-  if (const char* why_not = reference_path_refusal(c))
+  if (const char* why_not = reference_path_refusal(c, look))
     return refuse(err, ConfigureField::Reference, why_not);
   // Shorter than a period would trip between two measurements; longer than the run is no
   // watchdog at all.

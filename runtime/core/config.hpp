@@ -11,6 +11,7 @@
 
 #include "cost.hpp"
 #include "ekf.hpp"
+#include "preempt.hpp"
 #include "protocol_enums.hpp"
 #include "reference.hpp"
 
@@ -75,16 +76,17 @@ constexpr Real kDefaultBudgetFraction = 0.8;
  * its CONFIGURE form), then the relations between fields and the capacities of this build.
  * Fills @p err (the first refused field in wire order) and returns false when refused.
  */
-bool validate(const ControllerConfig& c, ConfigError* err);
+bool validate(const ControllerConfig& c, ConfigError* err, PreemptFn look = nullptr);
 /** @brief Intervals the built-in reference path is checked at over [0, duration_s] (protocol.md section 9). */
 constexpr int kReferencePathSamples = static_cast<int>(proto::kReferencePathSamples);
 /**
  * @brief Why the built-in reference of @p c cannot be run (nullptr when it can): its start
  * has no configuration or is outside the configured limits, or the path, sampled at
  * kReferencePathSamples + 1 times over [0, duration_s], leaves the workspace or the model's
- * plausibility bounds.
+ * plausibility bounds. @p look is asked every kPreemptEvery samples, for its reading of the
+ * input only (the check does not stop).
  */
-const char* reference_path_refusal(const ControllerConfig& c);
+const char* reference_path_refusal(const ControllerConfig& c, PreemptFn look = nullptr);
 /** @brief Steps of the full-horizon plan: round(duration * rate). */
 int plan_steps(const ControllerConfig& c);
 

@@ -29,7 +29,7 @@ constexpr Real kAccelPlanShare = VIRHC_ACCEL_PLAN_SHARE;
 }  // namespace
 
 bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
-  if (!validate(c, err)) return false;
+  if (!validate(c, err, opt_.preempt())) return false;
   Params prm;
   prm[0] = 1.0 / c.rate_hz;
   prm.tail<kNprm - 1>() = c.params;  // dt first, then the model's parameters

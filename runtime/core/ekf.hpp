@@ -39,8 +39,8 @@ struct EkfGates {
   Config lo = ModelFacts::plausible_min();  ///< the model's plausibility bounds per configuration
   Config hi = ModelFacts::plausible_max();
   Real innovation = proto::kInnovationGate;  ///< largest accepted |z - H x_pred| component [configuration units]
-  /// After this many consecutive measurements rejected only for their distance from the
-  /// prediction, the filter trusts the sensor again and restarts around it: otherwise a
+  /// The resync_after-th consecutive measurement too far from the prediction (those before it
+  /// are rejected) makes the filter trust the sensor again and restart around it: otherwise a
   /// prediction that drifted away would lock out every measurement that could correct it.
   int resync_after = static_cast<int>(proto::kResyncAfter);
 };
