@@ -73,8 +73,10 @@ def test_vi_failure_mid_run_recovers(fw):
     faulty, commands = run(range(30, 33))
     after = link.request(proto.GetFaults(), [proto.Faults])
     assert after.vi_failures + after.nonfinite_faults > before.vi_failures + before.nonfinite_faults
-    assert after.estimator_resets == before.estimator_resets + 1
-    # The prediction was lost at tick 32; the true sample of tick 33 re-initializes at once.
+    # Two restarts (both measurement_status resynced): the third far sample in a row (tick 32)
+    # resyncs the EKF, the VI has no step from there, and the true sample of tick 33
+    # re-initializes the lost estimate at once.
+    assert after.estimator_resets == before.estimator_resets + 2
     assert not any(c.flags & proto.CMD_SAFE for c in commands[33:])
     assert all(c.mode == proto.Mode.RUN for c in commands)  # recovered, not stopped
     # One second after the fault the payload tracks as it did without it.
