@@ -215,10 +215,12 @@ MESSAGES = (
         Field("servo_tau", "f64", "the prediction's actuator model: per input, the time constant of the "
               "first-order velocity servo that follows a kinematic input's commanded velocity; 0 = an ideal "
               "actuator (the command's velocity at once)", unit="s", count="nu", range=Range(0.0, 1.0),
-              accepts="0 for a force input", default=0.0),
+              accepts="0 for a force input; non-zero only in a build with the actuator model (else "
+                      "over_capacity)", default=0.0),
         Field("latency_s", "f64", "age of each MEASUREMENT's sample when it arrives; the estimator fuses "
               "it as the configuration that long before the tick", unit="s", range=Range(0.0, 1.0),
-              accepts="at most 1 / `rate_hz`", default=0.0),
+              accepts="non-zero only in a build with the actuator model (else over_capacity); at most "
+                      "1 / `rate_hz`", default=0.0),
         Field("accel_max", "f64", "per input the actuator's acceleration limit, a planning bound: with "
               "`flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with "
               "`servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none",
