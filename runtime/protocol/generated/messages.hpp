@@ -264,7 +264,7 @@ struct Faults {
   std::uint32_t estimator_resets;  ///< estimates restarted at a measurement in RUN (TELEMETRY measurement_status resynced): after being lost, or after `resync_after` samples in a row too far from the prediction
   std::uint32_t nonfinite_faults;  ///< non-finite estimates or predictions caught (a safe command was sent)
   std::uint32_t stop_reason;  ///< why the last run left RUN
-  std::uint32_t input_gap_max_us;  ///< longest time the busy firmware did not look at its input while handling a request. It looks every 100 us of its own clock and every 8 stages of a loop over the horizon: on the board (INFO `target` 1) that keeps it within 1 ms; on a POSIX host the operating system may deschedule the process, so it reads above 100 us and, under load, milliseconds: no bound holds there [us]
+  std::uint32_t input_gap_max_us;  ///< longest time the busy firmware did not look at its input while handling a request. It looks every 100 us of its own clock and every 8 stages of a loop over the horizon: on the board (INFO `target` 1) that keeps it within 1 ms; on a POSIX host the operating system may deschedule the process, so it reads from about 0.1 ms on a quiet machine to milliseconds on a busy one: no bound holds there [us]
   std::uint32_t clamped_commands;  ///< commands the final clamp changed to keep them within the limits (COMMAND flag clamped; a safe hold is not counted): the optimizer's plan went beyond a limit
 };
 static_assert(Faults::kSize <= kMaxPayload, "FAULTS must fit a packet for this model");

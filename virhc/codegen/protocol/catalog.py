@@ -326,8 +326,8 @@ MESSAGES = (
         Field("input_gap_max_us", "u32", "longest time the busy firmware did not look at its input while "
               "handling a request. It looks every 100 us of its own clock and every 8 stages of a loop over the "
               "horizon: on the board (INFO `target` 1) that keeps it within 1 ms; on a POSIX host the "
-              "operating system may deschedule the process, so it reads above 100 us and, under load, "
-              "milliseconds: no bound holds there", unit="us"),
+              "operating system may deschedule the process, so it reads from about 0.1 ms on a quiet "
+              "machine to milliseconds on a busy one: no bound holds there", unit="us"),
         _count("clamped_commands", "commands the final clamp changed to keep them within the limits (COMMAND "
                "flag clamped; a safe hold is not counted): the optimizer's plan went beyond a limit"),
     )),
