@@ -20,6 +20,7 @@ import math
 import casadi as ca
 
 from virhc.codegen.model import KinematicLimits, MechanicalModel, ReferenceParam
+from virhc.models.crane import CRANE
 
 
 def _lagrangian(q, qdot, p):
@@ -82,13 +83,9 @@ MODEL = MechanicalModel(
     reference_guess=_reference_guess,
     rest_output=_rest_output,
     builtin_reference=_superellipse,
-    reference_params={
-        "rx": ReferenceParam(0.5, 0.0, 5.0, "m", "half-width"),
-        "ry": ReferenceParam(0.125, 0.0, 5.0, "m", "half-height"),
-        "n": ReferenceParam(2.5, 0.1, 100.0, "-", "power"),
-        "tper": ReferenceParam(10.0, 0.1, 3600.0, "s", "period; the path holds its end point afterwards"),
-        "r0": ReferenceParam(0.7, 1e-3, 5.0, "m", "string length at the start (top of the path)"),
-    },
+    # The crane's superellipse, its top where a 0.7 m string puts the payload.
+    reference_params={**CRANE.reference_params,
+                      "r0": ReferenceParam(0.7, 1e-3, 5.0, "m", "string length at the start (top of the path)")},
     workspace={"xh": (-5.0, 5.0), "yh": (-5.0, 5.0), "xp": (-5.0, 5.0), "yp": (-5.0, 5.0),
                "xr": (-1.25, 1.25), "r": (0.001, 1.45)},
     output_range={"xp": (-0.95, 0.95), "yp": (-0.45, 0.35)},

@@ -28,13 +28,15 @@ def nonnegative_float(text: str) -> float:
     return v
 
 
-def positive_int(text: str) -> int:
+def positive_int(text: str, most: int | None = None) -> int:
     try:
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
+    if most is not None and v > most:
+        raise argparse.ArgumentTypeError(f"must be <= {most}, got {text}")
     return v
 
 

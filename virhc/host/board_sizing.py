@@ -66,13 +66,9 @@ def select_sizing(small: bool = False, horizon_capacity: int | None = None) -> S
 
 
 def _capacity(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number of steps, got {text!r}") from None
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"expected 1 to 65535 steps, got {value}")
-    return value
+    from .arg_types import positive_int
+
+    return positive_int(text, most=65535)  # INFO reports the capacity as a u16
 
 
 def add_sizing_arguments(p: argparse.ArgumentParser) -> None:

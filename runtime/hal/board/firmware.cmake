@@ -9,21 +9,18 @@
 # prints a size report.
 # The stack: the deepest painted high water measured is 7.2 KB in double (lqr on the crane) and
 # 4.4 KB in float; the M4F's smaller RAM keeps 32 KiB of it, several times that.
-if(VIRHC_BOARD STREQUAL "m4f")
-  set(virhc_stack_default 32768)
-else()
-  set(virhc_stack_default 65536)
-endif()
-set(VIRHC_BOARD_STACK_SIZE ${virhc_stack_default} CACHE STRING "Default stack size (bytes) of board firmware")
 # The RAM of the chip a build is for, and what of it is not per step of the horizon (the
 # reference ring, the estimator, the link's buffers, .data): the horizon capacity and whether
 # A, B are stored follow from what is left after the stack (runtime/core/capacity.hpp). The
 # defaults are common parts: 512 KiB of SRAM beside a Cortex-M7, 256 KiB beside a Cortex-M4F.
 if(VIRHC_BOARD STREQUAL "m4f")
+  set(virhc_stack_default 32768)
   set(virhc_ram_default 262144)
 else()
+  set(virhc_stack_default 65536)
   set(virhc_ram_default 524288)
 endif()
+set(VIRHC_BOARD_STACK_SIZE ${virhc_stack_default} CACHE STRING "Default stack size (bytes) of board firmware")
 if(VIRHC_REAL STREQUAL "float")
   set(virhc_reserve_default 32768)
 else()
