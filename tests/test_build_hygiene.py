@@ -140,3 +140,20 @@ def test_installed_package_builds_a_consumer(configured, tmp_path):
     proc = subprocess.run([str(consumer / "virhc_consumer")], capture_output=True, text=True, timeout=30)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.startswith("virhc consumer: crane ") and "step ok" in proc.stdout
+
+
+def test_the_product_compiles_no_test_sources():
+    """What runtime/ and cmake/ build (the firmware, the core, the Python modules a wheel ships)
+    takes no file from tests/: a comment may name a test, a source or include path may not."""
+    import re
+
+    offenders = []
+    for f in list((ROOT / "runtime").rglob("CMakeLists.txt")) + list((ROOT / "runtime").rglob("*.cmake")) + \
+            list((ROOT / "cmake").glob("*.cmake")) + [ROOT / "CMakeLists.txt"]:
+        for n, line in enumerate(f.read_text().splitlines(), 1):
+            code = line.split("#", 1)[0]
+            if re.search(r"tests/(cpp|fuzz)/\S+\.(c|cpp|h|hpp)\b", code):
+                offenders.append(f"{f.relative_to(ROOT)}:{n}: {line.strip()}")
+    assert offenders == []
+    for src in list((ROOT / "runtime").rglob("*.cpp")) + list((ROOT / "runtime").rglob("*.hpp")):
+        assert '#include "closed_loop.hpp"' not in src.read_text(), src

@@ -129,25 +129,6 @@ def test_every_bounded_iterate_is_a_vi_rollout():
     assert rep.converged and opt.eps == pb.bounds.eps_final
 
 
-def _core_loop(built, rate, barriers, speed, ticks):
-    r = OptimizerDriver(built).core.core_loop(2, rate, ticks, barriers, np.asarray(speed, float), 1e-2, 1e-4, 0.02)
-    assert "refused" not in r, r  # controller 2: RHC
-    return dict(clamped=r["clamped_flags"], counter=r["counter"], max_speed=r["max_speed"], failed=r["failed"],
-                rms=r["rms"])
-
-
-@pytest.mark.parametrize("rate,speed", [(30, (3.0, 2.0)), (30, (1.5, 1.5)), (10, (1.5, 1.5))])
-def test_core_loop_with_bounds_never_needs_the_clamp(built, rate, speed):
-    """The control core against the VI as plant: unconstrained, the clamp acts (and is counted);
-    with the bounds it never does."""
-    off = _core_loop(built, rate, False, speed, 10 * rate)
-    on = _core_loop(built, rate, True, speed, 10 * rate)
-    assert off["clamped"] > 0 and off["counter"] == off["clamped"]
-    assert on["clamped"] == 0 and on["counter"] == 0 and on["failed"] == 0
-    assert on["max_speed"] <= max(speed)
-    assert on["rms"] < 0.015  # metres: still tracking (1.2 to 1.3 cm here; 0.8 to 1.4 cm without bounds)
-
-
 @pytest.fixture(scope="module")
 def bounds_firmware() -> Path:
     """The host firmware with the barriers on by default (the build option VIRHC_INPUT_BARRIERS)."""

@@ -32,21 +32,10 @@ endforeach()
 set(core_module virhc_core_${VIRHC_MODEL})
 set(core_sources core_module.cpp vi_binding.cpp optimizer_binding.cpp firmware_binding.cpp
     ${inproc_dir}/hal_inproc.cpp ${CMAKE_SOURCE_DIR}/runtime/hal/posix/monotonic_clock.cpp)
-# core_loop drives the control core against the VI as plant (tests/cpp/closed_loop.hpp): a
-# checkout's tests only; a wheel's build has no tests/.
-set(virhc_py_core_loop OFF)
-if(VIRHC_MODEL STREQUAL "crane" AND EXISTS ${CMAKE_SOURCE_DIR}/tests/cpp/closed_loop.hpp)
-  set(virhc_py_core_loop ON)
-  list(APPEND core_sources core_loop_binding.cpp)
-endif()
 nanobind_add_module(${core_module} NB_STATIC ${core_sources})
 virhc_python_vi_sources(${core_module} ${VIRHC_MODEL})
 target_link_libraries(${core_module} PRIVATE virhc::firmware virhc::core)
-target_include_directories(${core_module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/runtime
-                           ${CMAKE_SOURCE_DIR}/tests/cpp)
-if(virhc_py_core_loop)
-  target_compile_definitions(${core_module} PRIVATE VIRHC_PY_CORE_LOOP=1)
-endif()
+target_include_directories(${core_module} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/runtime)
 target_compile_options(${core_module} PRIVATE -Wall -Wextra)
 set_target_properties(${core_module} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${virhc_python_dir})
 virhc_python_exceptions(vi_module.cpp vi_binding.cpp ${core_sources})

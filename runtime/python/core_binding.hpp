@@ -6,8 +6,6 @@
 namespace virhc_py {
 /** optimize, dare, lq, barrier, solve_windows (optimizer_binding.cpp). */
 void bind_optimizer(nanobind::module_& m);
-/** core_loop: the control core against the VI as plant (core_loop_binding.cpp; the crane's). */
-void bind_core_loop(nanobind::module_& m);
 /** firmware_init, firmware_exchange: the firmware over the in-process HAL (firmware_binding.cpp). */
 void bind_firmware(nanobind::module_& m);
 }  // namespace virhc_py

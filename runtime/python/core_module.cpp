@@ -1,6 +1,5 @@
 // virhc_core_<model>: this build's C++ core for Python -- the optimizer and its pieces, the
-// closed loop of the control core (the crane's), the firmware in process, and the model's VI
-// (submodule vi). One firmware and one optimizer per module: static storage, as on a board.
+// firmware in process, and the model's VI (submodule vi). One firmware and one optimizer per module: static storage, as on a board.
 #include "core_binding.hpp"
 #include "vi_binding.hpp"
 #include "virhc_model.h"
@@ -12,8 +11,5 @@ NB_MODULE(VIRHC_PY_MODULE, m) {
   nanobind::module_ vi = m.def_submodule("vi", "the generated VI of the model");
   virhc_py::bind_vi(vi);
   virhc_py::bind_optimizer(m);
-#ifdef VIRHC_PY_CORE_LOOP
-  virhc_py::bind_core_loop(m);
-#endif
   virhc_py::bind_firmware(m);
 }

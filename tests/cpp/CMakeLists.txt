@@ -19,6 +19,7 @@ target_compile_options(test_protocol PRIVATE -fno-exceptions -fno-rtti)
 virhc_cpp_test(test_control_core virhc_core)
 virhc_cpp_test(test_no_heap virhc_core)
 virhc_cpp_test(test_core_safety virhc_core)
+virhc_cpp_test(test_core_barriers virhc_core)
 
 # The small board builds' pow (VIRHC_OWN_POW), on the host against the C library's.
 virhc_cpp_test(test_own_pow)

@@ -3,7 +3,7 @@
 A build writes into ``<build>/python/``:
 
 * ``virhc_core_<model>``: the core of the build's model (``VIRHC_MODEL``): ``optimize``, ``dare``,
-  ``lq``, ``barrier``, ``solve_windows``, ``core_loop`` (crane), ``firmware_init`` /
+  ``lq``, ``barrier``, ``solve_windows``, ``firmware_init`` /
   ``firmware_exchange`` (the firmware in process, one instance per module), and ``vi``, the
   model's generated VI;
 * ``virhc_vi_<model>``: the generated VI alone, for every model the build compiles.
