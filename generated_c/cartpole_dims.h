@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 3, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 4, CasADi 3.8.2)
  * from model "cartpole" (hash c0b456740138d73a).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -9,7 +9,7 @@
 
 #include <math.h>  /* HUGE_VAL: an unlimited bound */
 
-#define CARTPOLE_GENERATOR_VERSION 3  /* emitted interface version */
+#define CARTPOLE_GENERATOR_VERSION 4  /* emitted interface version */
 #define CARTPOLE_MODEL_NAME "cartpole"
 #define CARTPOLE_MODEL_HASH "c0b456740138d73a"  /* hash of the symbolic model */
 #define CARTPOLE_MODEL_HASH_U64 0xc0b456740138d73aULL
@@ -84,5 +84,9 @@
 #define CARTPOLE_IPC_RAIL_MIN 1
 #define CARTPOLE_PATH_CONSTRAINT_NAMES {"rail_max", "rail_min"}
 #define CARTPOLE_PATH_CONSTRAINT_SCALES {1.8, 1.8}  /* the barrier's slack is -c / scale */
+
+/* The cost output y(x, u, prm) the output cost weighs (virhc/codegen/cost_output.py; default: the tracked output). */
+#define CARTPOLE_NYC 1  /* cost outputs: the length of CONFIGURE y_weight */
+#define CARTPOLE_COST_OUTPUT_NAMES {"x_tip"}
 
 #endif /* CARTPOLE_DIMS_H */

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 3, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 4, CasADi 3.8.2)
  * from model "crane3d" (hash 92b793eb74a5770a).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef CRANE3D_DIMS_H
 #define CRANE3D_DIMS_H
 
-#define CRANE3D_GENERATOR_VERSION 3  /* emitted interface version */
+#define CRANE3D_GENERATOR_VERSION 4  /* emitted interface version */
 #define CRANE3D_MODEL_NAME "crane3d"
 #define CRANE3D_MODEL_HASH "92b793eb74a5770a"  /* hash of the symbolic model */
 #define CRANE3D_MODEL_HASH_U64 0x92b793eb74a5770aULL
@@ -91,5 +91,9 @@
 
 /* Path constraints c(q, u, prm) <= 0 (virhc/codegen/path_constraints.py): the runtime compiles their code only when there are some. */
 #define CRANE3D_PATH_CONSTRAINTS 0  /* c(q, u, prm) <= 0 per stage of a plan */
+
+/* The cost output y(x, u, prm) the output cost weighs (virhc/codegen/cost_output.py; default: the tracked output). */
+#define CRANE3D_NYC 3  /* cost outputs: the length of CONFIGURE y_weight */
+#define CRANE3D_COST_OUTPUT_NAMES {"xm", "ym", "zm"}
 
 #endif /* CRANE3D_DIMS_H */

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 3, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 4, CasADi 3.8.2)
  * from model "crane3d" (hash 92b793eb74a5770a).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -39,6 +39,9 @@ extern "C" {
 #define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f11 CASADI_PREFIX(f11)
 #define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -50,6 +53,7 @@ extern "C" {
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s10 CASADI_PREFIX(s10)
+#define casadi_s11 CASADI_PREFIX(s11)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -82,6 +86,7 @@ static const casadi_int casadi_s7[3] = {3, 3, 1};
 static const casadi_int casadi_s8[3] = {6, 1, 1};
 static const casadi_int casadi_s9[3] = {3, 6, 1};
 static const casadi_int casadi_s10[3] = {10, 1, 1};
+static const casadi_int casadi_s11[3] = {3, 12, 1};
 
 /* crane3d_vi_guess:(x[12],u[3],prm[5])->(w0[4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -6540,6 +6545,500 @@ int crane3d_vi_builtin_reference_work(casadi_int *sz_arg, casadi_int* sz_res, ca
 int crane3d_vi_builtin_reference_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* crane3d_vi_cost_output:(x[12],u[3],prm[5])->(y[3]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0;
+  a0=arg[0]? arg[0][0] : 0;
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[0]? arg[0][1] : 0;
+  if (res[0]!=0) res[0][1]=a0;
+  a0=arg[0]? arg[0][2] : 0;
+  if (res[0]!=0) res[0][2]=a0;
+  return 0;
+}
+
+int crane3d_vi_cost_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f13(arg, res, iw, w, mem);
+}
+
+int crane3d_vi_cost_output_checkout(void) {
+  return 0;
+}
+
+void crane3d_vi_cost_output_release(int mem) {
+}
+
+void crane3d_vi_cost_output_incref(void) {
+}
+
+void crane3d_vi_cost_output_decref(void) {
+}
+
+casadi_int crane3d_vi_cost_output_n_in(void) { return 3;}
+
+casadi_int crane3d_vi_cost_output_n_out(void) { return 1;}
+
+casadi_real crane3d_vi_cost_output_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* crane3d_vi_cost_output_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "prm";
+    default: return 0;
+  }
+}
+
+const char* crane3d_vi_cost_output_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "y";
+    default: return 0;
+  }
+}
+
+const casadi_int* crane3d_vi_cost_output_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* crane3d_vi_cost_output_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int crane3d_vi_cost_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int crane3d_vi_cost_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* crane3d_vi_cost_jacobian:(x[12],u[3],prm[5])->(Yx[3x12],Yu[3x3]) */
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  a0=1.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a1;
+  if (res[0]!=0) res[0][4]=a0;
+  if (res[0]!=0) res[0][5]=a1;
+  if (res[0]!=0) res[0][6]=a1;
+  if (res[0]!=0) res[0][7]=a1;
+  if (res[0]!=0) res[0][8]=a0;
+  if (res[0]!=0) res[0][9]=a1;
+  if (res[0]!=0) res[0][10]=a1;
+  if (res[0]!=0) res[0][11]=a1;
+  if (res[0]!=0) res[0][12]=a1;
+  if (res[0]!=0) res[0][13]=a1;
+  if (res[0]!=0) res[0][14]=a1;
+  if (res[0]!=0) res[0][15]=a1;
+  if (res[0]!=0) res[0][16]=a1;
+  if (res[0]!=0) res[0][17]=a1;
+  if (res[0]!=0) res[0][18]=a1;
+  if (res[0]!=0) res[0][19]=a1;
+  if (res[0]!=0) res[0][20]=a1;
+  if (res[0]!=0) res[0][21]=a1;
+  if (res[0]!=0) res[0][22]=a1;
+  if (res[0]!=0) res[0][23]=a1;
+  if (res[0]!=0) res[0][24]=a1;
+  if (res[0]!=0) res[0][25]=a1;
+  if (res[0]!=0) res[0][26]=a1;
+  if (res[0]!=0) res[0][27]=a1;
+  if (res[0]!=0) res[0][28]=a1;
+  if (res[0]!=0) res[0][29]=a1;
+  if (res[0]!=0) res[0][30]=a1;
+  if (res[0]!=0) res[0][31]=a1;
+  if (res[0]!=0) res[0][32]=a1;
+  if (res[0]!=0) res[0][33]=a1;
+  if (res[0]!=0) res[0][34]=a1;
+  if (res[0]!=0) res[0][35]=a1;
+  if (res[1]!=0) res[1][0]=a1;
+  if (res[1]!=0) res[1][1]=a1;
+  if (res[1]!=0) res[1][2]=a1;
+  if (res[1]!=0) res[1][3]=a1;
+  if (res[1]!=0) res[1][4]=a1;
+  if (res[1]!=0) res[1][5]=a1;
+  if (res[1]!=0) res[1][6]=a1;
+  if (res[1]!=0) res[1][7]=a1;
+  if (res[1]!=0) res[1][8]=a1;
+  return 0;
+}
+
+int crane3d_vi_cost_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f14(arg, res, iw, w, mem);
+}
+
+int crane3d_vi_cost_jacobian_checkout(void) {
+  return 0;
+}
+
+void crane3d_vi_cost_jacobian_release(int mem) {
+}
+
+void crane3d_vi_cost_jacobian_incref(void) {
+}
+
+void crane3d_vi_cost_jacobian_decref(void) {
+}
+
+casadi_int crane3d_vi_cost_jacobian_n_in(void) { return 3;}
+
+casadi_int crane3d_vi_cost_jacobian_n_out(void) { return 2;}
+
+casadi_real crane3d_vi_cost_jacobian_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* crane3d_vi_cost_jacobian_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "prm";
+    default: return 0;
+  }
+}
+
+const char* crane3d_vi_cost_jacobian_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Yx";
+    case 1: return "Yu";
+    default: return 0;
+  }
+}
+
+const casadi_int* crane3d_vi_cost_jacobian_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* crane3d_vi_cost_jacobian_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s11;
+    case 1: return casadi_s7;
+    default: return 0;
+  }
+}
+
+int crane3d_vi_cost_jacobian_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int crane3d_vi_cost_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* crane3d_vi_cost_hessian_w:(x[12],u[3],wy[3],prm[5])->(Hxx[12x12],Hxu[12x3],Huu[3x3]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0;
+  a0=0.;
+  if (res[0]!=0) res[0][0]=a0;
+  if (res[0]!=0) res[0][1]=a0;
+  if (res[0]!=0) res[0][2]=a0;
+  if (res[0]!=0) res[0][3]=a0;
+  if (res[0]!=0) res[0][4]=a0;
+  if (res[0]!=0) res[0][5]=a0;
+  if (res[0]!=0) res[0][6]=a0;
+  if (res[0]!=0) res[0][7]=a0;
+  if (res[0]!=0) res[0][8]=a0;
+  if (res[0]!=0) res[0][9]=a0;
+  if (res[0]!=0) res[0][10]=a0;
+  if (res[0]!=0) res[0][11]=a0;
+  if (res[0]!=0) res[0][12]=a0;
+  if (res[0]!=0) res[0][13]=a0;
+  if (res[0]!=0) res[0][14]=a0;
+  if (res[0]!=0) res[0][15]=a0;
+  if (res[0]!=0) res[0][16]=a0;
+  if (res[0]!=0) res[0][17]=a0;
+  if (res[0]!=0) res[0][18]=a0;
+  if (res[0]!=0) res[0][19]=a0;
+  if (res[0]!=0) res[0][20]=a0;
+  if (res[0]!=0) res[0][21]=a0;
+  if (res[0]!=0) res[0][22]=a0;
+  if (res[0]!=0) res[0][23]=a0;
+  if (res[0]!=0) res[0][24]=a0;
+  if (res[0]!=0) res[0][25]=a0;
+  if (res[0]!=0) res[0][26]=a0;
+  if (res[0]!=0) res[0][27]=a0;
+  if (res[0]!=0) res[0][28]=a0;
+  if (res[0]!=0) res[0][29]=a0;
+  if (res[0]!=0) res[0][30]=a0;
+  if (res[0]!=0) res[0][31]=a0;
+  if (res[0]!=0) res[0][32]=a0;
+  if (res[0]!=0) res[0][33]=a0;
+  if (res[0]!=0) res[0][34]=a0;
+  if (res[0]!=0) res[0][35]=a0;
+  if (res[0]!=0) res[0][36]=a0;
+  if (res[0]!=0) res[0][37]=a0;
+  if (res[0]!=0) res[0][38]=a0;
+  if (res[0]!=0) res[0][39]=a0;
+  if (res[0]!=0) res[0][40]=a0;
+  if (res[0]!=0) res[0][41]=a0;
+  if (res[0]!=0) res[0][42]=a0;
+  if (res[0]!=0) res[0][43]=a0;
+  if (res[0]!=0) res[0][44]=a0;
+  if (res[0]!=0) res[0][45]=a0;
+  if (res[0]!=0) res[0][46]=a0;
+  if (res[0]!=0) res[0][47]=a0;
+  if (res[0]!=0) res[0][48]=a0;
+  if (res[0]!=0) res[0][49]=a0;
+  if (res[0]!=0) res[0][50]=a0;
+  if (res[0]!=0) res[0][51]=a0;
+  if (res[0]!=0) res[0][52]=a0;
+  if (res[0]!=0) res[0][53]=a0;
+  if (res[0]!=0) res[0][54]=a0;
+  if (res[0]!=0) res[0][55]=a0;
+  if (res[0]!=0) res[0][56]=a0;
+  if (res[0]!=0) res[0][57]=a0;
+  if (res[0]!=0) res[0][58]=a0;
+  if (res[0]!=0) res[0][59]=a0;
+  if (res[0]!=0) res[0][60]=a0;
+  if (res[0]!=0) res[0][61]=a0;
+  if (res[0]!=0) res[0][62]=a0;
+  if (res[0]!=0) res[0][63]=a0;
+  if (res[0]!=0) res[0][64]=a0;
+  if (res[0]!=0) res[0][65]=a0;
+  if (res[0]!=0) res[0][66]=a0;
+  if (res[0]!=0) res[0][67]=a0;
+  if (res[0]!=0) res[0][68]=a0;
+  if (res[0]!=0) res[0][69]=a0;
+  if (res[0]!=0) res[0][70]=a0;
+  if (res[0]!=0) res[0][71]=a0;
+  if (res[0]!=0) res[0][72]=a0;
+  if (res[0]!=0) res[0][73]=a0;
+  if (res[0]!=0) res[0][74]=a0;
+  if (res[0]!=0) res[0][75]=a0;
+  if (res[0]!=0) res[0][76]=a0;
+  if (res[0]!=0) res[0][77]=a0;
+  if (res[0]!=0) res[0][78]=a0;
+  if (res[0]!=0) res[0][79]=a0;
+  if (res[0]!=0) res[0][80]=a0;
+  if (res[0]!=0) res[0][81]=a0;
+  if (res[0]!=0) res[0][82]=a0;
+  if (res[0]!=0) res[0][83]=a0;
+  if (res[0]!=0) res[0][84]=a0;
+  if (res[0]!=0) res[0][85]=a0;
+  if (res[0]!=0) res[0][86]=a0;
+  if (res[0]!=0) res[0][87]=a0;
+  if (res[0]!=0) res[0][88]=a0;
+  if (res[0]!=0) res[0][89]=a0;
+  if (res[0]!=0) res[0][90]=a0;
+  if (res[0]!=0) res[0][91]=a0;
+  if (res[0]!=0) res[0][92]=a0;
+  if (res[0]!=0) res[0][93]=a0;
+  if (res[0]!=0) res[0][94]=a0;
+  if (res[0]!=0) res[0][95]=a0;
+  if (res[0]!=0) res[0][96]=a0;
+  if (res[0]!=0) res[0][97]=a0;
+  if (res[0]!=0) res[0][98]=a0;
+  if (res[0]!=0) res[0][99]=a0;
+  if (res[0]!=0) res[0][100]=a0;
+  if (res[0]!=0) res[0][101]=a0;
+  if (res[0]!=0) res[0][102]=a0;
+  if (res[0]!=0) res[0][103]=a0;
+  if (res[0]!=0) res[0][104]=a0;
+  if (res[0]!=0) res[0][105]=a0;
+  if (res[0]!=0) res[0][106]=a0;
+  if (res[0]!=0) res[0][107]=a0;
+  if (res[0]!=0) res[0][108]=a0;
+  if (res[0]!=0) res[0][109]=a0;
+  if (res[0]!=0) res[0][110]=a0;
+  if (res[0]!=0) res[0][111]=a0;
+  if (res[0]!=0) res[0][112]=a0;
+  if (res[0]!=0) res[0][113]=a0;
+  if (res[0]!=0) res[0][114]=a0;
+  if (res[0]!=0) res[0][115]=a0;
+  if (res[0]!=0) res[0][116]=a0;
+  if (res[0]!=0) res[0][117]=a0;
+  if (res[0]!=0) res[0][118]=a0;
+  if (res[0]!=0) res[0][119]=a0;
+  if (res[0]!=0) res[0][120]=a0;
+  if (res[0]!=0) res[0][121]=a0;
+  if (res[0]!=0) res[0][122]=a0;
+  if (res[0]!=0) res[0][123]=a0;
+  if (res[0]!=0) res[0][124]=a0;
+  if (res[0]!=0) res[0][125]=a0;
+  if (res[0]!=0) res[0][126]=a0;
+  if (res[0]!=0) res[0][127]=a0;
+  if (res[0]!=0) res[0][128]=a0;
+  if (res[0]!=0) res[0][129]=a0;
+  if (res[0]!=0) res[0][130]=a0;
+  if (res[0]!=0) res[0][131]=a0;
+  if (res[0]!=0) res[0][132]=a0;
+  if (res[0]!=0) res[0][133]=a0;
+  if (res[0]!=0) res[0][134]=a0;
+  if (res[0]!=0) res[0][135]=a0;
+  if (res[0]!=0) res[0][136]=a0;
+  if (res[0]!=0) res[0][137]=a0;
+  if (res[0]!=0) res[0][138]=a0;
+  if (res[0]!=0) res[0][139]=a0;
+  if (res[0]!=0) res[0][140]=a0;
+  if (res[0]!=0) res[0][141]=a0;
+  if (res[0]!=0) res[0][142]=a0;
+  if (res[0]!=0) res[0][143]=a0;
+  if (res[1]!=0) res[1][0]=a0;
+  if (res[1]!=0) res[1][1]=a0;
+  if (res[1]!=0) res[1][2]=a0;
+  if (res[1]!=0) res[1][3]=a0;
+  if (res[1]!=0) res[1][4]=a0;
+  if (res[1]!=0) res[1][5]=a0;
+  if (res[1]!=0) res[1][6]=a0;
+  if (res[1]!=0) res[1][7]=a0;
+  if (res[1]!=0) res[1][8]=a0;
+  if (res[1]!=0) res[1][9]=a0;
+  if (res[1]!=0) res[1][10]=a0;
+  if (res[1]!=0) res[1][11]=a0;
+  if (res[1]!=0) res[1][12]=a0;
+  if (res[1]!=0) res[1][13]=a0;
+  if (res[1]!=0) res[1][14]=a0;
+  if (res[1]!=0) res[1][15]=a0;
+  if (res[1]!=0) res[1][16]=a0;
+  if (res[1]!=0) res[1][17]=a0;
+  if (res[1]!=0) res[1][18]=a0;
+  if (res[1]!=0) res[1][19]=a0;
+  if (res[1]!=0) res[1][20]=a0;
+  if (res[1]!=0) res[1][21]=a0;
+  if (res[1]!=0) res[1][22]=a0;
+  if (res[1]!=0) res[1][23]=a0;
+  if (res[1]!=0) res[1][24]=a0;
+  if (res[1]!=0) res[1][25]=a0;
+  if (res[1]!=0) res[1][26]=a0;
+  if (res[1]!=0) res[1][27]=a0;
+  if (res[1]!=0) res[1][28]=a0;
+  if (res[1]!=0) res[1][29]=a0;
+  if (res[1]!=0) res[1][30]=a0;
+  if (res[1]!=0) res[1][31]=a0;
+  if (res[1]!=0) res[1][32]=a0;
+  if (res[1]!=0) res[1][33]=a0;
+  if (res[1]!=0) res[1][34]=a0;
+  if (res[1]!=0) res[1][35]=a0;
+  if (res[2]!=0) res[2][0]=a0;
+  if (res[2]!=0) res[2][1]=a0;
+  if (res[2]!=0) res[2][2]=a0;
+  if (res[2]!=0) res[2][3]=a0;
+  if (res[2]!=0) res[2][4]=a0;
+  if (res[2]!=0) res[2][5]=a0;
+  if (res[2]!=0) res[2][6]=a0;
+  if (res[2]!=0) res[2][7]=a0;
+  if (res[2]!=0) res[2][8]=a0;
+  return 0;
+}
+
+int crane3d_vi_cost_hessian_w(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f15(arg, res, iw, w, mem);
+}
+
+int crane3d_vi_cost_hessian_w_checkout(void) {
+  return 0;
+}
+
+void crane3d_vi_cost_hessian_w_release(int mem) {
+}
+
+void crane3d_vi_cost_hessian_w_incref(void) {
+}
+
+void crane3d_vi_cost_hessian_w_decref(void) {
+}
+
+casadi_int crane3d_vi_cost_hessian_w_n_in(void) { return 4;}
+
+casadi_int crane3d_vi_cost_hessian_w_n_out(void) { return 3;}
+
+casadi_real crane3d_vi_cost_hessian_w_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* crane3d_vi_cost_hessian_w_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "wy";
+    case 3: return "prm";
+    default: return 0;
+  }
+}
+
+const char* crane3d_vi_cost_hessian_w_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Hxx";
+    case 1: return "Hxu";
+    case 2: return "Huu";
+    default: return 0;
+  }
+}
+
+const casadi_int* crane3d_vi_cost_hessian_w_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* crane3d_vi_cost_hessian_w_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s5;
+    case 1: return casadi_s6;
+    case 2: return casadi_s7;
+    default: return 0;
+  }
+}
+
+int crane3d_vi_cost_hessian_w_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int crane3d_vi_cost_hessian_w_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

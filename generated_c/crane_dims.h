@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 3, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 4, CasADi 3.8.2)
  * from model "crane" (hash b2638d15f30ee2ba).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef CRANE_DIMS_H
 #define CRANE_DIMS_H
 
-#define CRANE_GENERATOR_VERSION 3  /* emitted interface version */
+#define CRANE_GENERATOR_VERSION 4  /* emitted interface version */
 #define CRANE_MODEL_NAME "crane"
 #define CRANE_MODEL_HASH "b2638d15f30ee2ba"  /* hash of the symbolic model */
 #define CRANE_MODEL_HASH_U64 0xb2638d15f30ee2baULL
@@ -85,5 +85,9 @@
 
 /* Path constraints c(q, u, prm) <= 0 (virhc/codegen/path_constraints.py): the runtime compiles their code only when there are some. */
 #define CRANE_PATH_CONSTRAINTS 0  /* c(q, u, prm) <= 0 per stage of a plan */
+
+/* The cost output y(x, u, prm) the output cost weighs (virhc/codegen/cost_output.py; default: the tracked output). */
+#define CRANE_NYC 2  /* cost outputs: the length of CONFIGURE y_weight */
+#define CRANE_COST_OUTPUT_NAMES {"xm", "ym"}
 
 #endif /* CRANE_DIMS_H */

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 3, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 4, CasADi 3.8.2)
  * from model "pendcart" (hash f1f6731e57f4ee16).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -7,7 +7,7 @@
 #ifndef PENDCART_DIMS_H
 #define PENDCART_DIMS_H
 
-#define PENDCART_GENERATOR_VERSION 3  /* emitted interface version */
+#define PENDCART_GENERATOR_VERSION 4  /* emitted interface version */
 #define PENDCART_MODEL_NAME "pendcart"
 #define PENDCART_MODEL_HASH "f1f6731e57f4ee16"  /* hash of the symbolic model */
 #define PENDCART_MODEL_HASH_U64 0xf1f6731e57f4ee16ULL
@@ -76,5 +76,9 @@
 
 /* Path constraints c(q, u, prm) <= 0 (virhc/codegen/path_constraints.py): the runtime compiles their code only when there are some. */
 #define PENDCART_PATH_CONSTRAINTS 0  /* c(q, u, prm) <= 0 per stage of a plan */
+
+/* The cost output y(x, u, prm) the output cost weighs (virhc/codegen/cost_output.py; default: the tracked output). */
+#define PENDCART_NYC 1  /* cost outputs: the length of CONFIGURE y_weight */
+#define PENDCART_COST_OUTPUT_NAMES {"x_tip"}
 
 #endif /* PENDCART_DIMS_H */

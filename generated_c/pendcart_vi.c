@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 3, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 4, CasADi 3.8.2)
  * from model "pendcart" (hash f1f6731e57f4ee16).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -39,6 +39,9 @@ extern "C" {
 #define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f11 CASADI_PREFIX(f11)
 #define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -55,6 +58,7 @@ extern "C" {
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
 #define casadi_s6 CASADI_PREFIX(s6)
+#define casadi_s7 CASADI_PREFIX(s7)
 #define casadi_sq CASADI_PREFIX(sq)
 
 casadi_real casadi_fabs(casadi_real x) {
@@ -84,6 +88,7 @@ static const casadi_int casadi_s3[3] = {4, 4, 1};
 static const casadi_int casadi_s4[3] = {2, 1, 1};
 static const casadi_int casadi_s5[3] = {1, 2, 1};
 static const casadi_int casadi_s6[3] = {3, 1, 1};
+static const casadi_int casadi_s7[3] = {1, 4, 1};
 
 /* pendcart_vi_guess:(x[4],u,prm[5])->(w0) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -2553,6 +2558,304 @@ int pendcart_vi_builtin_reference_work(casadi_int *sz_arg, casadi_int* sz_res, c
 int pendcart_vi_builtin_reference_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* pendcart_vi_cost_output:(x[4],u,prm[5])->(y) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2;
+  a0=arg[0]? arg[0][1] : 0;
+  a1=arg[2]? arg[2][2] : 0;
+  a2=arg[0]? arg[0][0] : 0;
+  a2=sin(a2);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  if (res[0]!=0) res[0][0]=a0;
+  return 0;
+}
+
+int pendcart_vi_cost_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f13(arg, res, iw, w, mem);
+}
+
+int pendcart_vi_cost_output_checkout(void) {
+  return 0;
+}
+
+void pendcart_vi_cost_output_release(int mem) {
+}
+
+void pendcart_vi_cost_output_incref(void) {
+}
+
+void pendcart_vi_cost_output_decref(void) {
+}
+
+casadi_int pendcart_vi_cost_output_n_in(void) { return 3;}
+
+casadi_int pendcart_vi_cost_output_n_out(void) { return 1;}
+
+casadi_real pendcart_vi_cost_output_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* pendcart_vi_cost_output_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "prm";
+    default: return 0;
+  }
+}
+
+const char* pendcart_vi_cost_output_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "y";
+    default: return 0;
+  }
+}
+
+const casadi_int* pendcart_vi_cost_output_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* pendcart_vi_cost_output_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int pendcart_vi_cost_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int pendcart_vi_cost_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* pendcart_vi_cost_jacobian:(x[4],u,prm[5])->(Yx[1x4],Yu) */
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  a0=arg[2]? arg[2][2] : 0;
+  a1=arg[0]? arg[0][0] : 0;
+  a1=cos(a1);
+  a0=(a0*a1);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=1.;
+  if (res[0]!=0) res[0][1]=a0;
+  a0=0.;
+  if (res[0]!=0) res[0][2]=a0;
+  if (res[0]!=0) res[0][3]=a0;
+  if (res[1]!=0) res[1][0]=a0;
+  return 0;
+}
+
+int pendcart_vi_cost_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f14(arg, res, iw, w, mem);
+}
+
+int pendcart_vi_cost_jacobian_checkout(void) {
+  return 0;
+}
+
+void pendcart_vi_cost_jacobian_release(int mem) {
+}
+
+void pendcart_vi_cost_jacobian_incref(void) {
+}
+
+void pendcart_vi_cost_jacobian_decref(void) {
+}
+
+casadi_int pendcart_vi_cost_jacobian_n_in(void) { return 3;}
+
+casadi_int pendcart_vi_cost_jacobian_n_out(void) { return 2;}
+
+casadi_real pendcart_vi_cost_jacobian_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* pendcart_vi_cost_jacobian_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "prm";
+    default: return 0;
+  }
+}
+
+const char* pendcart_vi_cost_jacobian_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Yx";
+    case 1: return "Yu";
+    default: return 0;
+  }
+}
+
+const casadi_int* pendcart_vi_cost_jacobian_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* pendcart_vi_cost_jacobian_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s7;
+    case 1: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int pendcart_vi_cost_jacobian_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int pendcart_vi_cost_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* pendcart_vi_cost_hessian_w:(x[4],u,wy,prm[5])->(Hxx[4x4],Hxu[4],Huu) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  a0=arg[3]? arg[3][2] : 0;
+  a1=arg[2]? arg[2][0] : 0;
+  a0=(a0*a1);
+  a1=arg[0]? arg[0][0] : 0;
+  a1=sin(a1);
+  a0=(a0*a1);
+  a0=(-a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=0.;
+  if (res[0]!=0) res[0][1]=a0;
+  if (res[0]!=0) res[0][2]=a0;
+  if (res[0]!=0) res[0][3]=a0;
+  if (res[0]!=0) res[0][4]=a0;
+  if (res[0]!=0) res[0][5]=a0;
+  if (res[0]!=0) res[0][6]=a0;
+  if (res[0]!=0) res[0][7]=a0;
+  if (res[0]!=0) res[0][8]=a0;
+  if (res[0]!=0) res[0][9]=a0;
+  if (res[0]!=0) res[0][10]=a0;
+  if (res[0]!=0) res[0][11]=a0;
+  if (res[0]!=0) res[0][12]=a0;
+  if (res[0]!=0) res[0][13]=a0;
+  if (res[0]!=0) res[0][14]=a0;
+  if (res[0]!=0) res[0][15]=a0;
+  if (res[1]!=0) res[1][0]=a0;
+  if (res[1]!=0) res[1][1]=a0;
+  if (res[1]!=0) res[1][2]=a0;
+  if (res[1]!=0) res[1][3]=a0;
+  if (res[2]!=0) res[2][0]=a0;
+  return 0;
+}
+
+int pendcart_vi_cost_hessian_w(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f15(arg, res, iw, w, mem);
+}
+
+int pendcart_vi_cost_hessian_w_checkout(void) {
+  return 0;
+}
+
+void pendcart_vi_cost_hessian_w_release(int mem) {
+}
+
+void pendcart_vi_cost_hessian_w_incref(void) {
+}
+
+void pendcart_vi_cost_hessian_w_decref(void) {
+}
+
+casadi_int pendcart_vi_cost_hessian_w_n_in(void) { return 4;}
+
+casadi_int pendcart_vi_cost_hessian_w_n_out(void) { return 3;}
+
+casadi_real pendcart_vi_cost_hessian_w_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+const char* pendcart_vi_cost_hessian_w_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "u";
+    case 2: return "wy";
+    case 3: return "prm";
+    default: return 0;
+  }
+}
+
+const char* pendcart_vi_cost_hessian_w_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "Hxx";
+    case 1: return "Hxu";
+    case 2: return "Huu";
+    default: return 0;
+  }
+}
+
+const casadi_int* pendcart_vi_cost_hessian_w_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s1;
+    case 3: return casadi_s2;
+    default: return 0;
+  }
+}
+
+const casadi_int* pendcart_vi_cost_hessian_w_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    default: return 0;
+  }
+}
+
+int pendcart_vi_cost_hessian_w_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+int pendcart_vi_cost_hessian_w_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -1,5 +1,5 @@
 /* GENERATED FILE - DO NOT EDIT.
- * Written by virhc codegen (generator version 3, CasADi 3.8.2)
+ * Written by virhc codegen (generator version 4, CasADi 3.8.2)
  * from model "pendcart" (hash f1f6731e57f4ee16).
  * Regenerate with `python -m virhc codegen`; `python -m virhc codegen --check` tells if stale.
  */
@@ -256,6 +256,60 @@ int pendcart_vi_builtin_reference_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define pendcart_vi_builtin_reference_SZ_RES 1
 #define pendcart_vi_builtin_reference_SZ_IW 0
 #define pendcart_vi_builtin_reference_SZ_W 0
+int pendcart_vi_cost_output(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pendcart_vi_cost_output_checkout(void);
+void pendcart_vi_cost_output_release(int mem);
+void pendcart_vi_cost_output_incref(void);
+void pendcart_vi_cost_output_decref(void);
+casadi_int pendcart_vi_cost_output_n_in(void);
+casadi_int pendcart_vi_cost_output_n_out(void);
+casadi_real pendcart_vi_cost_output_default_in(casadi_int i);
+const char* pendcart_vi_cost_output_name_in(casadi_int i);
+const char* pendcart_vi_cost_output_name_out(casadi_int i);
+const casadi_int* pendcart_vi_cost_output_sparsity_in(casadi_int i);
+const casadi_int* pendcart_vi_cost_output_sparsity_out(casadi_int i);
+int pendcart_vi_cost_output_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pendcart_vi_cost_output_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pendcart_vi_cost_output_SZ_ARG 3
+#define pendcart_vi_cost_output_SZ_RES 1
+#define pendcart_vi_cost_output_SZ_IW 0
+#define pendcart_vi_cost_output_SZ_W 0
+int pendcart_vi_cost_jacobian(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pendcart_vi_cost_jacobian_checkout(void);
+void pendcart_vi_cost_jacobian_release(int mem);
+void pendcart_vi_cost_jacobian_incref(void);
+void pendcart_vi_cost_jacobian_decref(void);
+casadi_int pendcart_vi_cost_jacobian_n_in(void);
+casadi_int pendcart_vi_cost_jacobian_n_out(void);
+casadi_real pendcart_vi_cost_jacobian_default_in(casadi_int i);
+const char* pendcart_vi_cost_jacobian_name_in(casadi_int i);
+const char* pendcart_vi_cost_jacobian_name_out(casadi_int i);
+const casadi_int* pendcart_vi_cost_jacobian_sparsity_in(casadi_int i);
+const casadi_int* pendcart_vi_cost_jacobian_sparsity_out(casadi_int i);
+int pendcart_vi_cost_jacobian_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pendcart_vi_cost_jacobian_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pendcart_vi_cost_jacobian_SZ_ARG 3
+#define pendcart_vi_cost_jacobian_SZ_RES 2
+#define pendcart_vi_cost_jacobian_SZ_IW 0
+#define pendcart_vi_cost_jacobian_SZ_W 0
+int pendcart_vi_cost_hessian_w(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int pendcart_vi_cost_hessian_w_checkout(void);
+void pendcart_vi_cost_hessian_w_release(int mem);
+void pendcart_vi_cost_hessian_w_incref(void);
+void pendcart_vi_cost_hessian_w_decref(void);
+casadi_int pendcart_vi_cost_hessian_w_n_in(void);
+casadi_int pendcart_vi_cost_hessian_w_n_out(void);
+casadi_real pendcart_vi_cost_hessian_w_default_in(casadi_int i);
+const char* pendcart_vi_cost_hessian_w_name_in(casadi_int i);
+const char* pendcart_vi_cost_hessian_w_name_out(casadi_int i);
+const casadi_int* pendcart_vi_cost_hessian_w_sparsity_in(casadi_int i);
+const casadi_int* pendcart_vi_cost_hessian_w_sparsity_out(casadi_int i);
+int pendcart_vi_cost_hessian_w_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int pendcart_vi_cost_hessian_w_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define pendcart_vi_cost_hessian_w_SZ_ARG 4
+#define pendcart_vi_cost_hessian_w_SZ_RES 3
+#define pendcart_vi_cost_hessian_w_SZ_IW 0
+#define pendcart_vi_cost_hessian_w_SZ_W 0
 void pendcart_vi_casadi_version(int* major, int* minor, int* patch);
 int pendcart_vi_casadi_int_size(void);
 int pendcart_vi_casadi_real_size(void);

@@ -10,7 +10,7 @@ from virhc import codegen
 from virhc.codegen.servo_lag import ServoLagModel
 from virhc.host import core_binding
 from virhc.host.reference import Superellipse
-from virhc.host.reference_optimizer import InputBarrier, QuadraticCost
+from virhc.host.reference_optimizer import InputBarrier, OutputCost, QuadraticCost
 from virhc.host.settings import Q_DIAG, R_DIAG
 
 WEIGHTS_Q = np.array(Q_DIAG)
@@ -57,6 +57,8 @@ class Problem:
     p: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())  # the diagonal, or the whole matrix
     bounds: Bounds | None = None
     servo_tau: tuple | None = None  # the inputs act through velocity servos (virhc.codegen.servo_lag)
+    y_weight: tuple | None = None  # W and W_N of the output cost (None: none)
+    y_weight_terminal: tuple | None = None
 
     @property
     def dt(self) -> float:
@@ -72,7 +74,12 @@ class Problem:
 
     def cost(self) -> QuadraticCost:
         p = np.diag(self.p) if np.ndim(self.p) == 1 else np.asarray(self.p, float)
-        return QuadraticCost(np.diag(self.q), np.diag(self.r), p, self.xref, self.uref)
+        out = None
+        if self.y_weight is not None or self.y_weight_terminal is not None:
+            zero = np.zeros(2)
+            out = OutputCost(self.model(), np.array(self.y_weight if self.y_weight is not None else zero, float),
+                             np.array(self.y_weight_terminal if self.y_weight_terminal is not None else zero, float))
+        return QuadraticCost(np.diag(self.q), np.diag(self.r), p, self.xref, self.uref, out)
 
     def barrier(self) -> InputBarrier | None:
         if self.bounds is None:
@@ -152,7 +159,9 @@ class OptimizerDriver:
         out = self.core.optimize(pb.dt, f(pb.x0), f(pb.q), f(pb.r), f(pb.p), f(pb.xref), f(pb.uref), f(pb.guess),
                                   tol, first, first_iters, second, max_iterations,
                                   None if pb.bounds is None else pb.bounds.settings(),
-                                  None if pb.servo_tau is None else f(pb.servo_tau))
+                                  None if pb.servo_tau is None else f(pb.servo_tau),
+                                  None if pb.y_weight is None else f(pb.y_weight),
+                                  None if pb.y_weight_terminal is None else f(pb.y_weight_terminal))
         out.setdefault("iterations", [])  # a failed start ran none
         out.setdefault("start", None)
         return out

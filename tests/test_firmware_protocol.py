@@ -36,9 +36,9 @@ def test_hello_reports_model_hash_and_capacity(fw):
     # Protocol v6: the version, the streamed-reference ring, the plausibility bounds
     # (protocol.md section 9: +-5 m workspace, xr / r at most 0.25 m outside their limits) and
     # the model's own input limits (rail +-1 m at 3 m/s, string 0.3 .. 1.5 m at 2 m/s).
-    assert info.protocol_version == proto.VERSION == 7
+    assert info.protocol_version == proto.VERSION == 8
     assert (info.input_min, info.input_max, info.input_speed_max) == ((-1.0, 0.3), (1.0, 1.5), (3.0, 2.0))
-    assert (info.nq, info.nx, info.nu, info.ny, info.nr) == (4, 8, 2, 2, 5)
+    assert (info.nq, info.nx, info.nu, info.ny, info.nr, info.nyc) == (4, 8, 2, 2, 5, 2)
     assert info.reference_capacity == 1024
     workspace = SCHEMA.message("REFERENCE_POINT").field("y").range
     assert info.workspace_m == workspace.hi == -workspace.lo == 5.0

@@ -48,7 +48,26 @@ CASES = [
      1e-6, (0, 1, 2)),
     ("terminal LQR, servo 30 ms, speed and acceleration bounds: 30 Hz at t=0", lambda: with_lqr_terminal(
         servo_window(30, 0, 15, bounds=Bounds(speed=(1.5, 1.5), accel=(4.0, 4.0)))), 1e-6, (0, 1, 2)),
+    # Output costs on the payload position, beside the state cost and instead of it.
+    ("output cost: window 10 Hz N=15 at t=2 s", lambda: output_window(10, 20, 15), 1e-6, (0, 1, 2)),
+    ("output cost only (Q, P on the string): window 30 Hz N=15 at t=0", lambda: output_window(
+        30, 0, 15, output_only=True), 1e-6, (0, 1, 2)),
+    ("output cost, quasi only: window 6 Hz N=10 at t=5 s", lambda: output_window(6, 30, 10), 1e-6, (1, 50, 1)),
+    ("output cost with speed bounds and servos: 30 Hz at t=0", lambda: output_window(
+        30, 0, 15, output_only=True, tau=(0.03, 0.03), bounds=Bounds(speed=(1.5, 1.5))), 1e-6, (0, 1, 2)),
 ]
+
+
+def output_window(rate, start, n, output_only=False, tau=None, bounds=None):
+    """A window with W = W_N = diag(300, 300) on (xm, ym); ``output_only``: the payload's state weights
+    zero (only the output cost sees it)."""
+    pb = reference_window(rate, start, n)
+    pb.y_weight, pb.y_weight_terminal = (300.0, 300.0), (300.0, 300.0)
+    if output_only:
+        pb.q, pb.p = pb.q.copy(), pb.p.copy()
+        pb.q[:2] = pb.p[:2] = 0.0
+    pb.servo_tau, pb.bounds = tau, bounds
+    return pb
 
 
 def servo_window(rate, start, n, tau=(0.03, 0.03), bounds=None):

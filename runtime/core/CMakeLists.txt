@@ -8,6 +8,7 @@ add_library(virhc_core STATIC
   riccati.cpp
   optimizer.cpp
   path_barrier.cpp
+  output_cost.cpp
   reference.cpp
   ekf.cpp
   rhc.cpp

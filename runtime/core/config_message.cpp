@@ -3,10 +3,11 @@
 namespace virhc {
 
 // The wire layout of the arrays below is the schema's (virhc/codegen/protocol/catalog.py).
-static_assert(proto::Configure::kFieldCount == 20, "a CONFIGURE field was added: map it here");
+static_assert(proto::Configure::kFieldCount == 22, "a CONFIGURE field was added: map it here");
 static_assert(proto::kNx == static_cast<std::size_t>(kNx) && proto::kNu == static_cast<std::size_t>(kNu) &&
                   proto::kNq == static_cast<std::size_t>(kNq) && proto::kNp == static_cast<std::size_t>(kNprm - 1) &&
-                  proto::kNy == static_cast<std::size_t>(kNy) && proto::kNr == static_cast<std::size_t>(kNr),
+                  proto::kNy == static_cast<std::size_t>(kNy) && proto::kNr == static_cast<std::size_t>(kNr) &&
+                  proto::kNyc == static_cast<std::size_t>(kNyc),
               "the protocol and the core are built for different models");
 
 namespace {
@@ -49,6 +50,8 @@ ControllerConfig from_message(const proto::Configure& m) {
   c.servo_tau = from_wire<Input>(m.servo_tau);
   c.latency_s = m.latency_s;
   c.accel_max = from_wire<Input>(m.accel_max);
+  c.weights.y = from_wire<CostOutput>(m.y_weight);
+  c.weights.y_terminal = from_wire<CostOutput>(m.y_weight_terminal);
   return c;
 }
 
@@ -83,6 +86,8 @@ proto::Configure to_message(const ControllerConfig& c) {
   put(m.servo_tau, c.servo_tau);
   m.latency_s = c.latency_s;
   put(m.accel_max, c.accel_max);
+  put(m.y_weight, c.weights.y);
+  put(m.y_weight_terminal, c.weights.y_terminal);
   return m;
 }
 

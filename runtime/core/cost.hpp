@@ -1,6 +1,10 @@
 /**
  * @file cost.hpp
  * @brief The tracking cost with diagonal weights (what CONFIGURE carries).
+ *
+ * Stage: 1/2 |x - x_ref|_Q^2 + 1/2 |u - u_ref|_R^2 + 1/2 |y(x, u) - y_ref|_W^2; terminal:
+ * 1/2 |x_N - x_ref,N|_P^2 (or the LQR's cost-to-go) + 1/2 |y_N - y_ref,N|_{W_N}^2. The output
+ * terms (output_cost.hpp) are on only when a weight of theirs is nonzero.
  */
 #pragma once
 
@@ -8,11 +12,13 @@
 
 namespace virhc {
 
-/** @brief Diagonals of Q (running state), R (input) and P (terminal state). */
+/** @brief Diagonals of Q (running state), R (input), P (terminal state), W and W_N (cost output). */
 struct CostWeights {
   State q = State::Ones();
   Input r = Input::Ones();
   State p = State::Ones();
+  CostOutput y = CostOutput::Zero();           ///< W: the running output cost's (0: none)
+  CostOutput y_terminal = CostOutput::Zero();  ///< W_N: the terminal output cost's (0: none)
 };
 
 /** @brief 1/2 |x - xref|_Q^2 + 1/2 |u - uref|_R^2. */

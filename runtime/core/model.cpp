@@ -20,6 +20,9 @@ constexpr Real kReferenceTol = at_least_rounding(VIRHC_FACT(REFERENCE_TOL));
 static_assert(VIRHC_FN(newton_SZ_W) == 0 && VIRHC_FN(linearize_SZ_W) == 0 && VIRHC_FN(hessian_z_SZ_W) == 0 &&
                   VIRHC_FN(reference_newton_SZ_W) == 0 && VIRHC_FN(builtin_reference_SZ_W) == 0,
               "generated code unexpectedly needs a work array");
+static_assert(VIRHC_FN(cost_output_SZ_W) == 0 && VIRHC_FN(cost_jacobian_SZ_W) == 0 &&
+                  VIRHC_FN(cost_hessian_w_SZ_W) == 0,
+              "generated cost-output code unexpectedly needs a work array");
 #if VIRHC_NPC > 0
 static_assert(VIRHC_FN(path_constraint_SZ_W) == 0 && VIRHC_FN(path_jacobian_SZ_W) == 0 &&
                   VIRHC_FN(path_hessian_w_SZ_W) == 0,
@@ -121,6 +124,31 @@ Status ModelVi::path_hessian_w(const State&, const Input&, const PathValues&, Ma
   return Status::BadArgument;
 }
 #endif
+
+Status ModelVi::cost_output(const State& x, const Input& u, CostOutput* y) const {
+  const Real* arg[3] = {x.data(), u.data(), prm_.data()};
+  Real* res[1] = {y->data()};
+  if (VIRHC_FN(cost_output)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(y->data(), kNyc) ? Status::Ok : Status::ViNonFinite;
+}
+
+Status ModelVi::cost_jacobian(const State& x, const Input& u, CostJx* yx, CostJu* yu) const {
+  const Real* arg[3] = {x.data(), u.data(), prm_.data()};
+  Real* res[2] = {yx->data(), yu->data()};  // column-major both
+  if (VIRHC_FN(cost_jacobian)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  return all_finite(yx->data(), kNyc * kNx) && all_finite(yu->data(), kNyc * kNu) ? Status::Ok
+                                                                                 : Status::ViNonFinite;
+}
+
+Status ModelVi::cost_hessian_w(const State& x, const Input& u, const CostOutput& wy, MatA* hxx, MatB* hxu,
+                               MatUU* huu) const {
+  const Real* arg[4] = {x.data(), u.data(), wy.data(), prm_.data()};
+  Real* res[3] = {hxx->data(), hxu->data(), huu->data()};
+  if (VIRHC_FN(cost_hessian_w)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  const bool finite = all_finite(hxx->data(), kNx * kNx) && all_finite(hxu->data(), kNx * kNu) &&
+                      all_finite(huu->data(), kNu * kNu);
+  return finite ? Status::Ok : Status::ViNonFinite;
+}
 
 Status ModelVi::state_through(const Config& q_prev, const Config& q, State* x) const {
   // The state function's outputs p2 = D2 Ld(q1, q2), v2 = (u - rho1)/dt depend only on

@@ -97,6 +97,16 @@ class ModelVi {
                         MatUU* huu) const;
 
   /**
+   * @brief The cost output y(x, u) (the model's cost_output, default its tracked output at the
+   * head of x), its Jacobians and the Hessian of wy' y; the commanded input u, as the path
+   * constraints take it.
+   */
+  Status cost_output(const State& x, const Input& u, CostOutput* y) const;
+  Status cost_jacobian(const State& x, const Input& u, CostJx* yx, CostJu* yu) const;
+  Status cost_hessian_w(const State& x, const Input& u, const CostOutput& wy, MatA* hxx, MatB* hxu,
+                        MatUU* huu) const;
+
+  /**
    * @brief The state a trajectory through @p q_prev and then @p q has at @p q:
    * momentum D2 Ld(q_prev, q), kinematic velocity (q - q_prev)/dt (no solve needed).
    */

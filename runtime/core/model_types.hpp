@@ -10,7 +10,7 @@
 
 #include "virhc_model.h"
 
-static_assert(VIRHC_GENERATOR_VERSION == 3, "runtime written for generator version 3: regenerate or update");
+static_assert(VIRHC_GENERATOR_VERSION == 4, "runtime written for generator version 4: regenerate or update");
 
 #ifndef VIRHC_ACTUATOR_MODEL
 #define VIRHC_ACTUATOR_MODEL 1
@@ -52,6 +52,10 @@ static_assert(kNpc >= 0, "path constraint count");
 /** At least one entry: Eigen's fixed sizes need no zero-size special case where kNpc is 0. */
 constexpr int kNpcStorage = kNpc > 0 ? kNpc : 1;
 
+/** Entries of the cost output y(x, u, prm) the output cost weighs (virhc/codegen/cost_output.py). */
+constexpr int kNyc = VIRHC_NYC;
+static_assert(kNyc >= 1, "every model has a cost output (default: the tracked output)");
+
 using State = Eigen::Matrix<Real, kNx, 1>;
 using Input = Eigen::Matrix<Real, kNu, 1>;
 using Config = Eigen::Matrix<Real, kNq, 1>;
@@ -68,6 +72,10 @@ using ModelParams = Eigen::Matrix<Real, kNprm - 1, 1>;
 using PathValues = Eigen::Matrix<Real, kNpcStorage, 1>;
 using PathJx = Eigen::Matrix<Real, kNpcStorage, kNx>;
 using PathJu = Eigen::Matrix<Real, kNpcStorage, kNu>;
+/** The cost output's values, and its Jacobians by the state and the input. */
+using CostOutput = Eigen::Matrix<Real, kNyc, 1>;
+using CostJx = Eigen::Matrix<Real, kNyc, kNx>;
+using CostJu = Eigen::Matrix<Real, kNyc, kNu>;
 /** Parameters of the model's built-in reference (what CONFIGURE reference carries). */
 using ReferenceParams = Eigen::Matrix<Real, kNr, 1>;
 /** Unknowns of the reference map: [q, output multipliers, constraint multipliers]. */

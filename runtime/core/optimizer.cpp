@@ -82,7 +82,7 @@ Status Optimizer::set_horizon(int n) {
 Real Optimizer::total_cost() const {
   Real j = 0.0;
   for (int k = 0; k < n_; ++k) j += stage_cost(k, x_[k], u_[k]);
-  return j + terminal(x_[n_] - xref_[n_]);
+  return j + terminal_total(x_[n_]);
 }
 
 Real Optimizer::bound_violation() const {
@@ -203,6 +203,10 @@ void Optimizer::cost_gradients() {
   for (int k = 0; k < n_; ++k) {
     q_[k] = weights_.q.cwiseProduct(x_[k] - xref_[k]);
     r_[k] = weights_.r.cwiseProduct(u_[k] - uref_[k]);
+    if (output_on_) {
+      const OutputCostDerivatives gradient{&q_[k], &r_[k]};
+      output_cost(*vi_, weights_.y, x_[k], u_[k], xref_[k], uref_[k], gradient);
+    }
     if (barrier_.enabled) {
       const BarrierDerivatives gradient{&q_[k], &r_[k], nullptr, nullptr, nullptr, false};
       stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x_[k], u_[k], gradient);
@@ -212,6 +216,7 @@ void Optimizer::cost_gradients() {
     }
   }
   q_[n_] = terminal_gradient(x_[n_] - xref_[n_]);
+  add_terminal_output(&q_[n_], nullptr, false);
 }
 
 Status Optimizer::adjoint() {
@@ -235,6 +240,7 @@ Status Optimizer::descent(Method m) {
     p.setIdentity();
   } else {
     p = terminal_hessian();
+    add_terminal_output(nullptr, &p, m == Method::Newton);
   }
   State bvec = q_[n_];
   MatA qq;
@@ -253,6 +259,7 @@ Status Optimizer::descent(Method m) {
         qq = weights_.q.asDiagonal();
         s.setZero();
         rr = weights_.r.asDiagonal();
+        add_output_hessian(k, &qq, &s, &rr, false);  // Gauss-Newton: positive semidefinite
         // Exact, and positive semidefinite for the box bounds and affine path constraints.
         add_barrier_hessian(k, &qq, &s, &rr);
         break;
@@ -262,6 +269,7 @@ Status Optimizer::descent(Method m) {
         if (st != Status::Ok) return st;
         qq.diagonal() += weights_.q;
         rr.diagonal() += weights_.r;
+        add_output_hessian(k, &qq, &s, &rr, true);
         add_barrier_hessian(k, &qq, &s, &rr);
         break;
       }
@@ -305,7 +313,7 @@ Status Optimizer::project_trial(Real lam, Real* cost) {
     if (st != Status::Ok) return st;
     j += stage_cost(k, xt_[k], ut_[k]);
   }
-  *cost = j + terminal(xt_[n_] - xref_[n_]);
+  *cost = j + terminal_total(xt_[n_]);
   return Status::Ok;
 }
 
@@ -383,6 +391,7 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
 Status Optimizer::tracking_gains(Gain* out) const {
   if (!feasible_) return Status::BadArgument;
   MatA p = terminal_hessian();
+  add_terminal_output(nullptr, &p, false);
   const bool vfree = vi_->linearization_velocity_free();
   for (int k = n_ - 1; k >= 0; --k) {
     if (preempted(k)) return Status::Preempted;
@@ -390,7 +399,19 @@ Status Optimizer::tracking_gains(Gain* out) const {
     MatB b;
     const Status lin = vi_->linearize(x_[k], u_[k], w_[k], &a, &b);
     if (lin != Status::Ok) return lin;
-    const Status st = lqr_step_model(a, b, weights_.q, weights_.r, &p, &out[k], vfree, k > 0);
+    Status st;
+    if (output_on_) {
+      // The output cost's Gauss-Newton weights beside Q and R: an LQ step without linear terms.
+      MatA qq = weights_.q.asDiagonal();
+      MatB s = MatB::Zero();
+      MatUU rr = weights_.r.asDiagonal();
+      add_output_hessian(k, &qq, &s, &rr, false);
+      State bvec = State::Zero();
+      Input c;
+      st = lq_step_model(a, b, State::Zero(), Input::Zero(), qq, s, rr, &p, &bvec, &out[k], &c, vfree, k > 0);
+    } else {
+      st = lqr_step_model(a, b, weights_.q, weights_.r, &p, &out[k], vfree, k > 0);
+    }
     if (st != Status::Ok) return st;
   }
   return Status::Ok;

@@ -15,6 +15,10 @@
  * constraints c(x, u) <= 0 (path_barrier.hpp, with them): relaxed log barriers in the running
  * cost with exact gradient and Hessian, eps lowered each time the iteration converges until
  * eps_final (docs/constraints.md).
+ *
+ * Optional output costs (output_cost.hpp, on when a weight of CostWeights::y or y_terminal is
+ * nonzero): their gradient in every direction, their Gauss-Newton Hessian in the quasi-Newton
+ * and Newton models, and the Newton model adds the output's own curvature, as it adds the VI's.
  */
 #pragma once
 
@@ -24,6 +28,7 @@
 #include "cost.hpp"
 #include "input_barrier.hpp"
 #include "model.hpp"
+#include "output_cost.hpp"
 #include "path_barrier.hpp"
 #include "preempt.hpp"
 
@@ -81,7 +86,11 @@ class Optimizer {
   Status set_horizon(int n);
   int horizon() const { return n_; }
 
-  void set_weights(const CostWeights& w) { weights_ = w; }
+  void set_weights(const CostWeights& w) {
+    weights_ = w;
+    output_on_ = output_cost_on(w.y);
+    terminal_output_on_ = output_cost_on(w.y_terminal);
+  }
   const CostWeights& weights() const { return weights_; }
   void set_tolerance(Real tol) { tolerance_ = tol; }
   void set_armijo(const ArmijoSettings& a) { armijo_ = a; }
@@ -157,7 +166,8 @@ class Optimizer {
   Status project_trial(Real lam, Real* cost);
   /** @brief Stage cost: tracking plus, when on, the barriers at the current eps. */
   Real stage_cost(int k, const State& x, const Input& u) const {
-    const Real j = running_cost(weights_, x - xref_[k], u - uref_[k]);
+    Real j = running_cost(weights_, x - xref_[k], u - uref_[k]);
+    if (output_on_) j += output_cost(*vi_, weights_.y, x, u, xref_[k], uref_[k]);
     if (!barrier_.enabled) return j;
     const Real jb = j + stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x, u);
     if constexpr (kNpc > 0) {
@@ -173,6 +183,27 @@ class Optimizer {
     if constexpr (kNpc > 0) {
       if (barrier_.path_constraints) stage_path_barrier(*vi_, barrier_, eps_, x_[k], u_[k], hessian);
     }
+  }
+  /** @brief Adds the output cost's Hessian at stage @p k (Gauss-Newton; @p exact: with its curvature). */
+  void add_output_hessian(int k, MatA* qq, MatB* s, MatUU* rr, bool exact) const {
+    if (!output_on_) return;
+    const OutputCostDerivatives hessian{nullptr, nullptr, qq, s, rr, exact};
+    output_cost(*vi_, weights_.y, x_[k], u_[k], xref_[k], uref_[k], hessian);
+  }
+  /**
+   * @brief The whole terminal cost at @p xn: the state's and, when on, the output's. The
+   * terminal cost output takes the last reference input (x_N has no input of its own).
+   */
+  Real terminal_total(const State& xn) const {
+    const Real j = terminal(xn - xref_[n_]);
+    if (!terminal_output_on_) return j;
+    return j + output_cost(*vi_, weights_.y_terminal, xn, uref_[n_ - 1], xref_[n_], uref_[n_ - 1]);
+  }
+  /** @brief Adds the terminal output cost's gradient and Hessian at x_N (when on). */
+  void add_terminal_output(State* g, MatA* h, bool exact) const {
+    if (!terminal_output_on_) return;
+    const OutputCostDerivatives d{g, nullptr, h, nullptr, nullptr, exact};
+    output_cost(*vi_, weights_.y_terminal, x_[n_], uref_[n_ - 1], xref_[n_], uref_[n_ - 1], d);
   }
   /** @brief The terminal cost, its gradient and its Hessian at x_N - xref_N = @p e. */
   Real terminal(const State& e) const {
@@ -199,6 +230,8 @@ class Optimizer {
   PreemptFn preempt_ = nullptr;
   int n_ = 0;
   CostWeights weights_;
+  bool output_on_ = false;           ///< a nonzero weight in weights_.y
+  bool terminal_output_on_ = false;  ///< a nonzero weight in weights_.y_terminal
   Real tolerance_ = 1e-6;
   ArmijoSettings armijo_;
   InputBounds bounds_;

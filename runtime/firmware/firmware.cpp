@@ -121,7 +121,7 @@ void refuse_value(const proto::Packet& p, const proto::Refusal& why) {
 void send_ack(const proto::Packet& p) { send(proto::Ack{static_cast<std::uint8_t>(p.type), p.seq}, p.seq); }
 
 // INFO: what a host needs to talk to this build (the message sizes follow from the dims).
-static_assert(proto::Info::kFieldCount == 19, "an INFO field was added: fill it in info()");
+static_assert(proto::Info::kFieldCount == 20, "an INFO field was added: fill it in info()");
 proto::Info info() {
   proto::Info i{};
   i.protocol_version = proto::kVersion;
@@ -133,6 +133,7 @@ proto::Info info() {
   i.nu = static_cast<std::uint8_t>(proto::kNu);
   i.ny = static_cast<std::uint8_t>(proto::kNy);
   i.nr = static_cast<std::uint8_t>(proto::kNr);
+  i.nyc = static_cast<std::uint8_t>(proto::kNyc);
   i.horizon_capacity = static_cast<std::uint16_t>(kMaxHorizon);
   i.reference_capacity = static_cast<std::uint16_t>(kMaxStreamPoints);
   i.target = static_cast<std::uint8_t>(g_target);

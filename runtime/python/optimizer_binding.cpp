@@ -113,7 +113,8 @@ double num(nb::dict d, const char* key, double dflt) { return d.contains(key) ? 
  */
 nb::dict optimize(double dt, const In& x0a, const In& qa, const In& ra, const In& pa, const In& xrefa,
                   const In& urefa, const In& guessa, double tol, int first_method, int first_iterations, int method,
-                  int max_iterations, nb::object bounds, nb::object servo_tau) {
+                  int max_iterations, nb::object bounds, nb::object servo_tau, nb::object y_weight,
+                  nb::object y_weight_terminal) {
   ModelVi& v = vi();
   v.set_params(params_at(dt));
   v.set_servo_tau(Input::Zero());
@@ -125,6 +126,9 @@ nb::dict optimize(double dt, const In& x0a, const In& qa, const In& ra, const In
   CostWeights w;
   w.q = take_eigen<State>(qa, "q");
   w.r = take_eigen<Input>(ra, "r");
+  if (!y_weight.is_none()) w.y = take_eigen<CostOutput>(nb::cast<In>(y_weight), "y_weight");
+  if (!y_weight_terminal.is_none())
+    w.y_terminal = take_eigen<CostOutput>(nb::cast<In>(y_weight_terminal), "y_weight_terminal");
   // p: the terminal weight's diagonal (nx numbers) or the whole matrix (nx x nx, row-major).
   const bool full_p = pa.size() == static_cast<std::size_t>(kNx * kNx);
   if (full_p) {
@@ -335,6 +339,26 @@ nb::dict path_barrier(double dt, const In& xa, const In& ua, double eps, double 
   }
 }
 
+/** One stage's output cost (output_cost.hpp) with weights @p wa: {f, gx, gu, hxx, hxu, huu}. */
+nb::dict stage_output_cost(double dt, const In& xa, const In& ua, const In& xrefa, const In& urefa, const In& wa,
+                           bool exact) {
+  ModelVi& v = vi();
+  v.set_params(params_at(dt));
+  v.set_servo_tau(Input::Zero());
+  OutputCostDerivatives out;
+  StageTerms t;
+  out.gx = &t.gx;
+  out.gu = &t.gu;
+  out.hxx = &t.hxx;
+  out.hxu = &t.hxu;
+  out.huu = &t.huu;
+  out.exact = exact;
+  const double f = output_cost(v, take_eigen<CostOutput>(wa, "w"), take_eigen<State>(xa, "x"),
+                               take_eigen<Input>(ua, "u"), take_eigen<State>(xrefa, "xref"),
+                               take_eigen<Input>(urefa, "uref"), out);
+  return t.dict(f);
+}
+
 std::uint64_t now_ns() {
   timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -401,9 +425,10 @@ void bind_optimizer(nb::module_& m) {
   m.def("optimize", &optimize, nb::arg("dt"), nb::arg("x0"), nb::arg("q"), nb::arg("r"), nb::arg("p"),
         nb::arg("xref"), nb::arg("uref"), nb::arg("guess"), nb::arg("tol"), nb::arg("first_method") = 1,
         nb::arg("first_iterations") = 2, nb::arg("method") = 2, nb::arg("max_iterations") = 50,
-        nb::arg("bounds") = nb::none(), nb::arg("servo_tau") = nb::none(),
+        nb::arg("bounds") = nb::none(), nb::arg("servo_tau") = nb::none(), nb::arg("y_weight") = nb::none(),
+        nb::arg("y_weight_terminal") = nb::none(),
         "optimize(dt, x0, q, r, p, xref, uref, guess, tol, first_method, first_iterations, method, max_iterations, "
-        "bounds=None, servo_tau=None) -> {start, iterations: [{iteration, method, cost, dcost, trials, converged, "
+        "bounds=None, servo_tau=None, y_weight=None, y_weight_terminal=None) -> {start, iterations: [{iteration, method, cost, dcost, trials, converged, "
         "status, barrier_lowered, eps}], status, X, U, violation, done}. p: the terminal weight's diagonal, or "
         "the whole nx x nx matrix; methods: 0 steepest, 1 quasi, 2 newton; "
         "bounds: a dict of umin, umax, speed, accel, eps_start, eps_final, eps_factor, delta_per_eps, margin, path "
@@ -414,6 +439,11 @@ void bind_optimizer(nb::module_& m) {
   m.def("barrier", &barrier, nb::arg("dt"), nb::arg("x"), nb::arg("u"), nb::arg("umin"), nb::arg("umax"),
         nb::arg("speed"), nb::arg("accel"), nb::arg("eps"), nb::arg("delta_per_eps"), nb::arg("margin"),
         "barrier(dt, x, u, umin, umax, speed, accel, eps, delta_per_eps, margin) -> {f, gx, gu, hxx, hxu, huu}");
+  m.attr("cost_outputs") = kNyc;
+  m.def("output_cost", &stage_output_cost, nb::arg("dt"), nb::arg("x"), nb::arg("u"), nb::arg("xref"),
+        nb::arg("uref"), nb::arg("w"), nb::arg("exact"),
+        "output_cost(dt, x, u, xref, uref, w, exact) -> {f, gx, gu, hxx, hxu, huu}: one stage's output cost "
+        "1/2 |y(x, u) - y(xref, uref)|_diag(w)^2 (exact: with the output's curvature, else Gauss-Newton)");
   m.attr("path_constraints") = kNpc;
   m.def("path_barrier", &path_barrier, nb::arg("dt"), nb::arg("x"), nb::arg("u"), nb::arg("eps"),
         nb::arg("delta_per_eps"), nb::arg("margin"),

@@ -35,7 +35,7 @@ namespace virhc_py {
 namespace {
 
 constexpr int NX = DIM(NX), NU = DIM(NU), NW = DIM(NW), NPRM = DIM(NPRM);
-constexpr int NQ = DIM(NQ), NY = DIM(NY), NREF = DIM(NREF);
+constexpr int NQ = DIM(NQ), NY = DIM(NY), NREF = DIM(NREF), NYC = DIM(NYC);
 
 using Fn = int (*)(const double**, double**, int*, double*, int);
 
@@ -258,6 +258,38 @@ void bind_vi(nb::module_& m) {
   m.attr("ny") = NY;
   m.attr("nref") = NREF;
   m.attr("nprm") = NPRM;
+  m.attr("nyc") = NYC;
+  m.def("cost_output", [](const In& x, const In& u, const In& p) {
+    auto xv = arg<NX>(x, "x");
+    auto uv = arg<NU>(u, "u");
+    auto pv = arg<NPRM>(p, "prm");
+    double y[NYC];
+    const double* a[3] = {xv.v, uv.v, pv.v};
+    double* o[1] = {y};
+    FN(cost_output)(a, o, nullptr, nullptr, 0);
+    return give(y, {NYC});
+  }, "cost_output(x, u, prm) -> y: the cost output the output cost weighs");
+  m.def("cost_jacobian", [](const In& x, const In& u, const In& p) {
+    auto xv = arg<NX>(x, "x");
+    auto uv = arg<NU>(u, "u");
+    auto pv = arg<NPRM>(p, "prm");
+    double yx[NYC * NX], yu[NYC * NU];
+    const double* a[3] = {xv.v, uv.v, pv.v};
+    double* o[2] = {yx, yu};
+    FN(cost_jacobian)(a, o, nullptr, nullptr, 0);
+    return nb::make_tuple(give_colmajor(yx, NYC, NX), give_colmajor(yu, NYC, NU));
+  }, "cost_jacobian(x, u, prm) -> (Yx, Yu)");
+  m.def("cost_hessian_w", [](const In& x, const In& u, const In& wy, const In& p) {
+    auto xv = arg<NX>(x, "x");
+    auto uv = arg<NU>(u, "u");
+    auto wv = arg<NYC>(wy, "wy");
+    auto pv = arg<NPRM>(p, "prm");
+    double hxx[NX * NX], hxu[NX * NU], huu[NU * NU];
+    const double* a[4] = {xv.v, uv.v, wv.v, pv.v};
+    double* o[3] = {hxx, hxu, huu};
+    FN(cost_hessian_w)(a, o, nullptr, nullptr, 0);
+    return nb::make_tuple(give_colmajor(hxx, NX, NX), give_colmajor(hxu, NX, NU), give_colmajor(huu, NU, NU));
+  }, "cost_hessian_w(x, u, wy, prm) -> (Hxx, Hxu, Huu): the second derivatives of wy' y(x, u)");
   m.def("guess", [](const In& x, const In& u, const In& p) {
     auto xv = arg<NX>(x, "x");
     auto uv = arg<NU>(u, "u");

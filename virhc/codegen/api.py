@@ -260,6 +260,28 @@ class DiscreteModel:
                                      self.prm)
         return tuple(np.asarray(h) for h in out)
 
+    # --- the cost output y(x, u) (virhc/codegen/cost_output.py) -------------------------------
+    @property
+    def nyc(self) -> int:
+        """Entries of the cost output (default: the tracked outputs)."""
+        return self.model.ny_cost
+
+    def cost_output(self, x, u) -> np.ndarray:
+        """``y(x, u)`` (nyc): the output the output cost weighs."""
+        out = self.fn.cost.output(_vec(x, self.nx, "x"), _vec(u, self.nu, "u"), self.prm)
+        return np.asarray(out).reshape(-1)
+
+    def cost_jacobian(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        """``(dy/dx, dy/du)``: (nyc x nx, nyc x nu)."""
+        yx, yu = self.fn.cost.jacobian(_vec(x, self.nx, "x"), _vec(u, self.nu, "u"), self.prm)
+        return np.asarray(yx).reshape(self.nyc, self.nx), np.asarray(yu).reshape(self.nyc, self.nu)
+
+    def cost_hessian_w(self, x, u, wy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Second derivatives ``(Hxx, Hxu, Huu)`` of ``wy' y(x, u)``."""
+        out = self.fn.cost.hessian_w(_vec(x, self.nx, "x"), _vec(u, self.nu, "u"), _vec(wy, self.nyc, "wy"),
+                                     self.prm)
+        return tuple(np.asarray(h) for h in out)
+
 
 def load_model(name: str, dt: float = 0.1, **params: float) -> DiscreteModel:
     """The shipped model ``name`` at step ``dt``; keyword arguments override parameters."""

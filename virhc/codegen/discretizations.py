@@ -61,6 +61,7 @@ import casadi as ca
 
 from .model import MechanicalModel
 from .vi import Dims, VIFunctions, _reference_functions, build_vi
+from .cost_output import cost_functions
 from .path_constraints import path_functions
 
 DISCRETIZATIONS = ("vi", "vi-left", "euler", "rk4")
@@ -269,7 +270,8 @@ def build_explicit(model: MechanicalModel, method: str) -> VIFunctions:
     residual_fn = ca.Function(f"{name}_vi_residual", args, [residual], names, ["R"])
     ref = _reference_functions(model, dims, prm, p, constraints)
     return VIFunctions(dims, guess, newton, state, linearize, hessian_z, rest_state, energy,
-                       constraint, momentum, residual_fn, *ref, path=path_functions(model))
+                       constraint, momentum, residual_fn, *ref, path=path_functions(model),
+                       cost=cost_functions(model))
 
 
 def load(name_or_model, discretization: str = "vi", dt: float = 0.1, **params: float):

@@ -9,8 +9,9 @@ For model ``<name>`` three files are written:
   parameters, Newton settings, the model hash and the generator version, and the
   model's controller facts: names and units, input limits, the measured
   configurations and their default noise, plausibility bounds, and the number of path
-  constraints (``<NAME>_PATH_CONSTRAINTS``, 0 without; their functions are the last ones of
-  ``<name>_vi.c``: :mod:`virhc.codegen.path_constraints`).
+  constraints (``<NAME>_PATH_CONSTRAINTS``, 0 without; their functions follow the VI's in
+  ``<name>_vi.c``: :mod:`virhc.codegen.path_constraints`) and the size and names of the cost
+  output (``<NAME>_NYC``; its functions are the last ones: :mod:`virhc.codegen.cost_output`).
 
 Output is a pure function of the model and the pinned CasADi version: no
 timestamps, no paths, so regenerating is byte-identical.
@@ -232,6 +233,10 @@ def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "
         define("PATH_CONSTRAINT_NAMES", _array(_c_string(n) for n in pc.names))
         define("PATH_CONSTRAINT_SCALES", _array(_c_double(v) for v in pc.scales),
                "the barrier's slack is -c / scale")
+    lines += ["", "/* The cost output y(x, u, prm) the output cost weighs (virhc/codegen/cost_output.py; "
+              "default: the tracked output). */"]
+    define("NYC", model.ny_cost, "cost outputs: the length of CONFIGURE y_weight")
+    define("COST_OUTPUT_NAMES", _array(_c_string(n) for n in model.cost_outputs))
     lines += ["", f"#endif /* {guard} */", ""]
     return "\n".join(lines)
 
@@ -239,7 +244,7 @@ def dims_header(model: MechanicalModel, fn: VIFunctions, discretization: str = "
 def _casadi_sources(model: MechanicalModel, fn: VIFunctions) -> dict[str, str]:
     stem = f"{model.name}_vi"
     cg = ca.CodeGenerator(stem, _CODEGEN_OPTIONS)
-    for f in fn.emitted():  # the path constraints' last (VIFunctions.path)
+    for f in fn.emitted():  # the path constraints' and the cost output's last (VIFunctions)
         cg.add(f)
     with tempfile.TemporaryDirectory() as tmp:
         cg.generate(tmp + "/")

@@ -46,7 +46,11 @@ model still works; docs/models.md explains each one):
 * ``path_constraints``: inequalities ``c(q, u, prm) <= 0`` on each stage's configuration and
   input (:class:`PathConstraints`: the function, a name and a scale per entry), which RHC keeps
   by barriers when its constraints are on (CONFIGURE flags input_bounds; docs/constraints.md).
-  Default: none.
+  Default: none;
+* ``cost_output``: the output the optimizer's output cost ``1/2 |y(x, u) - y_ref|_W^2`` weighs
+  (:class:`CostOutput`: a function of the VI state and the input, and a name per entry; CONFIGURE
+  ``y_weight`` / ``y_weight_terminal`` are W's and W_N's diagonals). Default: the tracked output
+  ``output(q)``.
 """
 from __future__ import annotations
 
@@ -148,6 +152,32 @@ class PathConstraints:
 
 
 @dataclass(frozen=True)
+class CostOutput:
+    """The output ``y = function(x, u, prm)`` the optimizer's output cost weighs.
+
+    ``x = [q (nq, dynamic first), p (the dynamic configurations' momenta), v (the kinematic
+    configurations' velocities)]`` is the VI state of one stage and ``u`` its input (kinematic
+    configurations at the next step, then force inputs); ``prm`` the parameter dict. ``names``
+    identifies each entry. The cost's reference is this output along the reference trajectory
+    (docs/models.md), so an entry that is a tracked output is held to the output reference.
+    """
+
+    function: Callable[[Expr, Expr, ParamDict], Expr]
+    names: Sequence[str]
+
+    def __post_init__(self) -> None:
+        names = tuple(self.names)
+        if not names:
+            raise ValueError("cost_output needs at least one entry (leave it None for the tracked output)")
+        bad = [n for n in names if not (isinstance(n, str) and n.isidentifier())]
+        if bad:
+            raise ValueError(f"cost output names must be identifiers, got {bad}")
+        if len(set(n.upper() for n in names)) != len(names):
+            raise ValueError(f"cost output names must be unique (ignoring case), got {list(names)}")
+        object.__setattr__(self, "names", names)
+
+
+@dataclass(frozen=True)
 class MechanicalModel:
     """An immutable description of a mechanical system (see module docstring)."""
 
@@ -187,6 +217,8 @@ class MechanicalModel:
     output_range: Dict[str, Tuple[float, float]] = field(default_factory=dict)
     # Inequalities c(q, u, prm) <= 0 on every stage of a plan (PathConstraints; default: none).
     path_constraints: Optional[PathConstraints] = None
+    # The output the optimizer's output cost weighs (CostOutput; default: the tracked output).
+    cost_output: Optional[CostOutput] = None
 
     def __post_init__(self) -> None:
         if not self.name.isidentifier() or not self.name.islower():
@@ -227,8 +259,11 @@ class MechanicalModel:
             unknown = sorted(set(keys) - allowed)
             if unknown:
                 raise ValueError(f"{where}: {what} names unknown {unknown}; allowed: {sorted(allowed)}")
+        if self.cost_output is not None and not isinstance(self.cost_output, CostOutput):
+            raise ValueError(f"{where}: cost_output must be a CostOutput, got {type(self.cost_output).__name__}")
         sizes = {"q_diag": self.nx, "p_diag": self.nx, "proc_std": self.nx, "r_diag": self.nu,
-                 "meas_std": self.nq, "rate_hz": 1, "horizon": 1}
+                 "meas_std": self.nq, "rate_hz": 1, "horizon": 1,
+                 "y_weight": self.ny_cost, "y_weight_terminal": self.ny_cost}
         for key, values in self.tuning.items():
             if key not in sizes:
                 raise ValueError(f"{where}: tuning names unknown {key!r}; allowed: {sorted(sizes)}")
@@ -267,6 +302,12 @@ class MechanicalModel:
             if n_expr != n_given:
                 raise ValueError(f"{where}: path_constraints function has {n_expr} entries but "
                                  f"{n_given} names {list(self.path_constraints.names)}")
+        if self.cost_output is not None:
+            n_expr = int(self.cost_output_expr(ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu),
+                                               self.symbolic_params()[1]).numel())
+            if n_expr != len(self.cost_output.names):
+                raise ValueError(f"{where}: cost_output function has {n_expr} entries but "
+                                 f"{len(self.cost_output.names)} names {list(self.cost_output.names)}")
         for s_ in list(self.units.values()) + list(self.meanings.values()) + [self.description]:
             if "\n" in s_ or '"' in s_ or "\\" in s_ or "*/" in s_:
                 raise ValueError(f"{where}: units, meanings and description are one line "
@@ -407,6 +448,22 @@ class MechanicalModel:
             return ca.SX(0, 1)
         return ca.vec(ca.SX(self.path_constraints.function(q, u, p)))
 
+    @property
+    def cost_outputs(self) -> list[str]:
+        """Names of the cost output's entries (default: the tracked outputs)."""
+        return list(self.cost_output.names) if self.cost_output is not None else self.outputs
+
+    @property
+    def ny_cost(self) -> int:
+        """Entries of the cost output (the length of CONFIGURE y_weight)."""
+        return len(self.cost_outputs)
+
+    def cost_output_expr(self, x: Expr, u: Expr, p: ParamDict) -> Expr:
+        """The cost output ``y(x, u, prm)`` as a column (default: the tracked output at ``x[:nq]``)."""
+        if self.cost_output is None:
+            return self.output_expr(x[:self.nq], p)
+        return ca.vec(ca.SX(self.cost_output.function(x, u, p)))
+
     def limit(self, name: str) -> KinematicLimits:
         """The limits of input ``name`` (unlimited if not given)."""
         if name not in self.inputs:
@@ -454,6 +511,14 @@ class MechanicalModel:
         expr = self.path_constraint_expr(ca.SX.sym("q", self.nq), ca.SX.sym("u", self.nu), p)
         return ["path_constraints:" + ",".join(f"{n}/{s!r}" for n, s in zip(pc.names, pc.scales)) + "=" + str(expr)]
 
+    def _cost_output_text(self, p: ParamDict) -> list[str]:
+        """The cost output's line of the hash; none for the default (the tracked output, already
+        hashed), so the hash of a model without its own cost output is what it always was."""
+        if self.cost_output is None:
+            return []
+        expr = self.cost_output_expr(ca.SX.sym("x", self.nx), ca.SX.sym("u", self.nu), p)
+        return ["cost_output:" + ",".join(self.cost_output.names) + "=" + str(expr)]
+
     def fingerprint(self, discretization: str = "vi") -> str:
         """A hash of the model's symbolic content, names, defaults and controller facts.
 
@@ -490,6 +555,6 @@ class MechanicalModel:
             "units:" + ",".join(f"{n}={self.units.get(n, '')}" for n in self._described_names()),
             "meanings:" + "|".join(f"{n}={self.meanings.get(n, '')}"
                                    for n in self._described_names()),
-        ] + self._path_constraints_text(p)
+        ] + self._path_constraints_text(p) + self._cost_output_text(p)
             + ([] if discretization == "vi" else [f"discretization:{discretization}"]))
         return hashlib.sha256(text.encode()).hexdigest()[:16]

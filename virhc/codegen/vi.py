@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from .model import MechanicalModel
+from .cost_output import CostFunctions, cost_functions
 from .path_constraints import PathFunctions, path_functions
 
 
@@ -106,13 +107,17 @@ class VIFunctions:
     # The path constraints' functions (virhc/codegen/path_constraints.py), None without; emitted
     # last, so nothing generated before them changes.
     path: PathFunctions | None = None
+    # The cost output's functions (virhc/codegen/cost_output.py), every model's; emitted after the
+    # path constraints', so nothing generated before them changes.
+    cost: CostFunctions | None = None
 
     def emitted(self) -> list[ca.Function]:
         """The functions that go into generated C, in file order."""
         return [self.guess, self.newton, self.state, self.linearize, self.hessian_z,
                 self.rest_state, self.output, self.output_jacobian, self.reference_guess,
                 self.reference_kkt, self.reference_newton, self.rest_output, self.builtin_reference
-                ] + ([] if self.path is None else self.path.emitted())
+                ] + ([] if self.path is None else self.path.emitted()) + (
+                    [] if self.cost is None else self.cost.emitted())
 
 
 def _sym(name: str, n: int) -> ca.SX:
@@ -245,7 +250,8 @@ def build_vi(model: MechanicalModel, force_split: str = "symmetric") -> VIFuncti
     residual_fn = ca.Function(f"{name}_vi_residual", [x, u, w, prm], [residual], ["x", "u", "w", "prm"], ["R"])
     ref = _reference_functions(model, dims, prm, p, constraints)
     return VIFunctions(dims, guess, newton, state, linearize, hessian_z, rest_state, energy,
-                       constraint, momentum, residual_fn, *ref, path=path_functions(model))
+                       constraint, momentum, residual_fn, *ref, path=path_functions(model),
+                       cost=cost_functions(model))
 
 
 def _reference_functions(model: MechanicalModel, dims: Dims, prm: ca.SX, p, constraints):

@@ -75,7 +75,7 @@ def check_info(info: Any, model: MechanicalModel, discretization: str = "vi") ->
         raise ModelMismatch(f"the firmware's parameters are {info.param_names!r}, the model description's "
                             f"{','.join(model.params)!r}")
     dims = model_dims(model)
-    got = {k: getattr(info, k) for k in ("nq", "nx", "nu", "ny", "nr")}
+    got = {k: getattr(info, k) for k in ("nq", "nx", "nu", "ny", "nr", "nyc")}
     want = {k: dims[k] for k in got}
     if got != want:
         raise LinkError(f"the firmware's model sizes are {got}; the host's for {model.name!r} are {want}")

@@ -245,7 +245,7 @@ class Codec:
             raise ProtocolError("bad_length", f"{cls.TYPE.name} payload is {n} bytes, expected {st.size}")
         return _from_flat(cls, st.unpack(payload))
 
-    _SIZES = ("nq", "nx", "nu", "ny", "nr")
+    _SIZES = ("nq", "nx", "nu", "ny", "nr", "nyc")
 
     def _info_of_another_model(self, cls: type, payload: bytes) -> Any | None:
         """INFO of a firmware of other sizes, decoded with the sizes it reports itself (they come

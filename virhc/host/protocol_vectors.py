@@ -55,11 +55,12 @@ def good_messages() -> list[tuple[str, int, Any]]:
         p_diag=(2.2, 2.3, 3.3, 4.4, 6.6, 7.7, 8.8, 9.9),
         limits=(0.13, 0.17, 0.19, 0.23, 0.29, 0.31),
         reference=(0.37, 0.41, 0.43, 0.47, 0.53), meas_std=(0.59, 0.61, 0.67, 0.71),
-        proc_std=(0.73, 0.79, 0.83, 0.89, 0.97, 0.05, 0.15, 0.35), watchdog_s=0.45)
+        proc_std=(0.73, 0.79, 0.83, 0.89, 0.97, 0.05, 0.15, 0.35), watchdog_s=0.45,
+        y_weight=(1.9, 2.9), y_weight_terminal=(3.9, 4.9))
     return [
         ("hello", 1, p.Hello()),
         ("info", 1, p.Info(protocol_version=p.VERSION, generator_version=1, model_name="example",
-                           model_hash=0xB94BB8712EC8D863, nq=4, nx=8, nu=2, ny=2, nr=5,
+                           model_hash=0xB94BB8712EC8D863, nq=4, nx=8, nu=2, ny=2, nr=5, nyc=2,
                            horizon_capacity=64, reference_capacity=1024, target=1,
                            workspace_m=5.0, plausible_margin_m=0.25, param_names="m,g,c,h0",
                            input_min=(-1.0, 0.3), input_max=(1.0, 1.5), input_speed_max=(3.0, 2.0),
@@ -71,7 +72,8 @@ def good_messages() -> list[tuple[str, int, Any]]:
             p_diag=(1000.0, 1000.0, 10.0, 10.0, 1.0, 1.0, 0.1, 0.1),
             limits=(-0.6, 0.6, 0.3, 1.2, 0.4, 0.25), reference=(0.2, 0.15, 4.0, 12.0, 0.7),
             meas_std=(0.002, 0.002, 0.0005, 0.0005),
-            proc_std=(1e-4, 1e-4, 1e-4, 1e-4, 1e-3, 1e-3, 1e-2, 1e-2), watchdog_s=0.5)),
+            proc_std=(1e-4, 1e-4, 1e-4, 1e-4, 1e-3, 1e-3, 1e-2, 1e-2), watchdog_s=0.5,
+            y_weight=(50.0, 40.0), y_weight_terminal=(5.0, 4.0))),
         ("configure_cobs_split", 0x55, split),
         ("start", 3, p.Start()),
         ("started", 3, p.Started(controller=4, status=0, iterations=37, cost=12.5,

@@ -17,6 +17,10 @@ Optional box bounds on the inputs and the model's path constraints ``c(x, u) <= 
 relaxed log barriers added to the running cost with their exact gradient and Hessian, and a
 continuation that lowers their weight ``eps`` each time the iteration converges, down to
 ``eps_final`` (docs/constraints.md).
+
+Optional output costs ``1/2 |y(x, u) - y_ref|_W^2`` on the model's cost output (:class:`OutputCost`,
+the twin of ``runtime/core/output_cost.hpp``): their gradient everywhere, their Gauss-Newton
+Hessian in the quasi-Newton and Newton models, and the output's own curvature in Newton's.
 """
 from __future__ import annotations
 
@@ -33,30 +37,91 @@ ARMIJO_MAX_TRIALS = 30
 
 
 @dataclass
+class OutputCost:
+    """``sum_k 1/2|y(x_k, u_k) - y(xref_k, uref_k)|_W^2 + 1/2|y(x_N, u*) - y(xref_N, u*)|_{W_N}^2``.
+
+    ``y`` is the model's cost output (:meth:`virhc.codegen.DiscreteModel.cost_output`), ``W`` and
+    ``W_N`` the diagonals (CONFIGURE ``y_weight``, ``y_weight_terminal``); the terminal term takes
+    the last reference input ``u* = uref_{N-1}``. A weight vector of zeros is no term at all.
+    """
+
+    model: object  # a DiscreteModel
+    W: np.ndarray
+    W_N: np.ndarray
+
+    def stage(self, w, x, u, xr, ur, exact: bool):
+        """``(f, gx, gu, hxx, hxu, huu)`` of one term with weights ``w``: Gauss-Newton Hessian, plus
+        the output's curvature ``sum_i (W e)_i Hess y_i`` when ``exact``."""
+        m = self.model
+        e = m.cost_output(x, u) - m.cost_output(xr, ur)
+        we = w * e
+        yx, yu = m.cost_jacobian(x, u)
+        hxx, hxu, huu = yx.T @ (w[:, None] * yx), yx.T @ (w[:, None] * yu), yu.T @ (w[:, None] * yu)
+        if exact:
+            cxx, cxu, cuu = m.cost_hessian_w(x, u, we)
+            hxx, hxu, huu = hxx + cxx, hxu + cxu, huu + cuu
+        return 0.5 * float(e @ we), yx.T @ we, yu.T @ we, hxx, hxu, huu
+
+    def running_on(self) -> bool:
+        return bool(np.any(self.W != 0))
+
+    def terminal_on(self) -> bool:
+        return bool(np.any(self.W_N != 0))
+
+
+@dataclass
 class QuadraticCost:
-    """``J = sum_k 1/2|x_k - xref_k|_Q^2 + 1/2|u_k - uref_k|_R^2 + 1/2|x_N - xref_N|_P^2``."""
+    """``J = sum_k 1/2|x_k - xref_k|_Q^2 + 1/2|u_k - uref_k|_R^2 + 1/2|x_N - xref_N|_P^2``, plus the
+    output cost when ``output`` is given."""
 
     Q: np.ndarray
     R: np.ndarray
     P: np.ndarray
     xref: np.ndarray  # (N+1, nx)
     uref: np.ndarray  # (N, nu)
+    output: OutputCost | None = None
 
     @property
     def horizon(self) -> int:
         return len(self.uref)
 
+    def _output_terms(self, X, U, exact: bool):
+        """Per stage k < N the output cost's terms, then the terminal's (None where off)."""
+        o, N = self.output, len(U)
+        if o is None:
+            return [None] * (N + 1)
+        run = [o.stage(o.W, X[k], U[k], self.xref[k], self.uref[k], exact) if o.running_on() else None
+               for k in range(N)]
+        last = self.uref[N - 1]
+        term = o.stage(o.W_N, X[N], last, self.xref[N], last, exact) if o.terminal_on() else None
+        return run + [term]
+
     def total(self, X: np.ndarray, U: np.ndarray) -> float:
         dx, du = X - self.xref, U - self.uref
         running = np.einsum("ki,ij,kj->", dx[:-1], self.Q, dx[:-1]) + np.einsum("ki,ij,kj->", du, self.R, du)
-        return 0.5 * float(running + dx[-1] @ self.P @ dx[-1])
+        j = 0.5 * float(running + dx[-1] @ self.P @ dx[-1])
+        return j + sum(t[0] for t in self._output_terms(X, U, False) if t is not None)
 
     def gradients(self, X, U) -> tuple[np.ndarray, np.ndarray]:
         """``(q, r)``: ``q_k = l_x`` for k < N and ``q_N = m_x``; ``r_k = l_u``."""
         dx = X - self.xref
         q = dx @ self.Q.T
         q[-1] = self.P @ dx[-1]
-        return q, (U - self.uref) @ self.R.T
+        r = (U - self.uref) @ self.R.T
+        for k, t in enumerate(self._output_terms(X, U, False)):
+            if t is not None:
+                q[k] += t[1]
+                if k < len(U):
+                    r[k] += t[2]
+        return q, r
+
+    def output_hessians(self, X, U, exact: bool):
+        """Per stage ``(hxx, hxu, huu)`` of the output cost and the terminal ``hxx`` (zeros where off)."""
+        nx, nu = X.shape[1], U.shape[1]
+        zero = (np.zeros((nx, nx)), np.zeros((nx, nu)), np.zeros((nu, nu)))
+        terms = self._output_terms(X, U, exact)
+        stages = [zero if t is None else t[3:] for t in terms[:-1]]
+        return stages, (zero[0] if terms[-1] is None else terms[-1][3])
 
 
 def relaxed_log(z: float, delta: float) -> tuple[float, float, float]:
@@ -335,8 +400,11 @@ class ProjectionOptimizer:
         if method == "steepest":
             return [np.eye(nx)] * N, [np.zeros((nx, nu))] * N, [np.eye(nu)] * N, np.eye(nx)
         bh = self._barrier_hessians()  # exact and positive semidefinite: added to both models
+        # The output cost's Gauss-Newton Hessian in both; Newton's with the output's curvature.
+        oh, oh_n = c.output_hessians(self.traj.X, self.traj.U, exact=method == "newton")
         if method == "quasi":
-            return [c.Q + h[0] for h in bh], [h[1] for h in bh], [c.R + h[2] for h in bh], c.P
+            return ([c.Q + o[0] + h[0] for o, h in zip(oh, bh)], [o[1] + h[1] for o, h in zip(oh, bh)],
+                    [c.R + o[2] + h[2] for o, h in zip(oh, bh)], c.P + oh_n)
         # Newton: the adjoint of the projected cost, then the VI's second derivatives.
         t = self.traj
         z = np.zeros((N + 1, nx))
@@ -346,10 +414,10 @@ class ProjectionOptimizer:
         Qs, Ss, Rs = [], [], []
         for k in range(N):
             hxx, hxu, huu = self.model.hessian_z(t.X[k], t.U[k], z[k + 1], t.W[k])
-            Qs.append(c.Q + hxx + bh[k][0])
-            Ss.append(hxu + bh[k][1])
-            Rs.append(c.R + huu + bh[k][2])
-        return Qs, Ss, Rs, c.P
+            Qs.append(c.Q + hxx + oh[k][0] + bh[k][0])
+            Ss.append(hxu + oh[k][1] + bh[k][1])
+            Rs.append(c.R + huu + oh[k][2] + bh[k][2])
+        return Qs, Ss, Rs, c.P + oh_n
 
     def direction(self, method, A, B, Kp, q, r):
         """``(method_used, dX, dU, dcost)`` after the Newton -> quasi -> steepest fallback."""

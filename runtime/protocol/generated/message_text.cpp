@@ -1,5 +1,5 @@
 // GENERATED FILE - DO NOT EDIT. A text form of every message, for tests.
-// Written by `python -m virhc codegen` (generator version 3) from
+// Written by `python -m virhc codegen` (generator version 4) from
 // virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #include "message_text.hpp"
@@ -76,6 +76,10 @@ void to_text(const Configure& m, char* out, std::size_t cap) {
   t.add("%.17g", m.latency_s);
   t.add(" accel_max=");
   for (std::size_t i = 0; i < kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.accel_max[i]);
+  t.add(" y_weight=");
+  for (std::size_t i = 0; i < kNyc; ++i) t.add(i ? ",%.17g" : "%.17g", m.y_weight[i]);
+  t.add(" y_weight_terminal=");
+  for (std::size_t i = 0; i < kNyc; ++i) t.add(i ? ",%.17g" : "%.17g", m.y_weight_terminal[i]);
 }
 
 void to_text(const Start&, char* out, std::size_t cap) {
@@ -155,6 +159,8 @@ void to_text(const Info& m, char* out, std::size_t cap) {
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.ny));
   t.add(" nr=");
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.nr));
+  t.add(" nyc=");
+  t.add("%" PRIu64, static_cast<std::uint64_t>(m.nyc));
   t.add(" horizon_capacity=");
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.horizon_capacity));
   t.add(" reference_capacity=");

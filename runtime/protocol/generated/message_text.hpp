@@ -1,5 +1,5 @@
 // GENERATED FILE - DO NOT EDIT. A text form of every message, for tests (not built into firmware).
-// Written by `python -m virhc codegen` (generator version 3) from
+// Written by `python -m virhc codegen` (generator version 4) from
 // virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #pragma once

@@ -1,5 +1,5 @@
 // GENERATED FILE - DO NOT EDIT. Encoders, decoders and validators of every message.
-// Written by `python -m virhc codegen` (generator version 3) from
+// Written by `python -m virhc codegen` (generator version 4) from
 // virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #include "messages.hpp"
@@ -70,6 +70,8 @@ std::size_t encode(const Configure& m, std::uint8_t* payload) {
   for (std::size_t i = 0; i < kNu; ++i) w.f64(m.servo_tau[i]);
   w.f64(m.latency_s);
   for (std::size_t i = 0; i < kNu; ++i) w.f64(m.accel_max[i]);
+  for (std::size_t i = 0; i < kNyc; ++i) w.f64(m.y_weight[i]);
+  for (std::size_t i = 0; i < kNyc; ++i) w.f64(m.y_weight_terminal[i]);
   return finish(w, Configure::kSize);
 }
 
@@ -96,6 +98,8 @@ bool decode(const std::uint8_t* payload, std::size_t len, Configure* out) {
   for (std::size_t i = 0; i < kNu; ++i) out->servo_tau[i] = r.f64();
   out->latency_s = r.f64();
   for (std::size_t i = 0; i < kNu; ++i) out->accel_max[i] = r.f64();
+  for (std::size_t i = 0; i < kNyc; ++i) out->y_weight[i] = r.f64();
+  for (std::size_t i = 0; i < kNyc; ++i) out->y_weight_terminal[i] = r.f64();
   return r.ok() && r.remaining() == 0;
 }
 
@@ -208,6 +212,7 @@ std::size_t encode(const Info& m, std::uint8_t* payload) {
   w.u8(m.nu);
   w.u8(m.ny);
   w.u8(m.nr);
+  w.u8(m.nyc);
   w.u16(m.horizon_capacity);
   w.u16(m.reference_capacity);
   w.u8(m.target);
@@ -233,6 +238,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Info* out) {
   out->nu = r.u8();
   out->ny = r.u8();
   out->nr = r.u8();
+  out->nyc = r.u8();
   out->horizon_capacity = r.u16();
   out->reference_capacity = r.u16();
   out->target = r.u8();
@@ -460,6 +466,10 @@ bool validate(const Configure& m, Refusal* why) {
   if (!within(m.latency_s, 0.0, 1.0, false, false)) return refuse(why, ConfigureField::LatencyS, "latency_s must be in [0, 1] s");
   for (std::size_t i = 0; i < kNu; ++i)
     if (!within(m.accel_max[i], 0.0, 10000.0, false, false)) return refuse(why, ConfigureField::AccelMax, "accel_max must be in [0, 10000]");
+  for (std::size_t i = 0; i < kNyc; ++i)
+    if (!within(m.y_weight[i], 0.0, 1000000.0, false, false)) return refuse(why, ConfigureField::YWeight, "y_weight must be in [0, 1e6]");
+  for (std::size_t i = 0; i < kNyc; ++i)
+    if (!within(m.y_weight_terminal[i], 0.0, 1000000.0, false, false)) return refuse(why, ConfigureField::YWeightTerminal, "y_weight_terminal must be in [0, 1e6]");
   return true;
 }
 

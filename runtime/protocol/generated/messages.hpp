@@ -1,5 +1,5 @@
 // GENERATED FILE - DO NOT EDIT. The message catalog: structs, codecs, validators.
-// Written by `python -m virhc codegen` (generator version 3) from
+// Written by `python -m virhc codegen` (generator version 4) from
 // virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #pragma once
@@ -21,6 +21,7 @@ constexpr std::size_t kNu = VIRHC_NU;  ///< inputs
 constexpr std::size_t kNp = VIRHC_NP;  ///< physical parameters (CONFIGURE params, INFO param_names)
 constexpr std::size_t kNy = VIRHC_NY;  ///< tracked outputs (REFERENCE_POINT y)
 constexpr std::size_t kNr = VIRHC_NR;  ///< parameters of the built-in reference (CONFIGURE reference)
+constexpr std::size_t kNyc = VIRHC_NYC;  ///< entries of the cost output (CONFIGURE y_weight, y_weight_terminal)
 
 /** HELLO (host -> device): asks the device who it is; answered by INFO. */
 struct Hello {
@@ -35,8 +36,8 @@ static_assert(Hello::kSize <= kMaxPayload, "HELLO must fit a packet for this mod
 /** CONFIGURE (host -> device): everything a run needs; answered by ACK or ERROR. */
 struct Configure {
   static constexpr MsgType kType = MsgType::Configure;
-  static constexpr std::size_t kFieldCount = 20;  ///< fields in wire order
-  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp + 8 * kNu + 8 + 8 * kNu;
+  static constexpr std::size_t kFieldCount = 22;  ///< fields in wire order
+  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp + 8 * kNu + 8 + 8 * kNu + 8 * kNyc + 8 * kNyc;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = true;  ///< validate() exists for it
   std::uint8_t controller;  ///< which controller runs
@@ -59,6 +60,8 @@ struct Configure {
   double servo_tau[kNu];  ///< the prediction's actuator model: per input, the time constant of the first-order velocity servo that follows a kinematic input's commanded velocity; 0 = an ideal actuator (the command's velocity at once) [s]
   double latency_s;  ///< age of each MEASUREMENT's sample when it arrives; the estimator fuses it as the configuration that long before the tick [s]
   double accel_max[kNu];  ///< per input the actuator's acceleration limit, a planning bound: with `flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with `servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none [input units/s^2]
+  double y_weight[kNyc];  ///< output cost weights, diagonal of W in the stage cost's 1/2 abs(y(x, u) - y_ref)_W^2, per entry of the model's cost output (default: its tracked output; docs/models.md); 0 = no output cost [1/output unit^2]
+  double y_weight_terminal[kNyc];  ///< terminal output cost weights, diagonal of W_N in 1/2 abs(y_N - y_ref,N)_W_N^2, beside `p_diag` (or `flags` terminal_lqr) [1/output unit^2]
 };
 static_assert(Configure::kSize <= kMaxPayload, "CONFIGURE must fit a packet for this model");
 
@@ -153,11 +156,11 @@ static_assert(Ack::kSize <= kMaxPayload, "ACK must fit a packet for this model")
 /** INFO (device -> host): who the firmware is: protocol, model, capacities and limits. */
 struct Info {
   static constexpr MsgType kType = MsgType::Info;
-  static constexpr std::size_t kFieldCount = 19;  ///< fields in wire order
+  static constexpr std::size_t kFieldCount = 20;  ///< fields in wire order
   static constexpr std::size_t kModelNameLen = 16;
   static constexpr std::size_t kParamNamesLen = 48;
   static constexpr std::size_t kDiscretizationLen = 8;
-  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48 + 8 * kNu + 8 * kNu + 8 * kNu + 8;
+  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48 + 8 * kNu + 8 * kNu + 8 * kNu + 8;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint8_t protocol_version;  ///< protocol version the firmware speaks
@@ -169,6 +172,7 @@ struct Info {
   std::uint8_t nu;  ///< inputs of the model
   std::uint8_t ny;  ///< tracked outputs of the model
   std::uint8_t nr;  ///< parameters of the model's built-in reference
+  std::uint8_t nyc;  ///< entries of the model's cost output (CONFIGURE `y_weight`)
   std::uint16_t horizon_capacity;  ///< largest RHC horizon and full-horizon plan [steps]
   std::uint16_t reference_capacity;  ///< streamed reference points held [points]
   std::uint8_t target;  ///< what the firmware runs on

@@ -1,5 +1,5 @@
 // GENERATED FILE - DO NOT EDIT. Protocol constants and every code on the wire.
-// Written by `python -m virhc codegen` (generator version 3) from
+// Written by `python -m virhc codegen` (generator version 4) from
 // virhc/codegen/protocol/catalog.py; `python -m virhc codegen --check` tells if it is stale.
 
 #pragma once
@@ -10,7 +10,7 @@
 namespace virhc::proto {
 
 /** Protocol version carried in the first byte of every packet. */
-constexpr std::uint8_t kVersion = 7;
+constexpr std::uint8_t kVersion = 8;
 /** Largest packet before COBS: header, payload and CRC. */
 constexpr std::size_t kMaxPacket = 1024;
 /** Bytes of header (version, type, seq) in front of the payload. */
@@ -328,6 +328,8 @@ enum class ConfigureField : std::uint8_t {
   ServoTau = 17,
   LatencyS = 18,
   AccelMax = 19,
+  YWeight = 20,
+  YWeightTerminal = 21,
 };
 
 /** Index of each MEASUREMENT field in wire order: what Error::field names. */

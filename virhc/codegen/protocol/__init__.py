@@ -16,7 +16,7 @@ __all__ = ["MODEL_DEFAULT", "SCHEMA", "EnumDef", "Field", "Member", "Message", "
 def model_dims(model) -> dict[str, int]:
     """The protocol's array dimensions of a mechanical model (no symbolic work needed)."""
     return {"nq": model.nq, "nx": model.nq + model.nd + model.nk, "nu": model.nu, "np": len(model.params),
-            "ny": model.ny, "nr": len(model.reference_defaults)}
+            "ny": model.ny, "nr": len(model.reference_defaults), "nyc": model.ny_cost}
 
 
 def model_defaults(model) -> dict[str, tuple[float, ...]]:
@@ -37,6 +37,7 @@ def model_defaults(model) -> dict[str, tuple[float, ...]]:
     measured = model.measured_std
     neutral = {
         "q_diag": (1.0,) * dims["nx"], "p_diag": (1.0,) * dims["nx"], "r_diag": (0.1,) * dims["nu"],
+        "y_weight": (0.0,) * dims["nyc"], "y_weight_terminal": (0.0,) * dims["nyc"],
         "proc_std": (1e-3,) * dims["nx"],
         "meas_std": tuple(max(measured.get(n, 1e-3), 1e-9) for n in model.configs),
     }

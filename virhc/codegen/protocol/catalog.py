@@ -9,8 +9,8 @@ controller then uses the value through runtime/core/config_message.cpp, whose st
 on the field count fails the build until it does.
 
 Array counts name model dimensions: nq configurations, nx states, nu inputs, np physical
-parameters, ny tracked outputs, nr parameters of the model's built-in reference (INFO reports
-them). State order is [q, p_dynamic, v_kinematic]; input order is the kinematic configurations.
+parameters, ny tracked outputs, nr parameters of the model's built-in reference, nyc entries of
+the cost output (INFO reports them). State order is [q, p_dynamic, v_kinematic]; input order is the kinematic configurations.
 The crane's: q = (xm, ym, xr, r), x = (xm, ym, xr, r, p_xm, p_ym, v_xr, v_r), u = (xr, r),
 y = (xm, ym). Field documentation stays model-neutral: it is emitted into the runtime.
 """
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from .schema import MODEL_DEFAULT, Constant, EnumDef, Field, Member, Message, Range, Schema
 
-VERSION = 7
+VERSION = 8
 NO_FIELD = 255  # ERROR.field when no field is to blame
 MAX_PACKET = 1024  # bytes of header + payload + CRC; the longest CONFIGURE of any model must fit
 # Its worst-case COBS size (before the 0x00 delimiter): one code byte per started 254-byte run,
@@ -200,6 +200,12 @@ MESSAGES = (
               "`flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with "
               "`servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none",
               unit="input units/s^2", count="nu", range=Range(0.0, 1e4), default=0.0),
+        Field("y_weight", "f64", "output cost weights, diagonal of W in the stage cost's 1/2 abs(y(x, u) - "
+              "y_ref)_W^2, per entry of the model's cost output (default: its tracked output; docs/models.md); "
+              "0 = no output cost", unit="1/output unit^2", count="nyc", range=WEIGHT, default=MODEL_DEFAULT),
+        Field("y_weight_terminal", "f64", "terminal output cost weights, diagonal of W_N in 1/2 abs(y_N - "
+              "y_ref,N)_W_N^2, beside `p_diag` (or `flags` terminal_lqr)", unit="1/output unit^2", count="nyc",
+              range=WEIGHT, default=MODEL_DEFAULT),
     )),
     Message("START", 0x03, True, "IDLE/STOP -> RUN once the controller is prepared", reply="STARTED or ERROR"),
     Message("STOP", 0x04, True, "RUN -> STOP (zero velocity)", reply="ACK or ERROR"),
@@ -239,6 +245,7 @@ MESSAGES = (
         Field("nu", "u8", "inputs of the model", unit="-"),
         Field("ny", "u8", "tracked outputs of the model", unit="-"),
         Field("nr", "u8", "parameters of the model's built-in reference", unit="-"),
+        Field("nyc", "u8", "entries of the model's cost output (CONFIGURE `y_weight`)", unit="-"),
         Field("horizon_capacity", "u16", "largest RHC horizon and full-horizon plan", unit="steps"),
         Field("reference_capacity", "u16", "streamed reference points held", unit="points"),
         Field("target", "u8", "what the firmware runs on", enum="Target"),
@@ -327,5 +334,6 @@ SCHEMA = Schema(
     dims=(("nq", "configurations"), ("nx", "states"), ("nu", "inputs"),
           ("np", "physical parameters (CONFIGURE params, INFO param_names)"),
           ("ny", "tracked outputs (REFERENCE_POINT y)"),
-          ("nr", "parameters of the built-in reference (CONFIGURE reference)")),
+          ("nr", "parameters of the built-in reference (CONFIGURE reference)"),
+          ("nyc", "entries of the cost output (CONFIGURE y_weight, y_weight_terminal)")),
 )
