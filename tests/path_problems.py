@@ -15,7 +15,7 @@ import numpy as np
 
 from virhc import codegen
 from virhc.host import core_binding
-from virhc.host.reference_optimizer import METHODS, InputBarrier, ProjectionOptimizer, QuadraticCost
+from virhc.host.reference_optimizer import METHODS, InputBarrier, OutputCost, ProjectionOptimizer, QuadraticCost
 from virhc.models.cartpole import CARTPOLE
 
 RATE = 30.0
@@ -31,6 +31,7 @@ class CartpoleProblem:
     target_cart: float  # m, the reference cart position over the window (pole upright)
     force_bounds: bool  # F within +-FORCE_MAX
     path: bool  # the rail
+    y_weight: float = 0.0  # W = W_N on the pole tip's position x_tip (the tracked output): 0 none
 
     @property
     def dt(self) -> float:
@@ -84,13 +85,19 @@ PROBLEMS = {
     # A 0.6 m step asks 46 N of the 20 N motor; the rail is far.
     "force": CartpoleProblem(0.0, 0.6, force_bounds=True, path=False),
     "rail and force": CartpoleProblem(1.2, 2.3, force_bounds=True, path=True),
+    # An output cost on the pole tip, x_tip = xc + l sin(theta): nonlinear, so Newton's model has
+    # the output's curvature too (alone, and with the rail and the motor's force).
+    "tip output": CartpoleProblem(0.0, 0.6, force_bounds=False, path=False, y_weight=300.0),
+    "tip output, rail and force": CartpoleProblem(1.2, 2.3, force_bounds=True, path=True, y_weight=300.0),
 }
 
 
 def python_optimize(pb: CartpoleProblem, tol=1e-6, max_iterations=80):
     """The Python twin with the schedule steepest once, then Newton."""
+    w = np.array([pb.y_weight])
+    output = OutputCost(pb.model(), w, w) if pb.y_weight else None
     opt = ProjectionOptimizer.from_guess(pb.model(), QuadraticCost(np.diag(Q), np.diag(R), np.diag(Q), pb.xref(),
-                                                                   pb.uref()),
+                                                                   pb.uref(), output),
                                          pb.x0(), pb.uref(), tolerance=tol, barrier=pb.barrier())
     reps = []
     for i in range(max_iterations):
@@ -113,7 +120,8 @@ class CartpoleDriver:
 
     def optimize(self, pb: CartpoleProblem, tol=1e-6, max_iterations=80) -> dict:
         f = lambda a: np.ascontiguousarray(a, dtype=float)
+        w = f([pb.y_weight]) if pb.y_weight else None
         out = self.core.optimize(pb.dt, f(pb.x0()), f(Q), f(R), f(Q), f(pb.xref()), f(pb.uref()), f(pb.uref()), tol,
-                                 0, 1, 2, max_iterations, pb.settings(), None)
+                                 0, 1, 2, max_iterations, pb.settings(), None, w, w)
         out.setdefault("iterations", [])
         return out

@@ -187,7 +187,8 @@ def test_cpp_matches_python_reference(cartpole_core, name):
     assert np.max(np.abs(cpp["X"] - py_opt.traj.X)) <= 1e-8 * scale(py_opt.traj.X)
     assert np.max(np.abs(cpp["U"] - py_opt.traj.U)) <= 1e-8 * scale(py_opt.traj.U)
     assert py_reps[-1].converged
-    assert cpp["violation"] == pytest.approx(py_opt.barrier.violation(py_opt.traj.X, py_opt.traj.U), abs=1e-12)
+    if pb.constrained():
+        assert cpp["violation"] == pytest.approx(py_opt.barrier.violation(py_opt.traj.X, py_opt.traj.U), abs=1e-12)
 
 
 @pytest.mark.parametrize("name,broken_by", [("rail", 0.2), ("force", 1.0), ("rail and force", 2.0)])
