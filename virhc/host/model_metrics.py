@@ -11,7 +11,9 @@ the energy behaviour of its discrete maps.
   momenta and velocities, ``u_k`` the command in force for tick k (kinematic configurations
   for tick k+1, then force inputs), ``uref_k`` the reference's kinematic configurations at
   tick k+1 and zero force (what the firmware's reference input is). Weights: the run's
-  CONFIGURE (``q_diag``, ``r_diag``, ``p_diag``).
+  CONFIGURE (``q_diag``, ``r_diag``, ``p_diag``). With output weights (``y_weight``,
+  ``y_weight_terminal``) the sum has the output cost's terms too, as the optimizer's cost:
+  ``1/2 |y(x_k, u_k) - y(xref_k, uref_k)|_W^2`` per tick and the terminal one at ``uref_{M-1}``.
 * :func:`estimator_errors`: RMS of TELEMETRY's estimate minus the true state.
 * :func:`prediction_errors`: what a discrete map predicts along the run: from every true
   state, the commands that were applied, over the horizon; its constraint drift ``|h(q)|``
@@ -42,9 +44,10 @@ def reference_configs(model: MechanicalModel, result) -> np.ndarray:
 
 
 def normed_cost_of(x_true: np.ndarray, u_cmd: np.ndarray, q_ref: np.ndarray, q_diag, r_diag, p_diag,
-                   nd: int) -> float:
+                   nd: int, output=None) -> float:
     """The normed cost (module docstring) of ``x_true`` (M+1, nx), ``u_cmd`` (M, nu) against
-    ``q_ref`` (M+1, nq); ``nd`` dynamic configurations come first in ``q``."""
+    ``q_ref`` (M+1, nq); ``nd`` dynamic configurations come first in ``q``. ``output``: None, or
+    ``(cost_output, y_weight, y_weight_terminal)`` with ``cost_output(x, u) -> y``."""
     x_true, u_cmd, q_ref = (np.asarray(a, dtype=float) for a in (x_true, u_cmd, q_ref))
     nq = q_ref.shape[1]
     xref = np.zeros_like(x_true)
@@ -54,14 +57,32 @@ def normed_cost_of(x_true: np.ndarray, u_cmd: np.ndarray, q_ref: np.ndarray, q_d
     dx, du = x_true - xref, u_cmd - uref
     q, r, p = (np.asarray(w, dtype=float) for w in (q_diag, r_diag, p_diag))
     running = np.sum(dx[:-1] ** 2 * q) + np.sum(du**2 * r)
-    return float(0.5 * (running + np.sum(dx[-1] ** 2 * p)) / len(x_true))
+    total = running + np.sum(dx[-1] ** 2 * p)
+    if output is not None:
+        y, w, w_n = output
+        w, w_n = np.asarray(w, dtype=float), np.asarray(w_n, dtype=float)
+        m = len(u_cmd)
+        for k in range(m):
+            if np.any(w):
+                e = y(x_true[k], u_cmd[k]) - y(xref[k], uref[k])
+                total += float(e @ (w * e))
+        if np.any(w_n) and m:
+            e = y(x_true[m], uref[m - 1]) - y(xref[m], uref[m - 1])
+            total += float(e @ (w_n * e))
+    return float(0.5 * total / len(x_true))
 
 
 def normed_cost(model: MechanicalModel, result) -> float:
     """The run's normed cost (module docstring), with the run's weights."""
     cfg = result.configure
+    output = None
+    if any(cfg.y_weight) or any(cfg.y_weight_terminal):
+        from virhc.codegen.api import DiscreteModel
+
+        dm = DiscreteModel(model, 1.0 / cfg.rate_hz, **controller_params(model, cfg))
+        output = (dm.cost_output, cfg.y_weight, cfg.y_weight_terminal)
     return normed_cost_of(result.x_true, result.target, reference_configs(model, result), cfg.q_diag, cfg.r_diag,
-                          cfg.p_diag, model.nd)
+                          cfg.p_diag, model.nd, output)
 
 
 def true_states(dm, discretization: str, result) -> np.ndarray:

@@ -19,10 +19,27 @@ def model_dims(model) -> dict[str, int]:
             "ny": model.ny, "nr": len(model.reference_defaults), "nyc": model.ny_cost}
 
 
+#: The output weight rule's share of an output's range whose error costs 1 (docs/models.md).
+OUTPUT_WEIGHT_SHARE = 0.1
+
+
+def output_weight_rule(model) -> tuple[float, ...]:
+    """Output weights for a model whose tuning gives neither ``q_diag`` nor ``y_weight``: per entry
+    of the cost output ``1 / (OUTPUT_WEIGHT_SHARE * width)^2``, with ``width`` the tracked output's
+    ``output_range`` (the rest output +- 1 without one; an entry of a declared cost output that is no
+    tracked output: width 2), so an error of a tenth of where the output may go costs as much as a
+    unit error of every state under the neutral ``q_diag`` of ones."""
+    boxes = dict(zip(model.outputs, model.output_box([0.0] * model.ny)))
+    widths = [boxes[n][1] - boxes[n][0] if n in boxes else 2.0 for n in model.cost_outputs]
+    return tuple(1.0 / (OUTPUT_WEIGHT_SHARE * w) ** 2 for w in widths)
+
+
 def model_defaults(model) -> dict[str, tuple[float, ...]]:
     """The defaults of the fields whose default is the model's (MODEL_DEFAULT): its physical
     parameters, its actuator limits (per input min, max, then per input the speed), its
-    built-in reference's parameters and its tuning; what the model leaves out gets a neutral value."""
+    built-in reference's parameters and its tuning; what the model leaves out gets a neutral value
+    (the output weights: :func:`output_weight_rule` when the tuning weighs neither the state nor the
+    output, else 0; the terminal output weights: the running ones)."""
     dims = model_dims(model)
     lim = [model.limit(n) for n in model.inputs]
     # An unlimited actuator gets the widest limits CONFIGURE accepts (the schema's segments).
@@ -42,6 +59,9 @@ def model_defaults(model) -> dict[str, tuple[float, ...]]:
         "meas_std": tuple(max(measured.get(n, 1e-3), 1e-9) for n in model.configs),
     }
     neutral["rate_hz"], neutral["horizon"] = (10.0,), (15.0,)
+    if "q_diag" not in model.tuning and "y_weight" not in model.tuning:
+        neutral["y_weight"] = output_weight_rule(model)
+    neutral["y_weight_terminal"] = tuple(model.tuning.get("y_weight", neutral["y_weight"]))
     tuned = {key: tuple(float(v) for v in model.tuning.get(key, values)) for key, values in neutral.items()}
     reference = tuple(float(v.default) for v in model.reference_defaults.values())
     return {"params": tuple(float(v) for v in model.params.values()), "limits": limits,
