@@ -816,7 +816,8 @@ TEST(validate_configure_refuses_nan_in_every_real_field) {
                          VIRHC_ARRAY(MeasStd, meas_std), VIRHC_ARRAY(ProcStd, proc_std),
                          VIRHC_REALS(WatchdogS, watchdog_s), VIRHC_ARRAY(Params, params),
                          VIRHC_ARRAY(ServoTau, servo_tau), VIRHC_REALS(LatencyS, latency_s),
-                         VIRHC_ARRAY(AccelMax, accel_max)};
+                         VIRHC_ARRAY(AccelMax, accel_max), VIRHC_ARRAY(YWeight, y_weight),
+                         VIRHC_ARRAY(YWeightTerminal, y_weight_terminal)};
 #undef VIRHC_REALS
 #undef VIRHC_ARRAY
   std::size_t slots = 0;
