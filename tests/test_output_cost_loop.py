@@ -86,16 +86,24 @@ def _run(config: str, out) -> dict:
     return json.loads((out / "summary.json").read_text())
 
 
-def test_the_crane_with_an_output_cost_tracks_as_with_the_default_cost(built, tmp_path):
+@pytest.mark.parametrize("controller", ["rhc", "lqr", "full-fb"])
+def test_the_crane_with_an_output_cost_tracks_as_with_the_default_cost(built, tmp_path, controller):
     """The example weighs the payload by W = diag(100, 100) on y = (xm, ym) instead of Q's 100s: the
-    same cost, through the output cost's code in the host firmware, so the same closed loop."""
+    same cost, through the output cost's code in the host firmware (RHC's optimizer, the LQR's DARE
+    weights, the full-horizon plan and its TV-LQR feedback), so the same closed loop."""
+    example = (ROOT / "examples" / "crane_output_cost.toml").read_text().replace('controller = "rhc"',
+                                                                                   f'controller = "{controller}"')
+    (tmp_path / "output.toml").write_text(example)
     default = tmp_path / "default.toml"
-    default.write_text('model = "crane"\ncontroller = "rhc"\nrate_hz = 10.0\nhorizon = 15\nduration_s = 10.0\n')
+    default.write_text(f'model = "crane"\ncontroller = "{controller}"\nrate_hz = 10.0\nhorizon = 15\n'
+                       'duration_s = 10.0\n')
     a = _run(str(default), tmp_path / "default")
-    b = _run(str(ROOT / "examples" / "crane_output_cost.toml"), tmp_path / "output")
+    b = _run(str(tmp_path / "output.toml"), tmp_path / "output")
+    assert b["config"]["controller"] == controller
     assert b["config"]["y_weight"] == [100.0, 100.0] and b["config"]["q_diag"][:2] == [0.0, 0.0]
     assert a["config"]["y_weight"] == [0.0, 0.0]
-    assert b["solver_status"]["converged"] == a["solver_status"]["converged"] == 100
+    if controller == "rhc":
+        assert b["solver_status"]["converged"] == a["solver_status"]["converged"] == 100
     assert abs(b["rms_error"] - a["rms_error"]) <= 0.05 * a["rms_error"]
     # The same cost: equal figures to rounding (the normed cost counts the output terms).
     assert b["rms_error"] == pytest.approx(a["rms_error"], rel=1e-6)

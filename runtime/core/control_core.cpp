@@ -74,8 +74,17 @@ Status ControlCore::compute_lqr_gain(MatA* cost_to_go) {
   if (st == Status::Ok) st = vi_.step(x_eq, u_eq, &x_next, &w);
   if (st == Status::Ok) st = vi_.linearize(x_eq, u_eq, w, &a, &b);
   if (st == Status::Ok) {
-    st = dare_gain(a, b, MatA(cfg_.weights.q.asDiagonal()), MatUU(cfg_.weights.r.asDiagonal()), &lqr_gain_, cost_to_go,
-                   20000, kDareTolerance, opt_.preempt());
+    MatA q = cfg_.weights.q.asDiagonal();
+    MatUU r = cfg_.weights.r.asDiagonal();
+    if (output_cost_on(cfg_.weights.y)) {
+      // The output cost's Gauss-Newton weights at rest (docs/models.md, "The cost"); the DARE has
+      // no cross term, so an input-dependent output's Yx' W Yu is left out.
+      const OutputCostDerivatives at_rest{nullptr, nullptr, &q, nullptr, &r, false};
+      if (!std::isfinite(output_cost(vi_, cfg_.weights.y, x_eq, u_eq, x_eq, u_eq, at_rest))) {
+        st = Status::GeneratedCallFailed;
+      }
+    }
+    if (st == Status::Ok) st = dare_gain(a, b, q, r, &lqr_gain_, cost_to_go, 20000, kDareTolerance, opt_.preempt());
   }
   return st;
 }
