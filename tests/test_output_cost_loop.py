@@ -49,13 +49,13 @@ def test_default_output_weights_follow_the_tuning_or_the_rule():
     # The shipped models weigh their state: no output cost by default (their figures stand).
     assert model_defaults(CRANE)["y_weight"] == model_defaults(CRANE)["y_weight_terminal"] == (0.0, 0.0)
     assert model_defaults(PENDCART)["y_weight"] == (0.0,)
-    # Neither q_diag nor y_weight: W = 1 / (0.1 width)^2 over output_range (xm 1.9 m, ym 1.1 m wide).
+    # Neither q_diag nor y_weight: W = 1 / (0.01 width)^2 over output_range (xm 1.9 m, ym 1.1 m wide).
     bare = dataclasses.replace(CRANE, tuning={})
     w = model_defaults(bare)["y_weight"]
-    assert w == output_weight_rule(bare) == pytest.approx((1 / 0.19**2, 1 / 0.11**2), rel=1e-14)
+    assert w == output_weight_rule(bare) == pytest.approx((1 / 0.019**2, 1 / 0.011**2), rel=1e-14)
     assert model_defaults(bare)["y_weight_terminal"] == w
     # Without output_range: the rest output +- 1, 2 wide.
-    assert model_defaults(dataclasses.replace(PENDCART, tuning={}))["y_weight"] == pytest.approx((25.0,))
+    assert model_defaults(dataclasses.replace(PENDCART, tuning={}))["y_weight"] == pytest.approx((2500.0,))
     # Only output weights: they are W and W_N, and Q stays neutral.
     only = dataclasses.replace(CRANE, tuning={"y_weight": (300.0, 200.0)})
     assert model_defaults(only)["y_weight"] == model_defaults(only)["y_weight_terminal"] == (300.0, 200.0)

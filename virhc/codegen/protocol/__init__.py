@@ -20,15 +20,16 @@ def model_dims(model) -> dict[str, int]:
 
 
 #: The output weight rule's share of an output's range whose error costs 1 (docs/models.md).
-OUTPUT_WEIGHT_SHARE = 0.1
+OUTPUT_WEIGHT_SHARE = 0.01
 
 
 def output_weight_rule(model) -> tuple[float, ...]:
     """Output weights for a model whose tuning gives neither ``q_diag`` nor ``y_weight``: per entry
     of the cost output ``1 / (OUTPUT_WEIGHT_SHARE * width)^2``, with ``width`` the tracked output's
     ``output_range`` (the rest output +- 1 without one; an entry of a declared cost output that is no
-    tracked output: width 2), so an error of a tenth of where the output may go costs as much as a
-    unit error of every state under the neutral ``q_diag`` of ones."""
+    tracked output: width 2), so an error of 1 % of where the output may go costs as much as a unit
+    error of every state under the neutral ``q_diag`` of ones (the output then dominates the neutral
+    state cost, as a model that states only its output wants)."""
     boxes = dict(zip(model.outputs, model.output_box([0.0] * model.ny)))
     widths = [boxes[n][1] - boxes[n][0] if n in boxes else 2.0 for n in model.cost_outputs]
     return tuple(1.0 / (OUTPUT_WEIGHT_SHARE * w) ** 2 for w in widths)
