@@ -108,3 +108,16 @@ def test_the_crane_with_an_output_cost_tracks_as_with_the_default_cost(built, tm
     # The same cost: equal figures to rounding (the normed cost counts the output terms).
     assert b["rms_error"] == pytest.approx(a["rms_error"], rel=1e-6)
     assert b["normed_cost"] == pytest.approx(a["normed_cost"], rel=1e-6)
+
+
+def test_simulate_takes_the_output_weights_and_refuses_bad_ones(built):
+    import virhc
+
+    weights = dict(y_weight=[100.0, 100.0], y_weight_terminal=[100.0, 100.0],
+                   q_diag=[0.0, 0.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1], p_diag=[0.0, 0.0, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1])
+    out = virhc.simulate(model="crane", controller="rhc", target="inproc", duration_s=3.0, **weights)
+    default = virhc.simulate(model="crane", controller="rhc", target="inproc", duration_s=3.0)
+    assert out.summary["config"]["y_weight"] == [100.0, 100.0]
+    assert out.rms_error == pytest.approx(default.rms_error, rel=1e-6)
+    with pytest.raises(run_config.ConfigError, match=r"simulate\(\): y_weight = \[1.0\]: expected 2 values"):
+        virhc.simulate(model="crane", y_weight=[1.0])
