@@ -60,8 +60,8 @@ struct Configure {
   double servo_tau[kNu];  ///< the prediction's actuator model: per input, the time constant of the first-order velocity servo that follows a kinematic input's commanded velocity; 0 = an ideal actuator (the command's velocity at once) [s]
   double latency_s;  ///< age of each MEASUREMENT's sample when it arrives; the estimator fuses it as the configuration that long before the tick [s]
   double accel_max[kNu];  ///< per input the actuator's acceleration limit, a planning bound: with `flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with `servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none [input units/s^2]
-  double y_weight[kNyc];  ///< output cost weights, diagonal of W in the stage cost's 1/2 abs(y(x, u) - y_ref)_W^2, per entry of the model's cost output (default: its tracked output; docs/models.md); 0 = no output cost [1/output unit^2]
-  double y_weight_terminal[kNyc];  ///< terminal output cost weights, diagonal of W_N in 1/2 abs(y_N - y_ref,N)_W_N^2, beside `p_diag` (or `flags` terminal_lqr) [1/output unit^2]
+  double y_weight[kNyc];  ///< output cost weights, diagonal of W in the stage cost's 1/2 abs(y(x, u) - y_ref)_W^2, per entry of the model's cost output (by default its tracked output); 0 = no output cost. Default: the model's tuning, else 0 if it weighs the state, else from its output_range (docs/models.md, "The cost") [1/output unit^2]
+  double y_weight_terminal[kNyc];  ///< terminal output cost weights, diagonal of W_N in 1/2 abs(y_N - y_ref,N)_W_N^2, beside `p_diag` (or `flags` terminal_lqr); default: the model's tuning, else `y_weight`'s default [1/output unit^2]
 };
 static_assert(Configure::kSize <= kMaxPayload, "CONFIGURE must fit a packet for this model");
 

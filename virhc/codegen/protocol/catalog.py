@@ -201,10 +201,12 @@ MESSAGES = (
               "`servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none",
               unit="input units/s^2", count="nu", range=Range(0.0, 1e4), default=0.0),
         Field("y_weight", "f64", "output cost weights, diagonal of W in the stage cost's 1/2 abs(y(x, u) - "
-              "y_ref)_W^2, per entry of the model's cost output (default: its tracked output; docs/models.md); "
-              "0 = no output cost", unit="1/output unit^2", count="nyc", range=WEIGHT, default=MODEL_DEFAULT),
+              "y_ref)_W^2, per entry of the model's cost output (by default its tracked output); 0 = no output "
+              "cost. Default: the model's tuning, else 0 if it weighs the state, else from its output_range "
+              "(docs/models.md, \"The cost\")", unit="1/output unit^2", count="nyc", range=WEIGHT, default=MODEL_DEFAULT),
         Field("y_weight_terminal", "f64", "terminal output cost weights, diagonal of W_N in 1/2 abs(y_N - "
-              "y_ref,N)_W_N^2, beside `p_diag` (or `flags` terminal_lqr)", unit="1/output unit^2", count="nyc",
+              "y_ref,N)_W_N^2, beside `p_diag` (or `flags` terminal_lqr); default: the model's tuning, else "
+              "`y_weight`'s default", unit="1/output unit^2", count="nyc",
               range=WEIGHT, default=MODEL_DEFAULT),
     )),
     Message("START", 0x03, True, "IDLE/STOP -> RUN once the controller is prepared", reply="STARTED or ERROR"),
