@@ -3,8 +3,8 @@
 runtime/hal/board/small.cmake (ik, lqr and rhc only, horizon capacity 40, A and B recomputed
 instead of kept, a 128-point reference ring, the stack reserve it states) is built into its own
 tree, VIRHC_BOARD_SMALL_BUILD_DIR (default build-board-small/). It must fit, track exactly like
-the default build, refuse the controllers it leaves out by name, and keep its stack: every run
-here must leave at least STACK_SPARE of the painted stack untouched.
+the default build, refuse the controllers and the output cost it leaves out by name, and keep its
+stack: every run here must leave at least STACK_SPARE of the painted stack untouched.
 """
 from __future__ import annotations
 
@@ -151,3 +151,13 @@ def test_left_out_controllers_are_refused_by_name(small_elf, controller, name):
         assert "over_capacity" in message and "controller" in message, message
         assert name in message and "VIRHC_CONTROLLERS=rhc" in message, message
         target.link.request(configure_message(controller=int(proto.Controller.RHC), **plan), [proto.Ack])
+
+
+@pytest.mark.parametrize("field", ["y_weight", "y_weight_terminal"])
+def test_the_left_out_output_cost_is_refused_by_name(small_elf, field):
+    with board_elf(small_elf), start_qemu_board() as target:
+        with pytest.raises(LinkError) as refused:
+            target.link.request(configure_message(**{field: (100.0, 0.0)}), [proto.Ack])
+        message = str(refused.value)
+        assert "over_capacity" in message and field in message and "VIRHC_OUTPUT_COST=OFF" in message, message
+        target.link.request(configure_message(**{field: (0.0, 0.0)}), [proto.Ack])

@@ -48,6 +48,11 @@ option(VIRHC_ACTUATOR_MODEL
 if(NOT VIRHC_ACTUATOR_MODEL)
   target_compile_definitions(virhc_core PUBLIC VIRHC_ACTUATOR_MODEL=0)
 endif()
+option(VIRHC_OUTPUT_COST
+       "The output cost 1/2 |y(x, u) - y_ref|_W^2 (OFF: CONFIGURE y_weight, y_weight_terminal must be 0)" ON)
+if(NOT VIRHC_OUTPUT_COST)
+  target_compile_definitions(virhc_core PUBLIC VIRHC_OUTPUT_COST=0)
+endif()
 option(VIRHC_RICCATI_UNROLL
        "Riccati steps as straight-line code (OFF: loops, same bits, 13 KB less text, more instructions)" ON)
 if(NOT VIRHC_RICCATI_UNROLL)

@@ -76,7 +76,7 @@ Status ControlCore::compute_lqr_gain(MatA* cost_to_go) {
   if (st == Status::Ok) {
     MatA q = cfg_.weights.q.asDiagonal();
     MatUU r = cfg_.weights.r.asDiagonal();
-    if (output_cost_on(cfg_.weights.y)) {
+    if (kOutputCostBuilt && output_cost_on(cfg_.weights.y)) {
       // The output cost's Gauss-Newton weights at rest (docs/models.md, "The cost"); the DARE has
       // no cross term, so an input-dependent output's Yx' W Yu is left out.
       const OutputCostDerivatives at_rest{nullptr, nullptr, &q, nullptr, &r, false};

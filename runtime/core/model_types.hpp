@@ -12,6 +12,9 @@
 
 static_assert(VIRHC_GENERATOR_VERSION == 4, "runtime written for generator version 4: regenerate or update");
 
+#ifndef VIRHC_OUTPUT_COST
+#define VIRHC_OUTPUT_COST 1
+#endif
 #ifndef VIRHC_ACTUATOR_MODEL
 #define VIRHC_ACTUATOR_MODEL 1
 #endif
@@ -31,6 +34,13 @@ using Real = VIRHC_REAL;
  * a servo_tau or latency_s other than 0.
  */
 constexpr bool kActuatorModelBuilt = VIRHC_ACTUATOR_MODEL != 0;
+
+/**
+ * The output cost (output_cost.hpp): a small board's build may leave it out (CMake
+ * VIRHC_OUTPUT_COST=OFF, about 4 KB of text); CONFIGURE then refuses y_weight and
+ * y_weight_terminal other than 0.
+ */
+constexpr bool kOutputCostBuilt = VIRHC_OUTPUT_COST != 0;
 
 constexpr int kNx = VIRHC_NX;
 constexpr int kNu = VIRHC_NU;

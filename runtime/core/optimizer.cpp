@@ -203,7 +203,7 @@ void Optimizer::cost_gradients() {
   for (int k = 0; k < n_; ++k) {
     q_[k] = weights_.q.cwiseProduct(x_[k] - xref_[k]);
     r_[k] = weights_.r.cwiseProduct(u_[k] - uref_[k]);
-    if (output_on_) {
+    if (output_on()) {
       const OutputCostDerivatives gradient{&q_[k], &r_[k]};
       output_cost(*vi_, weights_.y, x_[k], u_[k], xref_[k], uref_[k], gradient);
     }
@@ -400,7 +400,7 @@ Status Optimizer::tracking_gains(Gain* out) const {
     const Status lin = vi_->linearize(x_[k], u_[k], w_[k], &a, &b);
     if (lin != Status::Ok) return lin;
     Status st;
-    if (output_on_) {
+    if (output_on()) {
       // The output cost's Gauss-Newton weights beside Q and R: an LQ step without linear terms.
       MatA qq = weights_.q.asDiagonal();
       MatB s = MatB::Zero();

@@ -88,8 +88,8 @@ class Optimizer {
 
   void set_weights(const CostWeights& w) {
     weights_ = w;
-    output_on_ = output_cost_on(w.y);
-    terminal_output_on_ = output_cost_on(w.y_terminal);
+    output_on_ = kOutputCostBuilt && output_cost_on(w.y);
+    terminal_output_on_ = kOutputCostBuilt && output_cost_on(w.y_terminal);
   }
   const CostWeights& weights() const { return weights_; }
   void set_tolerance(Real tol) { tolerance_ = tol; }
@@ -167,7 +167,7 @@ class Optimizer {
   /** @brief Stage cost: tracking plus, when on, the barriers at the current eps. */
   Real stage_cost(int k, const State& x, const Input& u) const {
     Real j = running_cost(weights_, x - xref_[k], u - uref_[k]);
-    if (output_on_) j += output_cost(*vi_, weights_.y, x, u, xref_[k], uref_[k]);
+    if (output_on()) j += output_cost(*vi_, weights_.y, x, u, xref_[k], uref_[k]);
     if (!barrier_.enabled) return j;
     const Real jb = j + stage_barrier(bounds_, barrier_, eps_, vi_->dt(), x, u);
     if constexpr (kNpc > 0) {
@@ -184,9 +184,12 @@ class Optimizer {
       if (barrier_.path_constraints) stage_path_barrier(*vi_, barrier_, eps_, x_[k], u_[k], hessian);
     }
   }
+  /** @brief Whether the running / terminal output cost is on (never in a build without it). */
+  bool output_on() const { return kOutputCostBuilt && output_on_; }
+  bool terminal_output_on() const { return kOutputCostBuilt && terminal_output_on_; }
   /** @brief Adds the output cost's Hessian at stage @p k (Gauss-Newton; @p exact: with its curvature). */
   void add_output_hessian(int k, MatA* qq, MatB* s, MatUU* rr, bool exact) const {
-    if (!output_on_) return;
+    if (!output_on()) return;
     const OutputCostDerivatives hessian{nullptr, nullptr, qq, s, rr, exact};
     output_cost(*vi_, weights_.y, x_[k], u_[k], xref_[k], uref_[k], hessian);
   }
@@ -196,12 +199,12 @@ class Optimizer {
    */
   Real terminal_total(const State& xn) const {
     const Real j = terminal(xn - xref_[n_]);
-    if (!terminal_output_on_) return j;
+    if (!terminal_output_on()) return j;
     return j + output_cost(*vi_, weights_.y_terminal, xn, uref_[n_ - 1], xref_[n_], uref_[n_ - 1]);
   }
   /** @brief Adds the terminal output cost's gradient and Hessian at x_N (when on). */
   void add_terminal_output(State* g, MatA* h, bool exact) const {
-    if (!terminal_output_on_) return;
+    if (!terminal_output_on()) return;
     const OutputCostDerivatives d{g, nullptr, h, nullptr, nullptr, exact};
     output_cost(*vi_, weights_.y_terminal, x_[n_], uref_[n_ - 1], xref_[n_], uref_[n_ - 1], d);
   }

@@ -33,3 +33,6 @@ set(VIRHC_OWN_POW ON CACHE BOOL "")
 # No servo lag or measurement latency in the prediction (CONFIGURE servo_tau and latency_s
 # must be 0): 6 KB of text, more than this build has to spare under 64 KiB.
 set(VIRHC_ACTUATOR_MODEL OFF CACHE BOOL "")
+# No output cost (CONFIGURE y_weight and y_weight_terminal must be 0): about 4 KB of text, which
+# this build's 64 KiB cannot spare.
+set(VIRHC_OUTPUT_COST OFF CACHE BOOL "")

@@ -13,3 +13,6 @@ set(VIRHC_BOARD_FPU_UL2D OFF CACHE BOOL "" FORCE)
 # rhc N = 15 4,188 B, lqr 4,404 B, ik 3,296 B; floats halve the Eigen temporaries) plus 50 %,
 # rounded up to whole KiB.
 set(VIRHC_BOARD_STACK_SIZE 7168 CACHE STRING "" FORCE)
+# No output cost (CONFIGURE y_weight and y_weight_terminal must be 0): about 4 KB of text, which
+# this build's 64 KiB cannot spare.
+set(VIRHC_OUTPUT_COST OFF CACHE BOOL "")
