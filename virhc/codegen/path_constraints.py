@@ -1,8 +1,8 @@
 """A model's path constraints ``c(q, u, prm) <= 0`` and their derivatives as CasADi functions.
 
 Emitted after the VI's and the reference map's functions in ``<name>_vi.c``, before the cost
-output's (so nothing generated before them changes) and only for a model that declares path constraints (``MechanicalModel.
-path_constraints``); the dims header carries ``<NAME>_PATH_CONSTRAINTS`` (0 without). The
+output's (so nothing generated before them changes), and only for a model that declares path
+constraints (``MechanicalModel.path_constraints``); the dims header carries ``<NAME>_PATH_CONSTRAINTS`` (0 without). The
 arguments are the optimizer's stage variables, the state ``x`` (its head is ``q``) and the
 input ``u``, so the runtime needs no unpacking:
 
