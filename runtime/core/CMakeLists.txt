@@ -8,6 +8,7 @@ add_library(virhc_core STATIC
   riccati.cpp
   optimizer.cpp
   path_barrier.cpp
+  output_cost.cpp
   reference.cpp
   ekf.cpp
   rhc.cpp
@@ -51,6 +52,11 @@ option(VIRHC_ACTUATOR_MODEL
        "Servo lag and measurement latency in the prediction (OFF: CONFIGURE servo_tau, latency_s must be 0)" ON)
 if(NOT VIRHC_ACTUATOR_MODEL)
   target_compile_definitions(virhc_core PUBLIC VIRHC_ACTUATOR_MODEL=0)
+endif()
+option(VIRHC_OUTPUT_COST
+       "The output cost 1/2 |y(x, u) - y_ref|_W^2 (OFF: CONFIGURE y_weight, y_weight_terminal must be 0)" ON)
+if(NOT VIRHC_OUTPUT_COST)
+  target_compile_definitions(virhc_core PUBLIC VIRHC_OUTPUT_COST=0)
 endif()
 option(VIRHC_RICCATI_UNROLL
        "Riccati steps as straight-line code (OFF: loops, same bits, 13 KB less text, more instructions)" ON)

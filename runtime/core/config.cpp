@@ -118,6 +118,10 @@ bool validate(const ControllerConfig& c, ConfigError* err, PreemptFn look) {
   }
   if (!kActuatorModelBuilt && c.latency_s != 0.0)
     return refuse(err, ConfigureField::LatencyS, "latency_s: latency model not built in", true);
+  if (!kOutputCostBuilt && output_cost_on(c.weights.y))
+    return refuse(err, ConfigureField::YWeight, "y_weight: output cost not built in", true);
+  if (!kOutputCostBuilt && output_cost_on(c.weights.y_terminal))
+    return refuse(err, ConfigureField::YWeightTerminal, "y_weight_terminal: output cost not built in", true);
   // The estimator interpolates the sample between the last two steps (ekf.hpp).
   if (!(c.latency_s <= 1.0 / c.rate_hz)) return refuse(err, ConfigureField::LatencyS, "latency_s over one period");
   return true;

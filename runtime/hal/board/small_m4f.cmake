@@ -16,3 +16,6 @@ set(VIRHC_BOARD_STACK_SIZE 7168 CACHE STRING "" FORCE)
 # A 32 KiB part; the crane's rest in float takes 8.7 KB.
 set(VIRHC_RAM_BUDGET 32768 CACHE STRING "" FORCE)
 set(VIRHC_RAM_RESERVE 9216 CACHE STRING "" FORCE)
+# No output cost (CONFIGURE y_weight and y_weight_terminal must be 0): about 4 KB of text, which
+# this build's 64 KiB cannot spare.
+set(VIRHC_OUTPUT_COST OFF CACHE BOOL "")
