@@ -206,7 +206,8 @@ Input ControlCore::controller_input(std::uint32_t tick, Real time, const State& 
       // momentum and velocity from the last step of the path): regulating towards the
       // zero-momentum reference would brake every motion the path asks for.
       State x_ref;
-      const Real before = time - dt_ > 0.0 ? time - dt_ : 0.0;  // the path starts at rest
+      const Real h = vi_.substep_dt();
+      const Real before = time - h > 0.0 ? time - h : 0.0;  // the path starts at rest
       if (vi_.state_through(ref_.configs(before), ref_.configs(time), &x_ref) != Status::Ok)
         return Input::Constant(NAN);
       return ref_.input(time, dt_) - lqr_gain_ * (xhat - x_ref);

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "input_barrier.hpp"
+
 namespace virhc {
 
 namespace {
@@ -40,52 +42,203 @@ bool all_finite(const Real* v, int n) {
 }
 }  // namespace
 
-Status ModelVi::step(const State& x, const Input& u_cmd, State* x_next, StepSolution* w, int* iterations) const {
-  const Input u = vi_input(x, u_cmd);
-  const Real* arg[4] = {x.data(), u.data(), prm_.data(), nullptr};
-  Real* res[2] = {w->data(), nullptr};
+Status ModelVi::step_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
+                          State* x_next, Real* w, int* iterations) const {
+  const Input u = servo_on(servo) ? servo.reached(x, u_cmd) : u_cmd;
+  const Real* arg[4] = {x.data(), u.data(), prm.data(), nullptr};
+  Real* res[2] = {w, nullptr};
   if (VIRHC_FN(guess)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
-  StepSolution w_next;
+  SubstepSolution w_next;
   Real residual = 0.0;
-  arg[2] = w->data();
-  arg[3] = prm_.data();
+  arg[2] = w;
+  arg[3] = prm.data();
   res[0] = w_next.data();
   res[1] = &residual;
   for (int it = 1; it <= VIRHC_FACT(NEWTON_MAX_ITER); ++it) {
-    if (iterations) *iterations = it;
+    if (iterations) *iterations += 1;
     if (VIRHC_FN(newton)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
     // The 2-norm residual propagates NaN, so a NaN can never pass the tolerance test.
     if (!std::isfinite(residual) || !all_finite(w_next.data(), kNw)) return Status::ViNonFinite;
-    if (residual <= kNewtonTol) {
-      const Real* sarg[4] = {x.data(), u.data(), w->data(), prm_.data()};
-      Real* sres[1] = {x_next->data()};
-      if (VIRHC_FN(state)(sarg, sres, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
-      if (servo_active()) servo_.set_velocities(x, u_cmd, x_next);
-      return all_finite(x_next->data(), kNx) ? Status::Ok : Status::ViNonFinite;
-    }
-    *w = w_next;
+    if (residual <= kNewtonTol) return state_once(prm, servo, x, u_cmd, w, x_next);
+    Eigen::Map<SubstepSolution> current(w);
+    current = w_next;
   }
   return Status::ViNotConverged;
 }
 
-Status ModelVi::linearize(const State& x, const Input& u_cmd, const StepSolution& w, MatA* a, MatB* b) const {
-  const Input u = vi_input(x, u_cmd);
-  const Real* arg[4] = {x.data(), u.data(), w.data(), prm_.data()};
+Status ModelVi::state_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
+                           const Real* w, State* x_next) const {
+  const Input u = servo_on(servo) ? servo.reached(x, u_cmd) : u_cmd;
+  const Real* sarg[4] = {x.data(), u.data(), w, prm.data()};
+  Real* sres[1] = {x_next->data()};
+  if (VIRHC_FN(state)(sarg, sres, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
+  if (servo_on(servo)) servo.set_velocities(x, u_cmd, x_next);
+  return all_finite(x_next->data(), kNx) ? Status::Ok : Status::ViNonFinite;
+}
+
+Status ModelVi::linearize_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
+                               const Real* w, MatA* a, MatB* b) const {
+  const Input u = servo_on(servo) ? servo.reached(x, u_cmd) : u_cmd;
+  const Real* arg[4] = {x.data(), u.data(), w, prm.data()};
   Real* res[2] = {a->data(), b->data()};  // Eigen and CasADi dense outputs are both column-major
   if (VIRHC_FN(linearize)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
-  if (servo_active()) servo_.chain_jacobians(a, b);
+  if (servo_on(servo)) servo.chain_jacobians(a, b);
   return all_finite(a->data(), kNx * kNx) && all_finite(b->data(), kNx * kNu) ? Status::Ok : Status::ViNonFinite;
 }
 
-Status ModelVi::hessian_z(const State& x, const Input& u_cmd, const StepSolution& w, const State& z_next,
-                          MatA* hxx, MatB* hxu, MatUU* huu) const {
-  const Input u = vi_input(x, u_cmd);
-  const State z = servo_active() ? servo_.vi_adjoint(z_next) : z_next;
-  const Real* arg[5] = {x.data(), u.data(), w.data(), z.data(), prm_.data()};
+Status ModelVi::hessian_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
+                             const Real* w, const State& z_next, MatA* hxx, MatB* hxu, MatUU* huu) const {
+  const Input u = servo_on(servo) ? servo.reached(x, u_cmd) : u_cmd;
+  const State z = servo_on(servo) ? servo.vi_adjoint(z_next) : z_next;
+  const Real* arg[5] = {x.data(), u.data(), w, z.data(), prm.data()};
   Real* res[3] = {hxx->data(), hxu->data(), huu->data()};
   if (VIRHC_FN(hessian_z)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
-  if (servo_active()) servo_.chain_hessians(hxx, hxu, huu);
+  if (servo_on(servo)) servo.chain_hessians(hxx, hxu, huu);
   return all_finite(hxx->data(), kNx * kNx) ? Status::Ok : Status::ViNonFinite;
+}
+
+Input ModelVi::substep_input(const State& x, const Input& u, int j) const {
+  if (j == substeps_) return u;  // the last substep reaches the command exactly
+  Input uj = u;
+  const Real c = substep_fraction(j);
+  for (int i = 0; i < kNk; ++i) {
+    const Real q = x[kKinematicConfigIndex + i];
+    uj[i] = q + c * (u[i] - q);
+  }
+  return uj;
+}
+
+Status ModelVi::step(const State& x, const Input& u, State* x_next, StepSolution* w, int* iterations) const {
+  if (iterations) *iterations = 0;
+  if (substeps_ == 1) return step_once(prm_, servo_, x, u, x_next, w->data(), iterations);
+  State xj = x;
+  for (int j = 1; j <= substeps_; ++j) {
+    const Status st = step_once(sub_prm_, sub_servo_, xj, substep_input(x, u, j), x_next, w->col(j - 1).data(),
+                                iterations);
+    if (st != Status::Ok) return st;
+    xj = *x_next;
+  }
+  return Status::Ok;
+}
+
+namespace {
+/** @brief d u_j / d(x, u) of substep input j, whose kinematic entries are (1 - c) q + c u. */
+struct SubstepInputJacobian {
+  Real c;
+  /** @brief M E_x: a (rows x nx) product with E_x from the kinematic columns of M = X B_j. */
+  template <int Rows>
+  void add_x(const Eigen::Matrix<Real, Rows, kNu>& m, Eigen::Matrix<Real, Rows, kNx>* out) const {
+    for (int i = 0; i < kNk; ++i) out->col(kKinematicConfigIndex + i) += (1.0 - c) * m.col(i);
+  }
+  /** @brief M E_u. */
+  template <int Rows>
+  void add_u(const Eigen::Matrix<Real, Rows, kNu>& m, Eigen::Matrix<Real, Rows, kNu>* out) const {
+    for (int i = 0; i < kNu; ++i) out->col(i) += (i < kNk ? c : 1.0) * m.col(i);
+  }
+};
+}  // namespace
+
+Status ModelVi::linearize(const State& x, const Input& u, const StepSolution& w, MatA* a, MatB* b) const {
+  if (substeps_ == 1) return linearize_once(prm_, servo_, x, u, w.data(), a, b);
+  // Phi = dx_j/dx, Gamma = dx_j/du: Phi_j = A_j Phi_{j-1} + B_j E_x, Gamma_j = A_j Gamma_{j-1} + B_j E_u.
+  MatA phi = MatA::Identity();
+  MatB gamma = MatB::Zero();
+  State xj = x;
+  for (int j = 1; j <= substeps_; ++j) {
+    const Input uj = substep_input(x, u, j);
+    MatA aj;
+    MatB bj;
+    Status st = linearize_once(sub_prm_, sub_servo_, xj, uj, w.col(j - 1).data(), &aj, &bj);
+    if (st != Status::Ok) return st;
+    MatA phi_next = aj * phi;
+    MatB gamma_next = aj * gamma;
+    const SubstepInputJacobian e{substep_fraction(j)};
+    e.add_x<kNx>(bj, &phi_next);
+    e.add_u<kNx>(bj, &gamma_next);
+    phi = phi_next;
+    gamma = gamma_next;
+    if (j < substeps_) {
+      State next;
+      st = state_once(sub_prm_, sub_servo_, xj, uj, w.col(j - 1).data(), &next);
+      if (st != Status::Ok) return st;
+      xj = next;
+    }
+  }
+  *a = phi;
+  *b = gamma;
+  return Status::Ok;
+}
+
+Status ModelVi::hessian_z(const State& x, const Input& u, const StepSolution& w, const State& z, MatA* hxx,
+                          MatB* hxu, MatUU* huu) const {
+  if (substeps_ == 1) return hessian_once(prm_, servo_, x, u, w.data(), z, hxx, hxu, huu);
+  // The substeps' states, then their adjoints backwards, then the sum forwards.
+  State xs[kMaxSubsteps];
+  State lam[kMaxSubsteps];
+  xs[0] = x;
+  for (int j = 1; j < substeps_; ++j) {
+    const Status st = state_once(sub_prm_, sub_servo_, xs[j - 1], substep_input(x, u, j), w.col(j - 1).data(), &xs[j]);
+    if (st != Status::Ok) return st;
+  }
+  lam[substeps_ - 1] = z;
+  MatA aj;
+  MatB bj;
+  for (int j = substeps_; j > 1; --j) {
+    const Status st =
+        linearize_once(sub_prm_, sub_servo_, xs[j - 1], substep_input(x, u, j), w.col(j - 1).data(), &aj, &bj);
+    if (st != Status::Ok) return st;
+    lam[j - 2] = aj.transpose() * lam[j - 1];
+  }
+  hxx->setZero();
+  hxu->setZero();
+  huu->setZero();
+  MatA phi = MatA::Identity();
+  MatB gamma = MatB::Zero();
+  using MatUX = Eigen::Matrix<Real, kNu, kNx>;
+  for (int j = 1; j <= substeps_; ++j) {
+    const Input uj = substep_input(x, u, j);
+    const Real* wj = w.col(j - 1).data();
+    MatA hx;
+    MatB hxu_j;
+    MatUU hu;
+    Status st = hessian_once(sub_prm_, sub_servo_, xs[j - 1], uj, wj, lam[j - 1], &hx, &hxu_j, &hu);
+    if (st == Status::Ok) st = linearize_once(sub_prm_, sub_servo_, xs[j - 1], uj, wj, &aj, &bj);
+    if (st != Status::Ok) return st;
+    // J_j = [[Phi, Gamma], [E_x, E_u]]; H_j = [[hx, hxu], [hxu', hu]]; add J_j' H_j J_j.
+    const SubstepInputJacobian e{substep_fraction(j)};
+    MatA top_x = hx * phi;          // (H J) top rows, x columns: hx Phi + hxu E_x
+    MatB top_u = hx * gamma;        //                 u columns: hx Gamma + hxu E_u
+    e.add_x<kNx>(hxu_j, &top_x);
+    e.add_u<kNx>(hxu_j, &top_u);
+    const MatUX hxu_t = hxu_j.transpose();
+    MatUX bot_x = hxu_t * phi;      // bottom rows: hxu' Phi + hu E_x
+    MatUU bot_u = hxu_t * gamma;    //              hxu' Gamma + hu E_u
+    e.add_x<kNu>(hu, &bot_x);
+    e.add_u<kNu>(hu, &bot_u);
+    // J' (H J): [Phi' top_x + E_x' bot_x, Phi' top_u + E_x' bot_u; Gamma' top_u + E_u' bot_u].
+    MatA hxx_j = phi.transpose() * top_x;
+    MatB hxu_sum = phi.transpose() * top_u;
+    MatUU huu_j = gamma.transpose() * top_u;
+    for (int i = 0; i < kNk; ++i) {
+      const int r = kKinematicConfigIndex + i;
+      hxx_j.row(r) += (1.0 - e.c) * bot_x.row(i);
+      hxu_sum.row(r) += (1.0 - e.c) * bot_u.row(i);
+    }
+    for (int i = 0; i < kNu; ++i) huu_j.row(i) += (i < kNk ? e.c : 1.0) * bot_u.row(i);
+    *hxx += hxx_j;
+    *hxu += hxu_sum;
+    *huu += huu_j;
+    MatA phi_next = aj * phi;
+    MatB gamma_next = aj * gamma;
+    e.add_x<kNx>(bj, &phi_next);
+    e.add_u<kNx>(bj, &gamma_next);
+    phi = phi_next;
+    gamma = gamma_next;
+  }
+  return all_finite(hxx->data(), kNx * kNx) && all_finite(hxu->data(), kNx * kNu) &&
+                 all_finite(huu->data(), kNu * kNu)
+             ? Status::Ok
+             : Status::ViNonFinite;
 }
 
 #if VIRHC_NPC > 0
@@ -127,17 +280,17 @@ Status ModelVi::state_through(const Config& q_prev, const Config& q, State* x) c
   // q1 = q_prev and q2 = (w_dyn, u) = q: momenta and multipliers of the inputs do not enter.
   State x1 = State::Zero();
   x1.head<kNq>() = q_prev;
-  StepSolution w = StepSolution::Zero();
+  SubstepSolution w = SubstepSolution::Zero();
   w.head<kNd>() = q.head<kNd>();
   const Input u = rest_input(q);  // force inputs do not enter the state function
-  const Real* arg[4] = {x1.data(), u.data(), w.data(), prm_.data()};
+  const Real* arg[4] = {x1.data(), u.data(), w.data(), sub_prm_.data()};
   Real* res[1] = {x->data()};
   if (VIRHC_FN(state)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   return all_finite(x->data(), kNx) ? Status::Ok : Status::ViNonFinite;
 }
 
 Status ModelVi::rest_state(const Config& q, State* x) const {
-  const Real* arg[2] = {q.data(), prm_.data()};
+  const Real* arg[2] = {q.data(), sub_prm_.data()};
   Real* res[1] = {x->data()};
   if (VIRHC_FN(rest_state)(arg, res, nullptr, nullptr, 0) != 0) return Status::GeneratedCallFailed;
   return all_finite(x->data(), kNx) ? Status::Ok : Status::ViNonFinite;

@@ -21,9 +21,19 @@ static_assert(VIRHC_GENERATOR_VERSION == 3, "runtime written for generator versi
 #define VIRHC_REAL double
 #endif
 
+// The most VI steps per control interval a build allows (CMake VIRHC_MAX_SUBSTEPS): every
+// stored step solution holds this many, so it is part of the RAM per step of horizon.
+#ifndef VIRHC_MAX_SUBSTEPS
+#define VIRHC_MAX_SUBSTEPS 8
+#endif
+
 namespace virhc {
 
 using Real = VIRHC_REAL;
+
+/** @brief The most substeps (VI steps per control interval) CONFIGURE substeps accepts. */
+constexpr int kMaxSubsteps = VIRHC_MAX_SUBSTEPS;
+static_assert(kMaxSubsteps >= 1, "VIRHC_MAX_SUBSTEPS must be at least 1");
 
 /**
  * Servo lag and measurement latency in the prediction (servo_lag.hpp, ekf.hpp): a small
@@ -56,7 +66,10 @@ using State = Eigen::Matrix<Real, kNx, 1>;
 using Input = Eigen::Matrix<Real, kNu, 1>;
 using Config = Eigen::Matrix<Real, kNq, 1>;
 using Output = Eigen::Matrix<Real, kNy, 1>;
-using StepSolution = Eigen::Matrix<Real, kNw, 1>;
+/** One VI step's unknowns [q2_dyn, multipliers]. */
+using SubstepSolution = Eigen::Matrix<Real, kNw, 1>;
+/** The unknowns of one control interval: column j is substep j's (only the first K are used). */
+using StepSolution = Eigen::Matrix<Real, kNw, kMaxSubsteps>;
 using MatA = Eigen::Matrix<Real, kNx, kNx>;
 using MatB = Eigen::Matrix<Real, kNx, kNu>;
 using MatUU = Eigen::Matrix<Real, kNu, kNu>;

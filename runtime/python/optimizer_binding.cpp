@@ -113,8 +113,9 @@ double num(nb::dict d, const char* key, double dflt) { return d.contains(key) ? 
  */
 nb::dict optimize(double dt, const In& x0a, const In& qa, const In& ra, const In& pa, const In& xrefa,
                   const In& urefa, const In& guessa, double tol, int first_method, int first_iterations, int method,
-                  int max_iterations, nb::object bounds, nb::object servo_tau) {
+                  int max_iterations, nb::object bounds, nb::object servo_tau, int substeps) {
   ModelVi& v = vi();
+  if (v.set_substeps(substeps) != Status::Ok) throw nb::value_error("substeps: expected 1 .. max_substeps");
   v.set_params(params_at(dt));
   v.set_servo_tau(Input::Zero());
   Optimizer& opt = optimizer();
@@ -189,6 +190,40 @@ nb::dict optimize(double dt, const In& x0a, const In& qa, const In& ra, const In
   out["U"] = give_stages(us, n);
   out["violation"] = opt.bound_violation();
   out["done"] = "ok";
+  return out;
+}
+
+/**
+ * One control interval of @p substeps VI steps from (x, u): x_next, the chained A, B and the
+ * second-order term (Hxx, Hxu, Huu) of z' f, and the substep solutions w (substeps x nw).
+ */
+nb::dict vi_interval(double dt, const In& xa, const In& ua, const In& za, int substeps) {
+  ModelVi v(params_at(dt));
+  if (v.set_substeps(substeps) != Status::Ok) throw nb::value_error("substeps: expected 1 .. max_substeps");
+  const State x = take_eigen<State>(xa, "x");
+  const Input u = take_eigen<Input>(ua, "u");
+  const State z = take_eigen<State>(za, "z");
+  State x_next;
+  StepSolution w = StepSolution::Zero();
+  MatA a, hxx;
+  MatB b, hxu;
+  MatUU huu;
+  int iterations = 0;
+  nb::dict out;
+  Status st = v.step(x, u, &x_next, &w, &iterations);
+  if (st == Status::Ok) st = v.linearize(x, u, w, &a, &b);
+  if (st == Status::Ok) st = v.hessian_z(x, u, w, z, &hxx, &hxu, &huu);
+  out["status"] = message(st);
+  out["iterations"] = iterations;
+  if (st != Status::Ok) return out;
+  out["x_next"] = give_eigen(x_next);
+  out["A"] = give_eigen(a);
+  out["B"] = give_eigen(b);
+  out["Hxx"] = give_eigen(hxx);
+  out["Hxu"] = give_eigen(hxu);
+  out["Huu"] = give_eigen(huu);
+  out["w"] = give(w.data(), {static_cast<std::size_t>(substeps), static_cast<std::size_t>(kNw)});
+  out["velocity_free"] = v.linearization_velocity_free();
   return out;
 }
 
@@ -318,6 +353,7 @@ nb::dict path_barrier(double dt, const In& xa, const In& ua, double eps, double 
     throw nb::value_error("this build's model has no path constraints");
   } else {
     ModelVi& v = vi();
+    v.set_substeps(1);
     v.set_params(params_at(dt));
     v.set_servo_tau(Input::Zero());
     BarrierSettings s;
@@ -401,13 +437,17 @@ void bind_optimizer(nb::module_& m) {
   m.def("optimize", &optimize, nb::arg("dt"), nb::arg("x0"), nb::arg("q"), nb::arg("r"), nb::arg("p"),
         nb::arg("xref"), nb::arg("uref"), nb::arg("guess"), nb::arg("tol"), nb::arg("first_method") = 1,
         nb::arg("first_iterations") = 2, nb::arg("method") = 2, nb::arg("max_iterations") = 50,
-        nb::arg("bounds") = nb::none(), nb::arg("servo_tau") = nb::none(),
+        nb::arg("bounds") = nb::none(), nb::arg("servo_tau") = nb::none(), nb::arg("substeps") = 1,
         "optimize(dt, x0, q, r, p, xref, uref, guess, tol, first_method, first_iterations, method, max_iterations, "
-        "bounds=None, servo_tau=None) -> {start, iterations: [{iteration, method, cost, dcost, trials, converged, "
+        "bounds=None, servo_tau=None, substeps=1) -> {start, iterations: [{iteration, method, cost, dcost, trials, converged, "
         "status, barrier_lowered, eps}], status, X, U, violation, done}. p: the terminal weight's diagonal, or "
         "the whole nx x nx matrix; methods: 0 steepest, 1 quasi, 2 newton; "
         "bounds: a dict of umin, umax, speed, accel, eps_start, eps_final, eps_factor, delta_per_eps, margin, path "
         "(0: leave the model's path constraints out; default 1)");
+  m.attr("max_substeps") = kMaxSubsteps;
+  m.def("vi_interval", &vi_interval, nb::arg("dt"), nb::arg("x"), nb::arg("u"), nb::arg("z"), nb::arg("substeps"),
+        "vi_interval(dt, x, u, z, substeps) -> {status, iterations, x_next, A, B, Hxx, Hxu, Huu, w, velocity_free}: "
+        "one control interval of substeps VI steps (ModelVi)");
   m.def("dare", &dare, nb::arg("dt"), nb::arg("q"), nb::arg("r"), nb::arg("q_eq"),
         "dare(dt, q, r, q_eq) -> {K, P, A, B} of the LQR at rest at q_eq, or {error}");
   m.def("lq", &lq, "lq(A, B, q, r, Q, S, R, QN) -> (dU, dX); RuntimeError when the LQ has no minimizer");
