@@ -36,7 +36,8 @@ def test_hello_reports_model_hash_and_capacity(fw):
     # Protocol v6: the version, the streamed-reference ring, the plausibility bounds
     # (protocol.md section 9: +-5 m workspace, xr / r at most 0.25 m outside their limits) and
     # the model's own input limits (rail +-1 m at 3 m/s, string 0.3 .. 1.5 m at 2 m/s).
-    assert info.protocol_version == proto.VERSION == 7
+    assert info.protocol_version == proto.VERSION == 8
+    assert info.max_substeps == 8  # VIRHC_MAX_SUBSTEPS default
     assert (info.input_min, info.input_max, info.input_speed_max) == ((-1.0, 0.3), (1.0, 1.5), (3.0, 2.0))
     assert (info.nq, info.nx, info.nu, info.ny, info.nr) == (4, 8, 2, 2, 5)
     assert info.reference_capacity == 1024
@@ -53,11 +54,22 @@ def test_hello_reports_model_hash_and_capacity(fw):
     ("controller", 9, proto.ErrorCode.BAD_VALUE, proto.ConfigureField.CONTROLLER),
     ("flags", 0x80, proto.ErrorCode.BAD_VALUE, proto.ConfigureField.FLAGS),
     ("limits", (1.0, -1.0, 0.3, 1.5, 3.0, 2.0), proto.ErrorCode.BAD_VALUE, proto.ConfigureField.LIMITS),
+    ("substeps", 0, proto.ErrorCode.BAD_VALUE, proto.ConfigureField.SUBSTEPS),
+    ("substeps", 9, proto.ErrorCode.BAD_VALUE, proto.ConfigureField.SUBSTEPS),  # over INFO max_substeps (8)
 ])
 def test_configure_refusals_name_the_field(fw, field, value, code, field_id):
     err = _error(fw.link, configure_message(**{field: value}))
     assert err.code == code and err.field == field_id
     assert err.message  # a short text saying what is wrong
+
+
+def test_started_reports_the_substeps_configured(fw):
+    for k in (1, 4, fw.info.max_substeps):
+        fw.link.request(configure_message(substeps=k), [proto.Ack])
+        started = fw.link.request(proto.Start(), [proto.Started])
+        assert started.substeps == k and started.status == 0
+        fw.link.request(proto.Stop(), [proto.Ack])
+        fw.link.request(proto.Reset(), [proto.Ack])
 
 
 def test_full_horizon_over_capacity_is_refused(fw):

@@ -456,12 +456,14 @@ def test_field_layout_bytes() -> None:
     info = p.Info(protocol_version=5, generator_version=0x0102, model_name="crane",
                   model_hash=0x1122334455667788, nq=4, nx=8, nu=2, ny=2, nr=5, horizon_capacity=0x0304,
                   reference_capacity=0x0506, target=1, workspace_m=5.0, plausible_margin_m=0.25,
-                  param_names="m,g", input_min=(-1.0, 0.3), input_max=(1.0, 1.5), input_speed_max=(3.0, 2.0))
+                  param_names="m,g", input_min=(-1.0, 0.3), input_max=(1.0, 1.5), input_speed_max=(3.0, 2.0),
+                  max_substeps=8)
     assert p.encode_payload(info) == (b"\x05\x02\x01" + b"crane" + bytes(11)
                                       + bytes.fromhex("8877665544332211") + b"\x04\x08\x02\x02\x05"
                                       + b"\x04\x03" + b"\x06\x05" + b"\x01"
                                       + struct.pack("<dd", 5.0, 0.25) + b"m,g" + bytes(45)
-                                      + struct.pack("<6d", -1.0, 0.3, 1.0, 1.5, 3.0, 2.0) + b"vi" + bytes(6))
+                                      + struct.pack("<6d", -1.0, 0.3, 1.0, 1.5, 3.0, 2.0) + b"vi" + bytes(6)
+                                      + b"\x08")
 
 
 @pytest.mark.parametrize("msg, field_name", [
@@ -524,9 +526,9 @@ def test_catalog_matches_the_brief() -> None:
         "Ack": 0x80, "Info": 0x81, "Started": 0x83, "Command": 0x90, "Telemetry": 0x91,
         "Faults": 0x92, "Log": 0x9F, "Error": 0xEE}
     sizes = {cls.__name__: p.payload_size(cls) for cls in p.MESSAGE_CLASSES}
-    assert sizes == {"Hello": 0, "Configure": 442, "Start": 0, "Stop": 0, "Estop": 0,
+    assert sizes == {"Hello": 0, "Configure": 443, "Start": 0, "Stop": 0, "Estop": 0,
                      "GetFaults": 0, "Reset": 0, "Measurement": 45, "ReferencePoint": 24,
-                     "Ack": 2, "Info": 157, "Started": 24, "Command": 38, "Telemetry": 109,
+                     "Ack": 2, "Info": 158, "Started": 25, "Command": 38, "Telemetry": 109,
                      "Faults": 96, "Log": 121, "Error": 52}
     assert [f.name for f in dataclasses.fields(p.Faults)][:5] == LINK_COUNTERS
     assert list(p.ConfigureField.__members__) == [
@@ -534,21 +536,25 @@ def test_catalog_matches_the_brief() -> None:
 
 
 # --- protocol version 5: what the schema says a receiver accepts ---------------------------
-def test_version_7_header_info_configure_and_telemetry() -> None:
-    assert p.VERSION == 7
-    assert p.encode_packet(p.Hello(), 1)[0] == 7
+def test_version_8_header_info_configure_and_telemetry() -> None:
+    assert p.VERSION == 8
+    assert p.encode_packet(p.Hello(), 1)[0] == 8
+    # v8: VI substeps per control interval, asked in CONFIGURE, bounded in INFO, confirmed in STARTED.
+    assert [s.name for s in p.Configure.LAYOUT][-1] == "substeps" and p.Configure().substeps == 1
+    assert [s.name for s in p.Info.LAYOUT][-1] == "max_substeps"
+    assert [s.name for s in p.Started.LAYOUT][-1] == "substeps"
     # v7: RHC's terminal cost may be the LQR's cost-to-go; TELEMETRY reports the filter's NIS.
     assert p.CFG_TERMINAL_LQR == 0x08
     assert [s.name for s in p.Telemetry.LAYOUT][6:8] == ["measurement_status", "nis"]
     # v6: the prediction's actuators and latency, the planning bound, last in CONFIGURE.
-    assert [s.name for s in p.Configure.LAYOUT][-3:] == ["servo_tau", "latency_s", "accel_max"]
+    assert [s.name for s in p.Configure.LAYOUT][-4:-1] == ["servo_tau", "latency_s", "accel_max"]
     assert p.CFG_INPUT_BOUNDS == 0x04
-    assert [s.name for s in p.Info.LAYOUT][-9:] == ["reference_capacity", "target", "workspace_m",
+    assert [s.name for s in p.Info.LAYOUT][-10:-1] == ["reference_capacity", "target", "workspace_m",
                                                      "plausible_margin_m", "param_names", "input_min",
                                                      "input_max", "input_speed_max", "discretization"]
-    assert p.Info().protocol_version == 7 and p.Info().discretization == "vi"
+    assert p.Info().protocol_version == 8 and p.Info().discretization == "vi"
     assert [s.name for s in p.Faults.LAYOUT][-1] == "clamped_commands"
-    assert len(p.encode_payload(p.Info())) == 101 + 3 * 8 * p.DIMS["nu"] + 8
+    assert len(p.encode_payload(p.Info())) == 101 + 3 * 8 * p.DIMS["nu"] + 8 + 1
     assert [s.name for s in p.Info.LAYOUT][4:9] == ["nq", "nx", "nu", "ny", "nr"]
     assert p.FAULT_COUNTERS == tuple(f.name for f in dataclasses.fields(p.Faults))
     assert all(isinstance(name, str) for name in p.FAULT_COUNTERS)

@@ -71,7 +71,7 @@ def decode(codec: p.Codec, cls: type, payload: bytes) -> Any:
 # --- (a) Python --------------------------------------------------------------------------------
 def test_the_copy_changes_only_what_was_added() -> None:
     assert [f.name for f in NEW.message("CONFIGURE").fields] == [f.name for f in OLD_CONFIGURE.fields] + ["settle_s"]
-    assert NEW.message("CONFIGURE").index("settle_s") == SETTLE_INDEX == 20  # after accel_max (19)
+    assert NEW.message("CONFIGURE").index("settle_s") == SETTLE_INDEX == 21  # after substeps (20)
     # The checked-in schema and codec are untouched.
     assert "settle_s" not in [f.name for f in SCHEMA.message("CONFIGURE").fields]
     assert "settle_s" not in [s.name for s in p.Configure.LAYOUT]
@@ -83,7 +83,7 @@ def test_the_copy_changes_only_what_was_added() -> None:
 def test_python_codec_of_the_copy_round_trips_the_new_field() -> None:
     Configure = CODEC.classes["Configure"]
     assert CODEC.payload_size(Configure) == p.payload_size(p.Configure) + WIRE_TYPES["f64"][0]
-    assert CODEC.payload_size(Configure) == NEW.message("CONFIGURE").size(p.DIMS) == 442 + 8
+    assert CODEC.payload_size(Configure) == NEW.message("CONFIGURE").size(p.DIMS) == 443 + 8
     # The field index enum has it, at the end; the old indices are unchanged.
     Field_ = CODEC.field_ids["ConfigureField"]
     assert int(Field_.SETTLE_S) == SETTLE_INDEX
@@ -223,7 +223,7 @@ def run_cpp(exe: Path, name: str, payload: bytes) -> dict[str, str]:
 def test_generated_cpp_of_the_copy_has_the_new_field(grown_cpp: Path) -> None:
     src = {Path(rel).name: text for rel, text in emit_protocol_cpp(NEW).items()}
     assert "  double settle_s;" in src["messages.hpp"]
-    assert "SettleS = 20," in src["protocol_enums.hpp"]
+    assert "SettleS = 21," in src["protocol_enums.hpp"]
     assert "Tune = 0x12," in src["protocol_enums.hpp"] and "struct Tune {" in src["messages.hpp"]
     assert "kConfigureSettleSMax = 5.0;" in src["protocol_enums.hpp"]
     assert "kConfigureSettleSMaxOpen = true;" in src["protocol_enums.hpp"]

@@ -79,6 +79,8 @@ bool validate(const ControllerConfig& c, ConfigError* err) {
     return refuse(err, ConfigureField::LatencyS, "latency model not built in (VIRHC_ACTUATOR_MODEL=OFF)", true);
   // The estimator interpolates the sample between the last two steps (ekf.hpp).
   if (!(c.latency_s <= 1.0 / c.rate_hz)) return refuse(err, ConfigureField::LatencyS, "latency_s over one period");
+  if (c.substeps < 1 || c.substeps > kMaxSubsteps)
+    return refuse(err, ConfigureField::Substeps, "substeps must be in 1..INFO max_substeps");
   return true;
 }
 

@@ -47,6 +47,7 @@ struct ControllerConfig {
   Input servo_tau = Input::Zero();  ///< the prediction's velocity servo time constants [s], 0 = ideal
   Real latency_s = 0.0;             ///< age of a measurement's sample on arrival [s]
   Input accel_max = Input::Zero();  ///< planning bound of each input's acceleration [input units/s^2], 0 = none
+  int substeps = 1;                 ///< VI steps per control interval, 1..kMaxSubsteps (ModelVi::set_substeps)
 };
 
 using proto::ConfigureField;

@@ -3,7 +3,7 @@
 namespace virhc {
 
 // The wire layout of the arrays below is the schema's (virhc/codegen/protocol/catalog.py).
-static_assert(proto::Configure::kFieldCount == 20, "a CONFIGURE field was added: map it here");
+static_assert(proto::Configure::kFieldCount == 21, "a CONFIGURE field was added: map it here");
 static_assert(proto::kNx == static_cast<std::size_t>(kNx) && proto::kNu == static_cast<std::size_t>(kNu) &&
                   proto::kNq == static_cast<std::size_t>(kNq) && proto::kNp == static_cast<std::size_t>(kNprm - 1) &&
                   proto::kNy == static_cast<std::size_t>(kNy) && proto::kNr == static_cast<std::size_t>(kNr),
@@ -49,6 +49,7 @@ ControllerConfig from_message(const proto::Configure& m) {
   c.servo_tau = from_wire<Input>(m.servo_tau);
   c.latency_s = m.latency_s;
   c.accel_max = from_wire<Input>(m.accel_max);
+  c.substeps = m.substeps;
   return c;
 }
 
@@ -83,6 +84,8 @@ proto::Configure to_message(const ControllerConfig& c) {
   put(m.servo_tau, c.servo_tau);
   m.latency_s = c.latency_s;
   put(m.accel_max, c.accel_max);
+  // Like horizon: saturated, so that validation refuses what the wire cannot carry.
+  m.substeps = static_cast<std::uint8_t>(c.substeps < 0 ? 0 : (c.substeps > 0xff ? 0xff : c.substeps));
   return m;
 }
 

@@ -47,6 +47,7 @@ bool ControlCore::configure(const ControllerConfig& c, ConfigError* err) {
   dt_ = prm[0];
   budget_us_ = effective_budget_us(c);
   vi_.set_params(prm);
+  vi_.set_substeps(c.substeps);  // validated: 1..kMaxSubsteps
   vi_.set_servo_tau(c.servo_tau);
   ref_.set_builtin(c.reference);
   ref_.set_streamed(c.streamed_reference);

@@ -121,7 +121,7 @@ void refuse_value(const proto::Packet& p, const proto::Refusal& why) {
 void send_ack(const proto::Packet& p) { send(proto::Ack{static_cast<std::uint8_t>(p.type), p.seq}, p.seq); }
 
 // INFO: what a host needs to talk to this build (the message sizes follow from the dims).
-static_assert(proto::Info::kFieldCount == 19, "an INFO field was added: fill it in info()");
+static_assert(proto::Info::kFieldCount == 20, "an INFO field was added: fill it in info()");
 proto::Info info() {
   proto::Info i{};
   i.protocol_version = proto::kVersion;
@@ -150,6 +150,7 @@ proto::Info info() {
   // description gives them, whatever the core's Real).
   ModelFacts::input_limits(i.input_min, i.input_max, i.input_speed_max);
   proto::copy_text(i.discretization, proto::Info::kDiscretizationLen, VIRHC_DISCRETIZATION);
+  i.max_substeps = static_cast<std::uint8_t>(kMaxSubsteps);
   return i;
 }
 
@@ -263,6 +264,7 @@ void on_start(const proto::Packet& p) {
   s.cost = r.cost;
   s.dcost = r.dcost;
   s.compute_us = r.compute_us;
+  s.substeps = static_cast<std::uint8_t>(g_core.config().substeps);
   send(s, p.seq);
 }
 

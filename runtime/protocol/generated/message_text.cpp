@@ -76,6 +76,8 @@ void to_text(const Configure& m, char* out, std::size_t cap) {
   t.add("%.17g", m.latency_s);
   t.add(" accel_max=");
   for (std::size_t i = 0; i < kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.accel_max[i]);
+  t.add(" substeps=");
+  t.add("%" PRIu64, static_cast<std::uint64_t>(m.substeps));
 }
 
 void to_text(const Start&, char* out, std::size_t cap) {
@@ -175,6 +177,8 @@ void to_text(const Info& m, char* out, std::size_t cap) {
   for (std::size_t i = 0; i < kNu; ++i) t.add(i ? ",%.17g" : "%.17g", m.input_speed_max[i]);
   t.add(" discretization=");
   for (std::size_t i = 0; m.discretization[i] != '\0'; ++i) t.add("%02x", static_cast<unsigned>(static_cast<unsigned char>(m.discretization[i])));
+  t.add(" max_substeps=");
+  t.add("%" PRIu64, static_cast<std::uint64_t>(m.max_substeps));
 }
 
 void to_text(const Started& m, char* out, std::size_t cap) {
@@ -192,6 +196,8 @@ void to_text(const Started& m, char* out, std::size_t cap) {
   t.add("%.17g", m.dcost);
   t.add(" compute_us=");
   t.add("%" PRIu64, static_cast<std::uint64_t>(m.compute_us));
+  t.add(" substeps=");
+  t.add("%" PRIu64, static_cast<std::uint64_t>(m.substeps));
 }
 
 void to_text(const Command& m, char* out, std::size_t cap) {

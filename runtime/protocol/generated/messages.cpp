@@ -70,6 +70,7 @@ std::size_t encode(const Configure& m, std::uint8_t* payload) {
   for (std::size_t i = 0; i < kNu; ++i) w.f64(m.servo_tau[i]);
   w.f64(m.latency_s);
   for (std::size_t i = 0; i < kNu; ++i) w.f64(m.accel_max[i]);
+  w.u8(m.substeps);
   return finish(w, Configure::kSize);
 }
 
@@ -96,6 +97,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Configure* out) {
   for (std::size_t i = 0; i < kNu; ++i) out->servo_tau[i] = r.f64();
   out->latency_s = r.f64();
   for (std::size_t i = 0; i < kNu; ++i) out->accel_max[i] = r.f64();
+  out->substeps = r.u8();
   return r.ok() && r.remaining() == 0;
 }
 
@@ -218,6 +220,7 @@ std::size_t encode(const Info& m, std::uint8_t* payload) {
   for (std::size_t i = 0; i < kNu; ++i) w.f64(m.input_max[i]);
   for (std::size_t i = 0; i < kNu; ++i) w.f64(m.input_speed_max[i]);
   w.chars(m.discretization, Info::kDiscretizationLen);
+  w.u8(m.max_substeps);
   return finish(w, Info::kSize);
 }
 
@@ -243,6 +246,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Info* out) {
   for (std::size_t i = 0; i < kNu; ++i) out->input_max[i] = r.f64();
   for (std::size_t i = 0; i < kNu; ++i) out->input_speed_max[i] = r.f64();
   r.chars(out->discretization, Info::kDiscretizationLen);
+  out->max_substeps = r.u8();
   return r.ok() && r.remaining() == 0;
 }
 
@@ -255,6 +259,7 @@ std::size_t encode(const Started& m, std::uint8_t* payload) {
   w.f64(m.cost);
   w.f64(m.dcost);
   w.u32(m.compute_us);
+  w.u8(m.substeps);
   return finish(w, Started::kSize);
 }
 
@@ -267,6 +272,7 @@ bool decode(const std::uint8_t* payload, std::size_t len, Started* out) {
   out->cost = r.f64();
   out->dcost = r.f64();
   out->compute_us = r.u32();
+  out->substeps = r.u8();
   return r.ok() && r.remaining() == 0;
 }
 

@@ -35,8 +35,8 @@ static_assert(Hello::kSize <= kMaxPayload, "HELLO must fit a packet for this mod
 /** CONFIGURE (host -> device): everything a run needs; answered by ACK or ERROR. */
 struct Configure {
   static constexpr MsgType kType = MsgType::Configure;
-  static constexpr std::size_t kFieldCount = 20;  ///< fields in wire order
-  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp + 8 * kNu + 8 + 8 * kNu;
+  static constexpr std::size_t kFieldCount = 21;  ///< fields in wire order
+  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp + 8 * kNu + 8 + 8 * kNu + 1;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = true;  ///< validate() exists for it
   std::uint8_t controller;  ///< which controller runs
@@ -59,6 +59,7 @@ struct Configure {
   double servo_tau[kNu];  ///< the prediction's actuator model: per input, the time constant of the first-order velocity servo that follows a kinematic input's commanded velocity; 0 = an ideal actuator (the command's velocity at once) [s]
   double latency_s;  ///< age of each MEASUREMENT's sample when it arrives; the estimator fuses it as the configuration that long before the tick [s]
   double accel_max[kNu];  ///< per input the actuator's acceleration limit, a planning bound: with `flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with `servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none [input units/s^2]
+  std::uint8_t substeps;  ///< VI steps per control interval: the controller's model steps 1 / (`rate_hz` * substeps) at a time, its kinematic inputs on a straight path to the commanded ones and its force inputs held, so a model with a mode faster than the period can run at a low rate; the optimizer and the estimator see one map per interval [steps]
 };
 static_assert(Configure::kSize <= kMaxPayload, "CONFIGURE must fit a packet for this model");
 
@@ -153,11 +154,11 @@ static_assert(Ack::kSize <= kMaxPayload, "ACK must fit a packet for this model")
 /** INFO (device -> host): who the firmware is: protocol, model, capacities and limits. */
 struct Info {
   static constexpr MsgType kType = MsgType::Info;
-  static constexpr std::size_t kFieldCount = 19;  ///< fields in wire order
+  static constexpr std::size_t kFieldCount = 20;  ///< fields in wire order
   static constexpr std::size_t kModelNameLen = 16;
   static constexpr std::size_t kParamNamesLen = 48;
   static constexpr std::size_t kDiscretizationLen = 8;
-  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48 + 8 * kNu + 8 * kNu + 8 * kNu + 8;
+  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48 + 8 * kNu + 8 * kNu + 8 * kNu + 8 + 1;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint8_t protocol_version;  ///< protocol version the firmware speaks
@@ -179,14 +180,15 @@ struct Info {
   double input_max[kNu];  ///< the model's upper limit of each input [input units]
   double input_speed_max[kNu];  ///< the model's limit of each input's abs(rate); CONFIGURE `limits` may not exceed it [input units/s]
   char discretization[kDiscretizationLen + 1];  ///< the discrete map the controller's model steps with: vi, vi-left, euler or rk4 (python -m virhc codegen --discretization) (NUL-terminated)
+  std::uint8_t max_substeps;  ///< largest CONFIGURE `substeps` this build holds [steps]
 };
 static_assert(Info::kSize <= kMaxPayload, "INFO must fit a packet for this model");
 
 /** STARTED (device -> host): reply to START once the controller is ready. */
 struct Started {
   static constexpr MsgType kType = MsgType::Started;
-  static constexpr std::size_t kFieldCount = 6;  ///< fields in wire order
-  static constexpr std::size_t kSize = 1 + 1 + 2 + 8 + 8 + 4;
+  static constexpr std::size_t kFieldCount = 7;  ///< fields in wire order
+  static constexpr std::size_t kSize = 1 + 1 + 2 + 8 + 8 + 4 + 1;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint8_t controller;  ///< the controller that is now running
@@ -195,6 +197,7 @@ struct Started {
   double cost;  ///< cost of the prepared trajectory [cost]
   double dcost;  ///< last cost change of that optimization [cost]
   std::uint32_t compute_us;  ///< time spent preparing [us]
+  std::uint8_t substeps;  ///< VI steps per control interval the controller runs with (CONFIGURE `substeps`) [steps]
 };
 static_assert(Started::kSize <= kMaxPayload, "STARTED must fit a packet for this model");
 

@@ -10,7 +10,7 @@
 namespace virhc::proto {
 
 /** Protocol version carried in the first byte of every packet. */
-constexpr std::uint8_t kVersion = 7;
+constexpr std::uint8_t kVersion = 8;
 /** Largest packet before COBS: header, payload and CRC. */
 constexpr std::size_t kMaxPacket = 1024;
 /** Bytes of header (version, type, seq) in front of the payload. */
@@ -328,6 +328,7 @@ enum class ConfigureField : std::uint8_t {
   ServoTau = 17,
   LatencyS = 18,
   AccelMax = 19,
+  Substeps = 20,
 };
 
 /** Index of each MEASUREMENT field in wire order: what Error::field names. */

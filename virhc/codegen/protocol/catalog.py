@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from .schema import MODEL_DEFAULT, Constant, EnumDef, Field, Member, Message, Range, Schema
 
-VERSION = 7
+VERSION = 8
 NO_FIELD = 255  # ERROR.field when no field is to blame
 MAX_PACKET = 1024  # bytes of header + payload + CRC; the longest CONFIGURE of any model must fit
 # Its worst-case COBS size (before the 0x00 delimiter): one code byte per started 254-byte run,
@@ -200,6 +200,11 @@ MESSAGES = (
               "`flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with "
               "`servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none",
               unit="input units/s^2", count="nu", range=Range(0.0, 1e4), default=0.0),
+        Field("substeps", "u8", "VI steps per control interval: the controller's model steps 1 / (`rate_hz` "
+              "* substeps) at a time, its kinematic inputs on a straight path to the commanded ones and its "
+              "force inputs held, so a model with a mode faster than the period can run at a low rate; the "
+              "optimizer and the estimator see one map per interval", unit="steps",
+              accepts="1..INFO `max_substeps`", default=1),
     )),
     Message("START", 0x03, True, "IDLE/STOP -> RUN once the controller is prepared", reply="STARTED or ERROR"),
     Message("STOP", 0x04, True, "RUN -> STOP (zero velocity)", reply="ACK or ERROR"),
@@ -253,6 +258,7 @@ MESSAGES = (
               "not exceed it", unit="input units/s", count="nu"),
         Field("discretization", "char", "the discrete map the controller's model steps with: vi, vi-left, "
               "euler or rk4 (python -m virhc codegen --discretization)", count=8, default="vi"),
+        Field("max_substeps", "u8", "largest CONFIGURE `substeps` this build holds", unit="steps"),
     )),
     Message("STARTED", 0x83, False, "reply to START once the controller is ready", fields=(
         Field("controller", "u8", "the controller that is now running", enum="Controller"),
@@ -262,6 +268,8 @@ MESSAGES = (
         Field("cost", "f64", "cost of the prepared trajectory", unit="cost"),
         Field("dcost", "f64", "last cost change of that optimization", unit="cost"),
         Field("compute_us", "u32", "time spent preparing", unit="us"),
+        Field("substeps", "u8", "VI steps per control interval the controller runs with (CONFIGURE `substeps`)",
+              unit="steps"),
     )),
     Message("COMMAND", 0x90, False, "the command for one tick", fields=(
         Field("tick", "u32", "tick of the MEASUREMENT this answers", unit="periods"),
