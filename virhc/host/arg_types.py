@@ -28,6 +28,19 @@ def nonnegative_float(text: str) -> float:
     return v
 
 
+def substeps(text: str) -> int | str:
+    """``--substeps``: a count of VI steps per control interval (1..255), or ``auto``."""
+    if text == "auto":
+        return text
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of substeps or auto, got {text!r}") from None
+    if not 1 <= v <= 255:
+        raise argparse.ArgumentTypeError(f"must be in 1..255 (or auto), got {text}")
+    return v
+
+
 def positive_int(text: str) -> int:
     try:
         v = int(text)

@@ -5,6 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .arg_types import substeps as substeps_arg
 from .arg_types import nonnegative_float as _nonnegative_float, positive_float as _positive_float, \
     positive_int as _positive_int, probability as _probability
 from .plant import SCENARIOS as CRANE_SCENARIOS  # another model has nominal and realistic
@@ -83,6 +84,11 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--latency", type=_nonnegative_float, metavar="S",
                    help="the age of each measurement on arrival, which the estimator compensates (at most one "
                         "period; 0 = none); default: the scenario's (one 30 fps frame on realistic)")
+    p.add_argument("--substeps", type=substeps_arg, default=None, metavar="K|auto",
+                   help="VI steps per control interval: the controller's model steps 1 / (rate * K) at a time, "
+                        "so a model with a mode faster than the period runs at a low rate; auto: the smallest K "
+                        "whose first window rolls out and whose one-interval prediction is within 5 mm of 16 "
+                        "substeps' (docs/models.md); default 1")
     p.add_argument("--input-bounds", action=argparse.BooleanOptionalAction, default=None,
                    help="RHC plans within the speed and acceleration limits (a force input: its range) and "
                         "the model's path constraints (relaxed log barriers; docs/constraints.md) instead of "
@@ -114,7 +120,8 @@ def _settings(args):
                        max_iterations=args.max_iterations, budget_us=args.budget_us, tolerance=args.tolerance,
                        realtime=args.realtime or args.reference == "mouse", reference=args.reference,
                        params=dict(args.param), servo_tau=args.servo_tau, latency_s=args.latency,
-                       input_bounds=args.input_bounds, terminal_lqr=args.terminal_lqr)
+                       input_bounds=args.input_bounds, terminal_lqr=args.terminal_lqr,
+                       substeps=1 if args.substeps is None else args.substeps)
 
 
 def cmd_run(args) -> int:
@@ -130,6 +137,7 @@ def cmd_run(args) -> int:
 
     settings = _settings(args)
     settings.validate()
+    settings.substeps = settings.resolved_substeps()  # auto: once, before the run
     res, paths = run_one(settings, args.target, Path(args.out), progress=not args.no_progress,
                          corrupt_prob=args.corrupt_prob, drop_prob=args.drop_prob,
                          setup_corrupt_prob=args.setup_corrupt_prob, setup_drop_prob=args.setup_drop_prob,

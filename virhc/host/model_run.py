@@ -336,7 +336,8 @@ def run_summary(model: MechanicalModel, spec: str, target: str, scenario: str, s
             "controller": settings.controller, "rate_hz": settings.rate_hz, "horizon": settings.horizon,
             "duration_s": settings.duration_s, "mode": "realtime" if settings.realtime else "lockstep",
             "reference": "mouse" if mouse else ("streamed" if settings.points is not None else "built-in"),
-            "plant_params": true_params(model, settings.plant, settings.plant_params), **summary(res)}
+            "plant_params": true_params(model, settings.plant, settings.plant_params),
+            "substeps": int(res.started.substeps), **summary(res)}
     if settings.points is None and not mouse:  # the normed cost is against the built-in reference map
         info["normed_cost"] = normed_cost(model, res)
     if faults is not None and faults.active:
@@ -396,6 +397,8 @@ def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
         overrides["servo_tau"] = (args.servo_tau,) * model.nk + (0.0,) * (model.nu - model.nk)
     if args.latency is not None:
         overrides["latency_s"] = args.latency
+    if args.substeps is not None and args.substeps != "auto":
+        overrides["substeps"] = args.substeps
     if args.cold_start or args.input_bounds is not None or args.terminal_lqr is not None:
         from . import protocol as proto
         from .settings import with_flags
@@ -410,10 +413,16 @@ def settings_from_args(args, model: MechanicalModel) -> ModelLoopSettings:
         from .settings import load_reference_csv
 
         points = load_reference_csv(args.reference, model.outputs)
-    return ModelLoopSettings(controller=args.controller, rate_hz=rate, horizon=horizon,
-                             duration_s=args.duration, seed=args.seed, configure=overrides, points=points,
-                             realtime=args.realtime or args.reference == "mouse",
-                             discretization=args.discretization, plant_params=plant_params or None)
+    settings = ModelLoopSettings(controller=args.controller, rate_hz=rate, horizon=horizon,
+                                 duration_s=args.duration, seed=args.seed, configure=overrides, points=points,
+                                 realtime=args.realtime or args.reference == "mouse",
+                                 discretization=args.discretization, plant_params=plant_params or None)
+    if args.substeps == "auto":
+        from .run_config import resolve_auto_substeps
+
+        settings.configure["substeps"] = resolve_auto_substeps("--substeps auto: ", model,
+                                                               settings.configure_message(model_codec(model), model))
+    return settings
 
 
 __all__ = ["SCENARIOS", "check_generic_options", "ensure_board_firmware", "ensure_host_firmware",

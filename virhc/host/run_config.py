@@ -221,11 +221,25 @@ def _configure_value(where: str, model: MechanicalModel, dims: dict, key: str, v
     return v
 
 
+def resolve_auto_substeps(where: str, model: MechanicalModel, cfg: Any) -> int:
+    """``substeps = "auto"`` for the CONFIGURE ``cfg`` (virhc.host.substeps_auto)."""
+    from .substeps_auto import choose_substeps
+
+    try:
+        k, _ = choose_substeps(model, float(cfg.rate_hz), int(cfg.horizon), dict(zip(model.params, cfg.params)),
+                               cfg.reference)
+    except ValueError as err:
+        raise ConfigError(f"{where}{err}") from None
+    return k
+
+
 def _check_relations(where: str, model: MechanicalModel, cfg: Any) -> None:
     """What the firmware refuses for relations between fields (protocol.md section 9), said first."""
     period_us = 1e6 / cfg.rate_hz
     if cfg.budget_us > period_us:
         raise _bad(where, "budget_us", cfg.budget_us, f"at most 1e6 / rate_hz = {period_us:.0f} us")
+    if cfg.substeps < 1:
+        raise _bad(where, "substeps", cfg.substeps, "must be >= 1 (or auto)")
     if not 1.0 / cfg.rate_hz < cfg.watchdog_s <= cfg.duration_s:
         raise _bad(where, "watchdog_s", cfg.watchdog_s, f"must be more than 1 / rate_hz = {1 / cfg.rate_hz:g} s "
                                                         f"and at most duration_s = {cfg.duration_s:g} s")
@@ -293,8 +307,9 @@ def request_from_config(config: Mapping[str, Any], where: str = "") -> RunReques
     if horizon < 1:
         raise _bad(where, "horizon", horizon, "must be >= 1 step")
     duration = _configure_value(where, model, dims, "duration_s", c["duration_s"], None)
+    auto_substeps = c.get("substeps") == "auto"
     overrides = {k: _configure_value(where, model, dims, k, c[k], getattr(defaults, k))
-                 for k in CONFIGURE_KEYS if k in c}
+                 for k in CONFIGURE_KEYS if k in c and not (k == "substeps" and auto_substeps)}
     if cold_start:
         overrides["flags"] = defaults.flags | proto.CFG_COLD_START
     plant_params = _table(where, "plant_params", c.get("plant_params", {}), list(model.params), "parameter")
@@ -310,6 +325,8 @@ def request_from_config(config: Mapping[str, Any], where: str = "") -> RunReques
     from .model_run import plant_config
 
     settings.plant = plant_config(model, scenario)
+    if auto_substeps:
+        settings.configure["substeps"] = resolve_auto_substeps(where, model, settings.configure_message(codec, model))
     _check_relations(where, model, settings.configure_message(codec, model))
     return RunRequest(spec, target, scenario, settings, _faults(where, c.get("faults", {})), mouse)
 
@@ -426,7 +443,8 @@ def explicit_flags(args: argparse.Namespace) -> set[str]:
 _FLAG_KEYS = {"model": "model", "discretization": "discretization", "controller": "controller", "rate": "rate_hz",
               "horizon": "horizon", "duration": "duration_s", "scenario": "scenario", "target": "target",
               "seed": "seed", "realtime": "realtime", "cold_start": "cold_start",
-              "max_iterations": "max_iterations", "budget_us": "budget_us", "tolerance": "tolerance"}
+              "max_iterations": "max_iterations", "budget_us": "budget_us", "tolerance": "tolerance",
+              "substeps": "substeps"}
 _FAULT_FLAGS = {"corrupt_prob": "corrupt_prob", "drop_prob": "drop_prob", "setup_corrupt_prob": "setup_corrupt_prob",
                 "setup_drop_prob": "setup_drop_prob", "fault_seed": "seed"}
 

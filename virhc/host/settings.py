@@ -68,6 +68,7 @@ class RunSettings:
     latency_s: float | None = None
     input_bounds: bool | None = None  # RHC plans within the limits; None: as the scenario asks (limited)
     terminal_lqr: bool | None = None  # RHC's terminal cost is the LQR's cost-to-go; None: as the scenario asks
+    substeps: int | str = _DEFAULT.substeps  # VI steps per control interval, or "auto" (virhc.host.substeps_auto)
     extra: dict = field(default_factory=dict)
 
     def validate(self, horizon_capacity: int | None = None) -> None:
@@ -99,6 +100,8 @@ class RunSettings:
         if self.latency_s is not None and self.latency_s > 1.0 / self.rate_hz:
             raise ValueError(f"latency {self.latency_s:g} s is over one period at {self.rate_hz:g} Hz "
                              f"(the estimator interpolates within one period)")
+        if self.substeps != "auto" and not (isinstance(self.substeps, int) and 1 <= self.substeps <= 255):
+            raise ValueError(f"substeps must be a whole number in 1..255 or auto, got {self.substeps!r}")
         if self.budget_us < 0 or self.budget_us > 1e6 / self.rate_hz:
             raise ValueError(f"budget must be in [0, {1e6 / self.rate_hz:.0f}] us at {self.rate_hz:g} Hz, "
                              f"got {self.budget_us}")
@@ -164,7 +167,15 @@ class RunSettings:
             tolerance=self.tolerance, duration_s=self.duration_s, q_diag=self.q_diag, r_diag=self.r_diag,
             p_diag=self.p_diag, reference=self.superellipse, meas_std=self.meas_std,
             proc_std=self.proc_std, watchdog_s=self.watchdog_s,
-            params=tuple(self.model_params.values()), **self.prediction())
+            params=tuple(self.model_params.values()), substeps=self.resolved_substeps(), **self.prediction())
+
+    def resolved_substeps(self) -> int:
+        """``substeps``, with ``auto`` resolved for this rate, horizon, model and reference."""
+        if self.substeps != "auto":
+            return int(self.substeps)
+        from .substeps_auto import choose_substeps
+
+        return choose_substeps(CRANE, self.rate_hz, self.horizon, self.model_params, self.superellipse)[0]
 
     def weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.diag(self.q_diag), np.diag(self.r_diag), np.diag(self.p_diag)
