@@ -185,7 +185,7 @@ def test_every_checked_field_and_relation_is_covered():
     relation entry names a real case."""
     ranged = {name for name, *_ in RANGE_CASES}
     assert ranged | {"controller", "flags"} == set(checked_fields())
-    assert {f.name for f in CONFIGURE.fields} - set(checked_fields()) == {"horizon", "max_iterations", "budget_us"}
+    assert {f.name for f in CONFIGURE.fields} - set(checked_fields()) == {"horizon", "max_iterations", "budget_us", "substeps"}
     labels = {(name, el, label) for name, el, label, _, _ in RANGE_CASES}
     assert set(RELATIONS) <= labels
     # Each element: 5 refused values and 2 accepted ones.

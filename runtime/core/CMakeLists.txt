@@ -30,6 +30,17 @@ elseif(VIRHC_CONTROLLERS STREQUAL "rhc")
 else()
   message(FATAL_ERROR "VIRHC_CONTROLLERS=${VIRHC_CONTROLLERS}: expected all or rhc")
 endif()
+# The most VI substeps per control interval (CONFIGURE substeps, INFO max_substeps). Every
+# stored step solution holds this many, so it costs RAM per step of horizon: a board build
+# defaults to 4 (its capacity and stored linearizations come from its RAM budget), the host to 8.
+if(CMAKE_CROSSCOMPILING)
+  set(virhc_max_substeps_default 4)
+else()
+  set(virhc_max_substeps_default 8)
+endif()
+set(VIRHC_MAX_SUBSTEPS ${virhc_max_substeps_default} CACHE STRING
+    "Most VI substeps per control interval (CONFIGURE substeps): RAM per step of horizon grows with it")
+target_compile_definitions(virhc_core PUBLIC VIRHC_MAX_SUBSTEPS=${VIRHC_MAX_SUBSTEPS})
 set(VIRHC_STORE_LINEARIZATION AUTO CACHE STRING
     "Keep each stage's A, B during an iteration: ON, OFF (recompute them: same bits, less RAM, more instructions), \
 or AUTO (the first stages, as many as the RAM budget leaves room for; all of them without a budget; capacity.hpp)")

@@ -110,7 +110,7 @@ Input ModelVi::substep_input(const State& x, const Input& u, int j) const {
 
 Status ModelVi::step(const State& x, const Input& u, State* x_next, StepSolution* w, int* iterations) const {
   if (iterations) *iterations = 0;
-  if (substeps_ == 1) return step_once(prm_, servo_, x, u, x_next, w->data(), iterations);
+  if (kMaxSubsteps == 1 || substeps_ == 1) return step_once(prm_, servo_, x, u, x_next, w->data(), iterations);
   State xj = x;
   for (int j = 1; j <= substeps_; ++j) {
     const Status st = step_once(sub_prm_, sub_servo_, xj, substep_input(x, u, j), x_next, w->col(j - 1).data(),
@@ -139,24 +139,38 @@ struct SubstepInputJacobian {
 }  // namespace
 
 Status ModelVi::linearize(const State& x, const Input& u, const StepSolution& w, MatA* a, MatB* b) const {
-  if (substeps_ == 1) return linearize_once(prm_, servo_, x, u, w.data(), a, b);
+  if (kMaxSubsteps == 1 || substeps_ == 1) return linearize_once(prm_, servo_, x, u, w.data(), a, b);
+  return linearize_chained(x, u, w, a, b);
+}
+
+Status ModelVi::hessian_z(const State& x, const Input& u, const StepSolution& w, const State& z, MatA* hxx,
+                          MatB* hxu, MatUU* huu) const {
+  if (kMaxSubsteps == 1 || substeps_ == 1) return hessian_once(prm_, servo_, x, u, w.data(), z, hxx, hxu, huu);
+  return hessian_chained(x, u, w, z, hxx, hxu, huu);
+}
+
+// The chained derivatives are out of line so that a single step does not pay their stack frame.
+__attribute__((noinline)) Status ModelVi::linearize_chained(const State& x, const Input& u, const StepSolution& w,
+                                                            MatA* a, MatB* b) const {
   // Phi = dx_j/dx, Gamma = dx_j/du: Phi_j = A_j Phi_{j-1} + B_j E_x, Gamma_j = A_j Gamma_{j-1} + B_j E_u.
-  MatA phi = MatA::Identity();
-  MatB gamma = MatB::Zero();
+  MatA& phi = *a;
+  MatB& gamma = *b;
+  phi.setIdentity();
+  gamma.setZero();
   State xj = x;
+  MatA aj, product;
+  MatB bj, product_u;
   for (int j = 1; j <= substeps_; ++j) {
     const Input uj = substep_input(x, u, j);
-    MatA aj;
-    MatB bj;
     Status st = linearize_once(sub_prm_, sub_servo_, xj, uj, w.col(j - 1).data(), &aj, &bj);
     if (st != Status::Ok) return st;
-    MatA phi_next = aj * phi;
-    MatB gamma_next = aj * gamma;
+    product.noalias() = aj * phi;
+    product_u.noalias() = aj * gamma;
+    phi = product;
+    gamma = product_u;
     const SubstepInputJacobian e{substep_fraction(j)};
-    e.add_x<kNx>(bj, &phi_next);
-    e.add_u<kNx>(bj, &gamma_next);
-    phi = phi_next;
-    gamma = gamma_next;
+    e.add_x<kNx>(bj, &phi);
+    e.add_u<kNx>(bj, &gamma);
     if (j < substeps_) {
       State next;
       st = state_once(sub_prm_, sub_servo_, xj, uj, w.col(j - 1).data(), &next);
@@ -164,20 +178,18 @@ Status ModelVi::linearize(const State& x, const Input& u, const StepSolution& w,
       xj = next;
     }
   }
-  *a = phi;
-  *b = gamma;
   return Status::Ok;
 }
 
-Status ModelVi::hessian_z(const State& x, const Input& u, const StepSolution& w, const State& z, MatA* hxx,
-                          MatB* hxu, MatUU* huu) const {
-  if (substeps_ == 1) return hessian_once(prm_, servo_, x, u, w.data(), z, hxx, hxu, huu);
+__attribute__((noinline)) Status ModelVi::hessian_chained(const State& x, const Input& u, const StepSolution& w,
+                                                          const State& z, MatA* hxx, MatB* hxu, MatUU* huu) const {
   // The substeps' states, then their adjoints backwards, then the sum forwards.
   State xs[kMaxSubsteps];
   State lam[kMaxSubsteps];
   xs[0] = x;
   for (int j = 1; j < substeps_; ++j) {
-    const Status st = state_once(sub_prm_, sub_servo_, xs[j - 1], substep_input(x, u, j), w.col(j - 1).data(), &xs[j]);
+    const Status st =
+        state_once(sub_prm_, sub_servo_, xs[j - 1], substep_input(x, u, j), w.col(j - 1).data(), &xs[j]);
     if (st != Status::Ok) return st;
   }
   lam[substeps_ - 1] = z;
@@ -187,7 +199,7 @@ Status ModelVi::hessian_z(const State& x, const Input& u, const StepSolution& w,
     const Status st =
         linearize_once(sub_prm_, sub_servo_, xs[j - 1], substep_input(x, u, j), w.col(j - 1).data(), &aj, &bj);
     if (st != Status::Ok) return st;
-    lam[j - 2] = aj.transpose() * lam[j - 1];
+    lam[j - 2].noalias() = aj.transpose() * lam[j - 1];
   }
   hxx->setZero();
   hxu->setZero();
@@ -195,45 +207,42 @@ Status ModelVi::hessian_z(const State& x, const Input& u, const StepSolution& w,
   MatA phi = MatA::Identity();
   MatB gamma = MatB::Zero();
   using MatUX = Eigen::Matrix<Real, kNu, kNx>;
+  MatA hx, top_x;
+  MatB hxu_j, top_u;
+  MatUU hu, bot_u;
+  MatUX bot_x;
   for (int j = 1; j <= substeps_; ++j) {
     const Input uj = substep_input(x, u, j);
     const Real* wj = w.col(j - 1).data();
-    MatA hx;
-    MatB hxu_j;
-    MatUU hu;
     Status st = hessian_once(sub_prm_, sub_servo_, xs[j - 1], uj, wj, lam[j - 1], &hx, &hxu_j, &hu);
     if (st == Status::Ok) st = linearize_once(sub_prm_, sub_servo_, xs[j - 1], uj, wj, &aj, &bj);
     if (st != Status::Ok) return st;
     // J_j = [[Phi, Gamma], [E_x, E_u]]; H_j = [[hx, hxu], [hxu', hu]]; add J_j' H_j J_j.
     const SubstepInputJacobian e{substep_fraction(j)};
-    MatA top_x = hx * phi;          // (H J) top rows, x columns: hx Phi + hxu E_x
-    MatB top_u = hx * gamma;        //                 u columns: hx Gamma + hxu E_u
+    top_x.noalias() = hx * phi;  // (H J) top rows, x columns: hx Phi + hxu E_x
+    top_u.noalias() = hx * gamma;  //               u columns: hx Gamma + hxu E_u
     e.add_x<kNx>(hxu_j, &top_x);
     e.add_u<kNx>(hxu_j, &top_u);
-    const MatUX hxu_t = hxu_j.transpose();
-    MatUX bot_x = hxu_t * phi;      // bottom rows: hxu' Phi + hu E_x
-    MatUU bot_u = hxu_t * gamma;    //              hxu' Gamma + hu E_u
+    bot_x.noalias() = hxu_j.transpose() * phi;  // bottom rows: hxu' Phi + hu E_x
+    bot_u.noalias() = hxu_j.transpose() * gamma;  //            hxu' Gamma + hu E_u
     e.add_x<kNu>(hu, &bot_x);
     e.add_u<kNu>(hu, &bot_u);
     // J' (H J): [Phi' top_x + E_x' bot_x, Phi' top_u + E_x' bot_u; Gamma' top_u + E_u' bot_u].
-    MatA hxx_j = phi.transpose() * top_x;
-    MatB hxu_sum = phi.transpose() * top_u;
-    MatUU huu_j = gamma.transpose() * top_u;
+    hxx->noalias() += phi.transpose() * top_x;
+    hxu->noalias() += phi.transpose() * top_u;
+    huu->noalias() += gamma.transpose() * top_u;
     for (int i = 0; i < kNk; ++i) {
       const int r = kKinematicConfigIndex + i;
-      hxx_j.row(r) += (1.0 - e.c) * bot_x.row(i);
-      hxu_sum.row(r) += (1.0 - e.c) * bot_u.row(i);
+      hxx->row(r) += (1.0 - e.c) * bot_x.row(i);
+      hxu->row(r) += (1.0 - e.c) * bot_u.row(i);
     }
-    for (int i = 0; i < kNu; ++i) huu_j.row(i) += (i < kNk ? e.c : 1.0) * bot_u.row(i);
-    *hxx += hxx_j;
-    *hxu += hxu_sum;
-    *huu += huu_j;
-    MatA phi_next = aj * phi;
-    MatB gamma_next = aj * gamma;
-    e.add_x<kNx>(bj, &phi_next);
-    e.add_u<kNx>(bj, &gamma_next);
-    phi = phi_next;
-    gamma = gamma_next;
+    for (int i = 0; i < kNu; ++i) huu->row(i) += (i < kNk ? e.c : 1.0) * bot_u.row(i);
+    top_x.noalias() = aj * phi;  // Phi, Gamma on to the next substep
+    top_u.noalias() = aj * gamma;
+    phi = top_x;
+    gamma = top_u;
+    e.add_x<kNx>(bj, &phi);
+    e.add_u<kNx>(bj, &gamma);
   }
   return all_finite(hxx->data(), kNx * kNx) && all_finite(hxu->data(), kNx * kNu) &&
                  all_finite(huu->data(), kNu * kNu)

@@ -154,6 +154,9 @@ class ModelVi {
                         MatA* a, MatB* b) const;
   Status hessian_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u, const Real* w,
                       const State& z, MatA* hxx, MatB* hxu, MatUU* huu) const;
+  Status linearize_chained(const State& x, const Input& u, const StepSolution& w, MatA* a, MatB* b) const;
+  Status hessian_chained(const State& x, const Input& u, const StepSolution& w, const State& z, MatA* hxx,
+                         MatB* hxu, MatUU* huu) const;
   /** @brief Substep @p j's (1..K) input: kinematic inputs on the straight path from x's. */
   Input substep_input(const State& x, const Input& u, int j) const;
   /** @brief Substep @p j's share of the commanded kinematic displacement, j / K. */
