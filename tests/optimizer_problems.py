@@ -8,6 +8,7 @@ import numpy as np
 
 from virhc import codegen
 from virhc.codegen.servo_lag import ServoLagModel
+from virhc.codegen.substeps import SubstepModel
 from virhc.host import core_binding
 from virhc.host.reference import Superellipse
 from virhc.host.reference_optimizer import InputBarrier, QuadraticCost
@@ -57,6 +58,7 @@ class Problem:
     p: np.ndarray = field(default_factory=lambda: WEIGHTS_Q.copy())  # the diagonal, or the whole matrix
     bounds: Bounds | None = None
     servo_tau: tuple | None = None  # the inputs act through velocity servos (virhc.codegen.servo_lag)
+    substeps: int = 1  # VI steps per interval (virhc.codegen.substeps)
 
     @property
     def dt(self) -> float:
@@ -67,6 +69,8 @@ class Problem:
         return len(self.uref)
 
     def model(self):
+        if self.substeps > 1:
+            return SubstepModel(codegen.load_model("crane", dt=self.dt / self.substeps), self.substeps)
         mdl = codegen.load_model("crane", dt=self.dt)
         return mdl if self.servo_tau is None else ServoLagModel(mdl, self.servo_tau)
 
@@ -152,7 +156,7 @@ class OptimizerDriver:
         out = self.core.optimize(pb.dt, f(pb.x0), f(pb.q), f(pb.r), f(pb.p), f(pb.xref), f(pb.uref), f(pb.guess),
                                   tol, first, first_iters, second, max_iterations,
                                   None if pb.bounds is None else pb.bounds.settings(),
-                                  None if pb.servo_tau is None else f(pb.servo_tau))
+                                  None if pb.servo_tau is None else f(pb.servo_tau), pb.substeps)
         out.setdefault("iterations", [])  # a failed start ran none
         out.setdefault("start", None)
         return out

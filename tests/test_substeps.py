@@ -8,6 +8,8 @@ from virhc import codegen
 from virhc.codegen.substeps import SubstepModel
 from virhc.host import core_binding
 from model_cases import CASES, sample_state
+from optimizer_problems import Bounds, OptimizerDriver, reference_window
+from virhc.host.reference_optimizer import METHODS, ProjectionOptimizer
 
 MODELS = ["crane", "pendcart", "crane3d", "cartpole"]
 
@@ -138,3 +140,36 @@ def test_substeps_out_of_range_are_refused(core):
     for k in (0, core.max_substeps + 1):
         with pytest.raises(ValueError, match="substeps"):
             core.vi_interval(0.1, x, u, np.zeros(8), k)
+
+
+def _substep_window(rate, start, n, k, bounds=None):
+    pb = reference_window(rate, start, n)
+    pb.substeps, pb.bounds = k, bounds
+    pb.x0 = pb.model().rest_state(pb.xref[0, :4])  # at rest for a step of dt / k
+    return pb
+
+
+@pytest.mark.parametrize("name,make", [
+    ("K=4 at 2 Hz N=10 at t=2 s", lambda: _substep_window(2, 4, 10, 4)),
+    ("K=2 at 6 Hz N=12 at t=0, speed bounds", lambda: _substep_window(6, 0, 12, 2, Bounds(speed=(1.5, 1.5)))),
+], ids=["k4-2hz", "k2-6hz-bounds"])
+def test_cpp_optimizer_with_substeps_matches_the_python_twin(built, name, make):
+    """The optimizer over the chained map: C++ and the Python reference take the same iterations."""
+    pb = make()
+    opt = ProjectionOptimizer.from_guess(pb.model(), pb.cost(), pb.x0, pb.guess, tolerance=1e-6,
+                                         barrier=pb.barrier())
+    reps = []
+    for i in range(50):
+        rep = opt.iterate(METHODS[0 if i < 1 else 2])
+        reps.append(rep)
+        if rep.converged or rep.line_search_failed:
+            break
+    cpp = OptimizerDriver(built).optimize(pb, 1e-6, (0, 1, 2), max_iterations=50)
+    assert cpp["done"] == "ok" and reps[-1].converged
+    assert len(cpp["iterations"]) == len(reps)
+    for c, p in zip(cpp["iterations"], reps):
+        assert METHODS[c["method"]] == p.method and c["trials"] == p.trials
+        assert abs(c["cost"] - p.cost) <= 1e-8 * abs(p.cost)
+    scale = np.abs(opt.traj.X).max()
+    assert np.abs(cpp["X"] - opt.traj.X).max() <= 1e-8 * scale
+    assert np.abs(cpp["U"] - opt.traj.U).max() <= 1e-8 * scale
