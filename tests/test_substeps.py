@@ -173,3 +173,36 @@ def test_cpp_optimizer_with_substeps_matches_the_python_twin(built, name, make):
     scale = np.abs(opt.traj.X).max()
     assert np.abs(cpp["X"] - opt.traj.X).max() <= 1e-8 * scale
     assert np.abs(cpp["U"] - opt.traj.U).max() <= 1e-8 * scale
+
+
+def test_run_file_substeps_auto_and_refusals():
+    from virhc.host.run_config import ConfigError, request_from_config
+
+    req = request_from_config({"model": "crane", "rate_hz": 2.0, "substeps": "auto"})
+    assert req.settings.configure["substeps"] == 4  # the crane at 2 Hz: 3 substeps are 5.6 mm off
+    assert request_from_config({"model": "crane", "rate_hz": 10.0, "substeps": "auto"}).settings.configure[
+        "substeps"] == 1
+    assert request_from_config({"model": "crane", "substeps": 3}).settings.configure["substeps"] == 3
+    for bad in (0, "two", 1.5, 256):
+        with pytest.raises(ConfigError, match="substeps"):
+            request_from_config({"model": "crane", "substeps": bad})
+
+
+def test_cli_substeps_argument():
+    import argparse
+
+    from virhc.host.arg_types import substeps
+
+    assert substeps("auto") == "auto" and substeps("4") == 4
+    for bad in ("0", "x", "300"):
+        with pytest.raises(argparse.ArgumentTypeError, match=bad):
+            substeps(bad)
+
+
+def test_auto_refuses_naming_the_best_when_no_k_is_accurate_enough():
+    from virhc.host import substeps_auto
+
+    model = codegen.get_model("crane")
+    with pytest.raises(ValueError, match=r"no K in 1\.\.2 .*\(K = 2 comes closest"):
+        substeps_auto.choose_substeps(model, 2.0, 10, dict(model.params),
+                                      [p.default for p in model.reference_defaults.values()], max_substeps=2)

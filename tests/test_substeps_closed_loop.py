@@ -40,5 +40,5 @@ def test_auto_substeps_track_the_fast_mode_model_at_6_hz(tmp_path):
 
 
 def test_a_substeps_value_over_the_firmwares_is_refused_naming_it(tmp_path):
-    with pytest.raises(Exception, match="substeps"):
+    with pytest.raises(ValueError, match="substeps 200 is over this firmware's max_substeps 8"):
         _run(tmp_path, rate_hz=6.0, substeps=200)

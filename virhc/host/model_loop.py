@@ -269,6 +269,9 @@ def run_model_loop(model: MechanicalModel, link: Link, settings: ModelLoopSettin
     info = hello(link, model, discretization=settings.discretization) if info is None else info
     check_info(info, model, settings.discretization)
     cfg = settings.configure_message(codec, model)
+    if cfg.substeps > info.max_substeps:
+        raise ValueError(f"substeps {cfg.substeps} is over this firmware's max_substeps {info.max_substeps} "
+                         f"(its build's VIRHC_MAX_SUBSTEPS): give at most {info.max_substeps}, or a lower rate")
     if live_reference is not None:
         cfg.flags |= proto.CFG_STREAMED_REFERENCE
 

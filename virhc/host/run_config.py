@@ -12,6 +12,7 @@ rest)::
     scenario = "realistic"      # nominal, realistic (the generic plant's)
     seed = 3                    # plant noise
     discretization = "vi"       # vi, vi-left, euler, rk4
+    substeps = 2                # VI steps per control interval, or "auto" (docs/models.md)
     target = "host"             # host, qemu, or a pyserial URL / device path
     realtime = false
     cold_start = false
