@@ -31,9 +31,12 @@ else()
   message(FATAL_ERROR "VIRHC_CONTROLLERS=${VIRHC_CONTROLLERS}: expected all or rhc")
 endif()
 # The most VI substeps per control interval (CONFIGURE substeps, INFO max_substeps). Every
-# stored step solution holds this many, so it costs RAM per step of horizon: a board build
-# defaults to 4 (its capacity and stored linearizations come from its RAM budget), the host to 8.
-if(CMAKE_CROSSCOMPILING)
+# stored step solution holds this many, so it costs RAM per step of horizon: the host allows 8,
+# a board what its RAM budget leaves beside the crane's 320-step capacity and 64 kept
+# linearizations (capacity.hpp): 4 on the M7's 512 KiB, 2 on the M4F's 256 KiB.
+if(CMAKE_CROSSCOMPILING AND VIRHC_BOARD STREQUAL "m4f")
+  set(virhc_max_substeps_default 2)
+elseif(CMAKE_CROSSCOMPILING)
   set(virhc_max_substeps_default 4)
 else()
   set(virhc_max_substeps_default 8)

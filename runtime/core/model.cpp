@@ -42,7 +42,9 @@ bool all_finite(const Real* v, int n) {
 }
 }  // namespace
 
-Status ModelVi::step_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
+// The single step's functions are inlined into the one-substep paths, which call them once per
+// step, optimizer pass and stage: the chained paths' calls must not make them real calls there.
+__attribute__((always_inline)) inline Status ModelVi::step_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
                           State* x_next, Real* w, int* iterations) const {
   const Input u = servo_on(servo) ? servo.reached(x, u_cmd) : u_cmd;
   const Real* arg[4] = {x.data(), u.data(), prm.data(), nullptr};
@@ -66,7 +68,7 @@ Status ModelVi::step_once(const Params& prm, const ServoLag& servo, const State&
   return Status::ViNotConverged;
 }
 
-Status ModelVi::state_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
+__attribute__((always_inline)) inline Status ModelVi::state_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
                            const Real* w, State* x_next) const {
   const Input u = servo_on(servo) ? servo.reached(x, u_cmd) : u_cmd;
   const Real* sarg[4] = {x.data(), u.data(), w, prm.data()};
@@ -76,7 +78,7 @@ Status ModelVi::state_once(const Params& prm, const ServoLag& servo, const State
   return all_finite(x_next->data(), kNx) ? Status::Ok : Status::ViNonFinite;
 }
 
-Status ModelVi::linearize_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
+__attribute__((always_inline)) inline Status ModelVi::linearize_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
                                const Real* w, MatA* a, MatB* b) const {
   const Input u = servo_on(servo) ? servo.reached(x, u_cmd) : u_cmd;
   const Real* arg[4] = {x.data(), u.data(), w, prm.data()};
@@ -86,7 +88,7 @@ Status ModelVi::linearize_once(const Params& prm, const ServoLag& servo, const S
   return all_finite(a->data(), kNx * kNx) && all_finite(b->data(), kNx * kNu) ? Status::Ok : Status::ViNonFinite;
 }
 
-Status ModelVi::hessian_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
+__attribute__((always_inline)) inline Status ModelVi::hessian_once(const Params& prm, const ServoLag& servo, const State& x, const Input& u_cmd,
                              const Real* w, const State& z_next, MatA* hxx, MatB* hxu, MatUU* huu) const {
   const Input u = servo_on(servo) ? servo.reached(x, u_cmd) : u_cmd;
   const State z = servo_on(servo) ? servo.vi_adjoint(z_next) : z_next;
@@ -111,9 +113,10 @@ Input ModelVi::substep_input(const State& x, const Input& u, int j) const {
 Status ModelVi::step(const State& x, const Input& u, State* x_next, StepSolution* w, int* iterations) const {
   if (iterations) *iterations = 0;
   if (kMaxSubsteps == 1 || substeps_ == 1) return step_once(prm_, servo_, x, u, x_next, w->data(), iterations);
+  const State x0 = x;  // the substeps' inputs come from it, and x may be *x_next
   State xj = x;
   for (int j = 1; j <= substeps_; ++j) {
-    const Status st = step_once(sub_prm_, sub_servo_, xj, substep_input(x, u, j), x_next, w->col(j - 1).data(),
+    const Status st = step_once(sub_prm_, sub_servo_, xj, substep_input(x0, u, j), x_next, w->col(j - 1).data(),
                                 iterations);
     if (st != Status::Ok) return st;
     xj = *x_next;
@@ -125,12 +128,12 @@ namespace {
 /** @brief d u_j / d(x, u) of substep input j, whose kinematic entries are (1 - c) q + c u. */
 struct SubstepInputJacobian {
   Real c;
-  /** @brief M E_x: a (rows x nx) product with E_x from the kinematic columns of M = X B_j. */
+  /** @brief out += M E_x, E_x = d u_j / dx (nonzero in the kinematic configurations' columns only). */
   template <int Rows>
   void add_x(const Eigen::Matrix<Real, Rows, kNu>& m, Eigen::Matrix<Real, Rows, kNx>* out) const {
     for (int i = 0; i < kNk; ++i) out->col(kKinematicConfigIndex + i) += (1.0 - c) * m.col(i);
   }
-  /** @brief M E_u. */
+  /** @brief out += M E_u, E_u = d u_j / du (diagonal). */
   template <int Rows>
   void add_u(const Eigen::Matrix<Real, Rows, kNu>& m, Eigen::Matrix<Real, Rows, kNu>* out) const {
     for (int i = 0; i < kNu; ++i) out->col(i) += (i < kNk ? c : 1.0) * m.col(i);
