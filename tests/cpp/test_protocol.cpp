@@ -834,7 +834,8 @@ TEST(validate_configure_refuses_nan_in_every_real_field) {
     }
   }
   // Every double of the payload is one of these slots: 8 bytes each, the rest integers.
-  CHECK(Configure::kSize == 8 * slots + 1 + 1 + 2 + 2 + 4);
+  // (controller, flags, horizon, max_iterations, budget_us, substeps)
+  CHECK(Configure::kSize == 8 * slots + 1 + 1 + 2 + 2 + 4 + 1);
   CHECK(verdict_is(m, kAccepted));
 }
 
