@@ -14,9 +14,9 @@ set(VIRHC_RAM_RESERVE 16384 CACHE STRING "")
 # A 40-step window streamed with points up to three times as dense as the ticks
 # (the host sends (horizon + 3) periods ahead).
 set(VIRHC_MAX_REFERENCE_POINTS 128 CACHE STRING "")
-# Up to 4 VI substeps per interval: what the crane's 40-step window leaves room for (2 x 24 B
-# of step solutions per step and substep).
-set(VIRHC_MAX_SUBSTEPS 4 CACHE STRING "")
+# One VI step per interval: the chained substeps' code (6 KB of text) is more than this build
+# has to spare under 64 KiB; a model that needs substeps runs on the default build.
+set(VIRHC_MAX_SUBSTEPS 1 CACHE STRING "")
 # A, B recomputed in every pass: 640 B less per stage for the crane, same results.
 set(VIRHC_STORE_LINEARIZATION OFF CACHE BOOL "")
 # libgcc's software double adder only for three uint64 -> double conversions: 840 B of text.

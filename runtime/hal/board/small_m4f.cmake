@@ -16,6 +16,3 @@ set(VIRHC_BOARD_STACK_SIZE 7168 CACHE STRING "" FORCE)
 # A 32 KiB part; the crane's rest in float takes 8.7 KB.
 set(VIRHC_RAM_BUDGET 32768 CACHE STRING "" FORCE)
 set(VIRHC_RAM_RESERVE 9216 CACHE STRING "" FORCE)
-# One VI step per interval: a further substep's step solutions (2 x 12 B per step) would cost
-# the crane's 40-step window steps.
-set(VIRHC_MAX_SUBSTEPS 1 CACHE STRING "" FORCE)
