@@ -42,3 +42,12 @@ def test_auto_substeps_track_the_fast_mode_model_at_6_hz(tmp_path):
 def test_a_substeps_value_over_the_firmwares_is_refused_naming_it(tmp_path):
     with pytest.raises(ValueError, match="substeps 200 is over this firmware's max_substeps 8"):
         _run(tmp_path, rate_hz=6.0, substeps=200)
+
+
+def test_the_crane_in_process_at_4_hz_tracks_closer_with_two_substeps(tmp_path):
+    """The in-process core (the firmware's ControlCore) takes CONFIGURE substeps too."""
+    one = virhc.simulate("crane", "rhc", out=tmp_path / "k1", rate_hz=4.0, duration_s=5.0, substeps=1).summary
+    two = virhc.simulate("crane", "rhc", out=tmp_path / "k2", rate_hz=4.0, duration_s=5.0, substeps=2).summary
+    assert (one["substeps"], two["substeps"]) == (1, 2)
+    assert two["solver_status"]["converged"] == 20
+    assert two["rms_error"] < 0.95 * one["rms_error"]  # 1.85 cm against 2.07 cm measured
