@@ -99,3 +99,18 @@ def test_closed_loop_on_the_asan_firmware(asan_exe, monkeypatch, controller, sce
         assert summary["solver_status"]["failed"] == 0
     if scenario == "nominal":
         assert faults["rejected_measurements"] == 0 and faults["missing_measurements"] == 0
+
+
+@pytest.mark.parametrize("controller", ["lqr", "rhc", "full-fb"])
+def test_substeps_on_the_asan_firmware(asan_exe, monkeypatch, controller):
+    """Four VI steps per interval: the chained step, linearization and second-order term (RHC's
+    Newton, the LQR's and the full-horizon plan's gains, the estimator's prediction) under the
+    sanitizers, with every command finite and no VI or solver failure."""
+    s = RunSettings(controller=controller, rate_hz=4.0, horizon=15, duration_s=DURATION_S, seed=0, substeps=4)
+    res = run_on_asan(asan_exe, monkeypatch, s)
+    summary = res["summary"]
+    assert summary["substeps"] == 4 and summary["steps"] == 16
+    commands = list(res["trace"].commands)
+    assert all(c is not None and all(math.isfinite(v) for v in c.velocity + c.target) for c in commands)
+    assert summary["faults"]["vi_failures"] == 0 and summary["faults"]["solver_failures"] == 0
+    assert summary["rms_error_m"] < 0.05
