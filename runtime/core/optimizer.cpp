@@ -365,10 +365,15 @@ IterationReport Optimizer::iterate(Method method, ClockFn clock, std::uint64_t d
     }
     if (st != Status::Ok) continue;  // no VI solution: a failed trial
     if (j < cost_ + armijo_.alpha * lam * dcost) {
-      // Only the stages in use: swapping whole arrays would move the full capacity.
+      // Only the stages and substeps in use: swapping whole arrays would move the full capacity.
+      const int substeps = vi_->substeps();
       for (int k = 0; k < n_; ++k) {
         std::swap(u_[k], ut_[k]);
-        std::swap(w_[k], wt_[k]);
+        if (substeps == 1) {
+          w_[k].col(0).swap(wt_[k].col(0));
+        } else {
+          w_[k].leftCols(substeps).swap(wt_[k].leftCols(substeps));
+        }
         std::swap(x_[k + 1], xt_[k + 1]);
       }
       cost_ = j;
