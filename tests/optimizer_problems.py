@@ -8,6 +8,7 @@ import numpy as np
 
 from virhc import codegen
 from virhc.codegen.servo_lag import ServoLagModel
+from virhc.codegen.substeps import SubstepModel
 from virhc.host import core_binding
 from virhc.host.reference import Superellipse
 from virhc.host.reference_optimizer import InputBarrier, OutputCost, QuadraticCost
@@ -59,6 +60,7 @@ class Problem:
     servo_tau: tuple | None = None  # the inputs act through velocity servos (virhc.codegen.servo_lag)
     y_weight: tuple | None = None  # W and W_N of the output cost (None: none)
     y_weight_terminal: tuple | None = None
+    substeps: int = 1  # VI steps per interval (virhc.codegen.substeps)
 
     @property
     def dt(self) -> float:
@@ -69,6 +71,8 @@ class Problem:
         return len(self.uref)
 
     def model(self):
+        if self.substeps > 1:
+            return SubstepModel(codegen.load_model("crane", dt=self.dt / self.substeps), self.substeps)
         mdl = codegen.load_model("crane", dt=self.dt)
         return mdl if self.servo_tau is None else ServoLagModel(mdl, self.servo_tau)
 
@@ -161,7 +165,7 @@ class OptimizerDriver:
                                   None if pb.bounds is None else pb.bounds.settings(),
                                   None if pb.servo_tau is None else f(pb.servo_tau),
                                   None if pb.y_weight is None else f(pb.y_weight),
-                                  None if pb.y_weight_terminal is None else f(pb.y_weight_terminal))
+                                  None if pb.y_weight_terminal is None else f(pb.y_weight_terminal), pb.substeps)
         out.setdefault("iterations", [])  # a failed start ran none
         out.setdefault("start", None)
         return out

@@ -12,6 +12,7 @@ rest)::
     scenario = "realistic"      # nominal, realistic (the generic plant's)
     seed = 3                    # plant noise
     discretization = "vi"       # vi, vi-left, euler, rk4
+    substeps = 2                # VI steps per control interval, or "auto" (docs/models.md)
     target = "host"             # host, qemu, or a pyserial URL / device path
     realtime = false
     cold_start = false
@@ -251,11 +252,25 @@ def _configure_value(where: str, model: MechanicalModel, dims: dict, key: str, v
     return v
 
 
+def resolve_auto_substeps(where: str, model: MechanicalModel, cfg: Any) -> int:
+    """``substeps = "auto"`` for the CONFIGURE ``cfg`` (virhc.host.substeps_auto)."""
+    from .substeps_auto import choose_substeps
+
+    try:
+        k, _ = choose_substeps(model, float(cfg.rate_hz), int(cfg.horizon), dict(zip(model.params, cfg.params)),
+                               cfg.reference)
+    except ValueError as err:
+        raise ConfigError(f"{where}{err}") from None
+    return k
+
+
 def _check_relations(where: str, model: MechanicalModel, cfg: Any) -> None:
     """What the firmware refuses for relations between fields (protocol.md section 9), said first."""
     period_us = 1e6 / cfg.rate_hz
     if cfg.budget_us > period_us:
         raise _bad(where, "budget_us", cfg.budget_us, f"at most 1e6 / rate_hz = {period_us:.0f} us")
+    if cfg.substeps < 1:
+        raise _bad(where, "substeps", cfg.substeps, "must be >= 1 (or auto)")
     if not 1.0 / cfg.rate_hz < cfg.watchdog_s <= cfg.duration_s:
         raise _bad(where, "watchdog_s", cfg.watchdog_s, f"must be more than 1 / rate_hz = {1 / cfg.rate_hz:g} s "
                                                         f"and at most duration_s = {cfg.duration_s:g} s")
@@ -323,8 +338,9 @@ def request_from_config(config: Mapping[str, Any], where: str = "") -> RunReques
     if horizon < 1:
         raise _bad(where, "horizon", horizon, "must be >= 1 step")
     duration = _configure_value(where, model, dims, "duration_s", c["duration_s"], None)
+    auto_substeps = c.get("substeps") == "auto"
     overrides = {k: _configure_value(where, model, dims, k, c[k], getattr(defaults, k))
-                 for k in CONFIGURE_KEYS if k in c}
+                 for k in CONFIGURE_KEYS if k in c and not (k == "substeps" and auto_substeps)}
     flags = defaults.flags | (proto.CFG_COLD_START if cold_start else 0)
     for key, bit in (("input_bounds", proto.CFG_INPUT_BOUNDS), ("terminal_lqr", proto.CFG_TERMINAL_LQR)):
         if key in c:
@@ -344,6 +360,8 @@ def request_from_config(config: Mapping[str, Any], where: str = "") -> RunReques
     from .model_run import plant_config
 
     settings.plant = plant_config(model, scenario)
+    if auto_substeps:
+        settings.configure["substeps"] = resolve_auto_substeps(where, model, settings.configure_message(codec, model))
     _check_relations(where, model, settings.configure_message(codec, model))
     return RunRequest(spec, target, scenario, settings, _faults(where, c.get("faults", {})), mouse)
 
@@ -462,7 +480,8 @@ _FLAG_KEYS = {"model": "model", "discretization": "discretization", "controller"
               "horizon": "horizon", "duration": "duration_s", "scenario": "scenario", "target": "target",
               "seed": "seed", "realtime": "realtime", "cold_start": "cold_start", "input_bounds": "input_bounds",
               "terminal_lqr": "terminal_lqr",
-              "max_iterations": "max_iterations", "budget_us": "budget_us", "tolerance": "tolerance"}
+              "max_iterations": "max_iterations", "budget_us": "budget_us", "tolerance": "tolerance",
+              "substeps": "substeps"}
 _FAULT_FLAGS = {"corrupt_prob": "corrupt_prob", "drop_prob": "drop_prob", "setup_corrupt_prob": "setup_corrupt_prob",
                 "setup_drop_prob": "setup_drop_prob", "fault_seed": "seed"}
 

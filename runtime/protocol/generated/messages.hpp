@@ -36,8 +36,8 @@ static_assert(Hello::kSize <= kMaxPayload, "HELLO must fit a packet for this mod
 /** CONFIGURE (host -> device): everything a run needs; answered by ACK or ERROR. */
 struct Configure {
   static constexpr MsgType kType = MsgType::Configure;
-  static constexpr std::size_t kFieldCount = 22;  ///< fields in wire order
-  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp + 8 * kNu + 8 + 8 * kNu + 8 * kNyc + 8 * kNyc;
+  static constexpr std::size_t kFieldCount = 23;  ///< fields in wire order
+  static constexpr std::size_t kSize = 1 + 1 + 2 + 2 + 8 + 4 + 8 + 8 + 8 * kNx + 8 * kNu + 8 * kNx + 8 * 3 * kNu + 8 * kNr + 8 * kNq + 8 * kNx + 8 + 8 * kNp + 8 * kNu + 8 + 8 * kNu + 8 * kNyc + 8 * kNyc + 1;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = true;  ///< validate() exists for it
   std::uint8_t controller;  ///< which controller runs
@@ -62,6 +62,7 @@ struct Configure {
   double accel_max[kNu];  ///< per input the actuator's acceleration limit, a planning bound: with `flags` input_bounds RHC keeps each step's change of a kinematic input's velocity (with `servo_tau`, the servo's) within accel_max * dt; the final clamp does not apply it; 0 = none [input units/s^2]
   double y_weight[kNyc];  ///< output cost weights, diagonal of W in the stage cost's 1/2 abs(y(x, u) - y_ref)_W^2, per entry of the model's cost output (by default its tracked output); 0 = no output cost. Default: the model's tuning, else 0 if it weighs the state, else from its output_range (docs/models.md, "The cost") [1/output unit^2]
   double y_weight_terminal[kNyc];  ///< terminal output cost weights, diagonal of W_N in 1/2 abs(y_N - y_ref,N)_W_N^2, beside `p_diag` (or `flags` terminal_lqr); default: the model's tuning, else `y_weight`'s default [1/output unit^2]
+  std::uint8_t substeps;  ///< VI steps per control interval: the controller's model steps 1 / (`rate_hz` * substeps) at a time, its kinematic inputs on a straight path to the commanded ones and its force inputs held, so a model with a mode faster than the period can run at a low rate; the optimizer and the estimator see one map per interval [steps]
 };
 static_assert(Configure::kSize <= kMaxPayload, "CONFIGURE must fit a packet for this model");
 
@@ -156,11 +157,11 @@ static_assert(Ack::kSize <= kMaxPayload, "ACK must fit a packet for this model")
 /** INFO (device -> host): who the firmware is: protocol, model, capacities and limits. */
 struct Info {
   static constexpr MsgType kType = MsgType::Info;
-  static constexpr std::size_t kFieldCount = 20;  ///< fields in wire order
+  static constexpr std::size_t kFieldCount = 21;  ///< fields in wire order
   static constexpr std::size_t kModelNameLen = 16;
   static constexpr std::size_t kParamNamesLen = 48;
   static constexpr std::size_t kDiscretizationLen = 8;
-  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48 + 8 * kNu + 8 * kNu + 8 * kNu + 8;
+  static constexpr std::size_t kSize = 1 + 2 + 16 + 8 + 1 + 1 + 1 + 1 + 1 + 1 + 2 + 2 + 1 + 8 + 8 + 48 + 8 * kNu + 8 * kNu + 8 * kNu + 8 + 1;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint8_t protocol_version;  ///< protocol version the firmware speaks
@@ -183,14 +184,15 @@ struct Info {
   double input_max[kNu];  ///< the model's upper limit of each input [input units]
   double input_speed_max[kNu];  ///< the model's limit of each input's abs(rate); CONFIGURE `limits` may not exceed it [input units/s]
   char discretization[kDiscretizationLen + 1];  ///< the discrete map the controller's model steps with: vi, vi-left, euler or rk4 (python -m virhc codegen --discretization) (NUL-terminated)
+  std::uint8_t max_substeps;  ///< largest CONFIGURE `substeps` this build holds [steps]
 };
 static_assert(Info::kSize <= kMaxPayload, "INFO must fit a packet for this model");
 
 /** STARTED (device -> host): reply to START once the controller is ready. */
 struct Started {
   static constexpr MsgType kType = MsgType::Started;
-  static constexpr std::size_t kFieldCount = 6;  ///< fields in wire order
-  static constexpr std::size_t kSize = 1 + 1 + 2 + 8 + 8 + 4;
+  static constexpr std::size_t kFieldCount = 7;  ///< fields in wire order
+  static constexpr std::size_t kSize = 1 + 1 + 2 + 8 + 8 + 4 + 1;
   static constexpr std::size_t kMinSize = kSize, kMaxSize = kSize;  ///< accepted lengths
   static constexpr bool kValidated = false;  ///< validate() exists for it
   std::uint8_t controller;  ///< the controller that is now running
@@ -199,6 +201,7 @@ struct Started {
   double cost;  ///< cost of the prepared trajectory [cost]
   double dcost;  ///< last cost change of that optimization [cost]
   std::uint32_t compute_us;  ///< time spent preparing [us]
+  std::uint8_t substeps;  ///< VI steps per control interval the controller runs with (CONFIGURE `substeps`) [steps]
 };
 static_assert(Started::kSize <= kMaxPayload, "STARTED must fit a packet for this model");
 

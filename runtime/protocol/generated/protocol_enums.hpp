@@ -338,6 +338,7 @@ enum class ConfigureField : std::uint8_t {
   AccelMax = 19,
   YWeight = 20,
   YWeightTerminal = 21,
+  Substeps = 22,
 };
 
 /** Index of each MEASUREMENT field in wire order: what Error::field names. */

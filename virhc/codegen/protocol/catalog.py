@@ -233,6 +233,11 @@ MESSAGES = (
               "y_ref,N)_W_N^2, beside `p_diag` (or `flags` terminal_lqr); default: the model's tuning, else "
               "`y_weight`'s default", unit="1/output unit^2", count="nyc",
               range=WEIGHT, default=MODEL_DEFAULT),
+        Field("substeps", "u8", "VI steps per control interval: the controller's model steps 1 / (`rate_hz` "
+              "* substeps) at a time, its kinematic inputs on a straight path to the commanded ones and its "
+              "force inputs held, so a model with a mode faster than the period can run at a low rate; the "
+              "optimizer and the estimator see one map per interval", unit="steps",
+              accepts="1..INFO `max_substeps`", default=1),
     )),
     Message("START", 0x03, True, "IDLE/STOP -> RUN once the controller is prepared", reply="STARTED or ERROR"),
     Message("STOP", 0x04, True, "RUN -> STOP (zero velocity)", reply="ACK or ERROR"),
@@ -287,6 +292,7 @@ MESSAGES = (
               "not exceed it", unit="input units/s", count="nu"),
         Field("discretization", "char", "the discrete map the controller's model steps with: vi, vi-left, "
               "euler or rk4 (python -m virhc codegen --discretization)", count=8, default="vi"),
+        Field("max_substeps", "u8", "largest CONFIGURE `substeps` this build holds", unit="steps"),
     )),
     Message("STARTED", 0x83, False, "reply to START once the controller is ready", fields=(
         Field("controller", "u8", "the controller that is now running", enum="Controller"),
@@ -296,6 +302,8 @@ MESSAGES = (
         Field("cost", "f64", "cost of the prepared trajectory", unit="cost"),
         Field("dcost", "f64", "last cost change of that optimization", unit="cost"),
         Field("compute_us", "u32", "time spent preparing", unit="us"),
+        Field("substeps", "u8", "VI steps per control interval the controller runs with (CONFIGURE `substeps`)",
+              unit="steps"),
     )),
     Message("COMMAND", 0x90, False, "the command for one tick", fields=(
         Field("tick", "u32", "tick of the MEASUREMENT this answers", unit="periods"),
