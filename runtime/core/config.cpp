@@ -119,9 +119,9 @@ bool validate(const ControllerConfig& c, ConfigError* err, PreemptFn look) {
   if (!kActuatorModelBuilt && c.latency_s != 0.0)
     return refuse(err, ConfigureField::LatencyS, "latency_s: latency model not built in", true);
   if (!kOutputCostBuilt && output_cost_on(c.weights.y))
-    return refuse(err, ConfigureField::YWeight, "y_weight: output cost not built in", true);
+    return refuse(err, ConfigureField::YWeight, "output cost not built in (VIRHC_OUTPUT_COST=OFF)", true);
   if (!kOutputCostBuilt && output_cost_on(c.weights.y_terminal))
-    return refuse(err, ConfigureField::YWeightTerminal, "y_weight_terminal: output cost not built in", true);
+    return refuse(err, ConfigureField::YWeightTerminal, "output cost not built in (VIRHC_OUTPUT_COST=OFF)", true);
   // The estimator interpolates the sample between the last two steps (ekf.hpp).
   if (!(c.latency_s <= 1.0 / c.rate_hz)) return refuse(err, ConfigureField::LatencyS, "latency_s over one period");
   if (c.substeps < 1 || c.substeps > kMaxSubsteps)

@@ -158,6 +158,7 @@ Status ModelVi::hessian_z(const State& x, const Input& u, const StepSolution& w,
 // The chained derivatives are out of line so that a single step does not pay their stack frame.
 __attribute__((noinline)) Status ModelVi::linearize_chained(const State& x, const Input& u, const StepSolution& w,
                                                             MatA* a, MatB* b) const {
+  if constexpr (kMaxSubsteps == 1) return Status::BadArgument;  // a single step never chains
   // Phi = dx_j/dx, Gamma = dx_j/du: Phi_j = A_j Phi_{j-1} + B_j E_x, Gamma_j = A_j Gamma_{j-1} + B_j E_u.
   MatA& phi = *a;
   MatB& gamma = *b;
@@ -189,9 +190,13 @@ __attribute__((noinline)) Status ModelVi::linearize_chained(const State& x, cons
 
 __attribute__((noinline)) Status ModelVi::hessian_chained(const State& x, const Input& u, const StepSolution& w,
                                                           const State& z, MatA* hxx, MatB* hxu, MatUU* huu) const {
-  // The substeps' states, then their adjoints backwards, then the sum forwards.
-  State xs[kMaxSubsteps];
-  State lam[kMaxSubsteps];
+  if constexpr (kMaxSubsteps == 1) return Status::BadArgument;  // a single step never chains
+  // The substeps' states, then their adjoints backwards, then the sum forwards. At least two
+  // slots: a build of one substep compiles this without calling it, and GCC's bounds check
+  // would see the loops index past a single one.
+  constexpr int kSlots = kMaxSubsteps > 1 ? kMaxSubsteps : 2;
+  State xs[kSlots];
+  State lam[kSlots];
   xs[0] = x;
   for (int j = 1; j < substeps_; ++j) {
     const Status st =
