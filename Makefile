@@ -15,7 +15,7 @@ EIGEN_PREFIX = $(shell $(VPY) -c "import sysconfig; print(sysconfig.get_paths()[
 GENERATOR := $(if $(shell command -v ninja),Ninja,Unix Makefiles)
 CMAKE_FLAGS = -G "$(GENERATOR)" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$(EIGEN_PREFIX)"
 
-.PHONY: setup build codegen check-codegen demo test ctest sanitize board board-small acados-venv bench-peers board-m4f board-m4f-small board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
+.PHONY: setup build codegen check-codegen demo test test-fast ctest sanitize board board-small acados-venv bench-peers board-m4f board-m4f-small board-deps fuzz-deps fuzz fuzz-coverage soak bench table1 fig1 clean
 # Seconds per libFuzzer harness: `make fuzz` campaigns (the short run inside `make test` is 30 s).
 FUZZ_SECONDS ?= 600
 FUZZ_FRAMES ?= 1000000
@@ -90,6 +90,18 @@ test: build check-codegen ctest sanitize
 	@tools/ensure-fuzz-deps.sh || echo "FUZZ HARNESSES SKIPPED: clang with libFuzzer missing (tools/ensure-fuzz-deps.sh as root installs it)"
 	@tools/setup-acados-venv.sh >/dev/null || echo "ACADOS PEER TEST SKIPPED: .venv-acados could not be made (PyPI's comma-deps-acados; make acados-venv)"
 	$(PYTEST_ENV) $(VPY) -m pytest -q -rs
+
+# The edit-test cycle (about 1 minute warm here, host only): the codec and its vectors, the
+# generated C against CasADi, derivatives and VI properties, the checks at generation, the
+# optimizer against its Python twin, the golden traces and the host firmware's closed loops.
+# `make test` stays what CI runs.
+FAST_TESTS = tests/test_protocol.py tests/test_protocol_schema.py tests/test_generated_c.py \
+	tests/test_vi_derivatives.py tests/test_vi_properties.py tests/test_model_structure.py \
+	tests/test_model_checks.py tests/test_error_texts.py tests/test_optimizer_parity.py \
+	tests/test_golden_trace.py tests/test_closed_loop.py
+
+test-fast: build check-codegen ctest
+	$(PYTEST_ENV) $(VPY) -m pytest -q $(FAST_TESTS)
 
 fuzz-deps:
 	tools/ensure-fuzz-deps.sh
