@@ -164,14 +164,9 @@ def _build_sized_board_firmware(args) -> None:
         model = get_model(args.model)
     except KeyError as err:
         raise ValueError(err.args[0]) from None
-    elf = ensure_board_firmware(model, args.model, args.discretization)
-    if model.name == "crane" and args.discretization == "vi":
-        import os
-
-        from .qemu import get_board
-        from .targets import _BOARD_ELF_ENV
-
-        os.environ[_BOARD_ELF_ENV[get_board().name][0]] = str(elf)  # the crane's loop opens this ELF
+    # Built into the sizing's own tree, which every later board run of this process opens
+    # (targets.board_build_dir and model_run.build_dir carry the sizing).
+    ensure_board_firmware(model, args.model, args.discretization)
 
 
 def _run_generic_model(args) -> int:
